@@ -1,0 +1,47 @@
+"""Matplotlib figures written as PNG (headless Agg backend)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from shapers import ImpulseSequence, residual_vibration  # noqa: E402
+
+
+def sensitivity_png(
+    path: str | Path,
+    seq: ImpulseSequence,
+    title: str,
+    marks_hz: list[float] | None = None,
+    zeta: float = 0.0,
+    f_max: float | None = None,
+) -> Path:
+    """Percent residual vibration vs frequency, design frequencies marked."""
+    marks = list(marks_hz or [])
+    top = f_max or max([3.0] + [2.5 * m for m in marks])
+    f = np.linspace(0.0, top, 2000)
+    v = 100 * residual_vibration(seq, f, zeta)
+    fig, (ax, ax2) = plt.subplots(
+        1, 2, figsize=(10, 4), gridspec_kw={"width_ratios": [3, 1]}, constrained_layout=True
+    )
+    ax.plot(f, v, lw=1.6)
+    for m in marks:
+        ax.axvline(m, color="tab:red", ls="--", lw=1)
+        ax.annotate(f"{m:g} Hz", (m, ax.get_ylim()[1] * 0.95), color="tab:red", fontsize=8)
+    ax.axhline(5, color="gray", lw=0.8, ls=":")
+    ax.set(xlabel="frequency (Hz)", ylabel="residual vibration (%)", title=title)
+    ax.set_xlim(0, top)
+    ax.set_ylim(bottom=0)
+    ax.grid(alpha=0.3)
+    ax2.stem(seq.times, seq.amplitudes)
+    ax2.set(xlabel="time (s)", ylabel="amplitude", title=f"{seq.n} impulses, {seq.duration:.3f} s")
+    ax2.grid(alpha=0.3)
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

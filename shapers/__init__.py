@@ -1,0 +1,56 @@
+"""Input shapers: impulse sequences, their residual vibration, closed-form and
+optimized designs, and a streaming filter. Pure math: numpy and scipy only."""
+
+from .closed_form import (
+    convolve_all,
+    ei2_shaper,
+    ei3_shaper,
+    ei_shaper,
+    ummv_shaper,
+    umzv_shaper,
+    zv_shaper,
+    zvd_shaper,
+    zvdd_shaper,
+)
+from .registry import SHAPER_TYPES, parse_spec
+from .sequence import ImpulseSequence
+from .si import FrequencyRange, si_shaper
+from .sma import Mode, sma_design, sma_shaper
+from .streaming import StreamingShaper
+from .trapezoid import (
+    bcb_timing,
+    half_bcb_shaper,
+    total_shaper,
+    total_shaper_factor,
+    trapezoid_shaper,
+)
+from .vibration import insensitivity, residual_vibration, sensitivity_curve
+
+__all__ = [
+    "SHAPER_TYPES",
+    "FrequencyRange",
+    "ImpulseSequence",
+    "Mode",
+    "StreamingShaper",
+    "bcb_timing",
+    "convolve_all",
+    "ei2_shaper",
+    "ei3_shaper",
+    "ei_shaper",
+    "half_bcb_shaper",
+    "insensitivity",
+    "parse_spec",
+    "residual_vibration",
+    "sensitivity_curve",
+    "si_shaper",
+    "sma_design",
+    "sma_shaper",
+    "total_shaper",
+    "total_shaper_factor",
+    "trapezoid_shaper",
+    "ummv_shaper",
+    "umzv_shaper",
+    "zv_shaper",
+    "zvd_shaper",
+    "zvdd_shaper",
+]

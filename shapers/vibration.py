@@ -1,0 +1,95 @@
+"""Percent residual vibration of an impulse sequence, and its sensitivity curve."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .sequence import ImpulseSequence
+
+TWO_PI = 2.0 * np.pi
+
+
+def check_mode(freq_hz: float, zeta: float) -> None:
+    """Raise ValueError unless freq_hz > 0 and 0 <= zeta < 1."""
+    if not np.isfinite(freq_hz) or freq_hz <= 0:
+        raise ValueError(f"frequency must be a positive number of Hz, got {freq_hz!r}")
+    if not np.isfinite(zeta) or zeta < 0 or zeta >= 1:
+        raise ValueError(f"damping ratio zeta must satisfy 0 <= zeta < 1, got {zeta!r}")
+
+
+def residual_vibration(seq: ImpulseSequence, freq_hz: object, zeta: object = 0.0) -> np.ndarray:
+    """V(f, zeta): residual vibration relative to one unit impulse (1.0 = 100 %).
+
+    freq_hz and zeta broadcast against each other; frequencies in Hz, natural
+    (undamped) frequency of the mode.
+    """
+    f = np.asarray(freq_hz, dtype=float)
+    z = np.asarray(zeta, dtype=float)
+    if np.any(f < 0) or not np.all(np.isfinite(f)):
+        raise ValueError("frequencies must be finite and non-negative")
+    if np.any((z < 0) | (z >= 1)) or not np.all(np.isfinite(z)):
+        raise ValueError("damping ratio zeta must satisfy 0 <= zeta < 1")
+    f, z = np.broadcast_arrays(f, z)
+    w = TWO_PI * f[..., None]
+    zw = z[..., None] * w
+    wd = w * np.sqrt(1.0 - z[..., None] ** 2)
+    t = seq.times
+    # exp(zeta w (t_i - t_n)) folds the leading exp(-zeta w t_n) in without overflow
+    e = seq.amplitudes * np.exp(zw * (t - t[-1]))
+    ph = wd * t
+    c = np.sum(e * np.cos(ph), axis=-1)
+    s = np.sum(e * np.sin(ph), axis=-1)
+    return np.hypot(c, s)
+
+
+def sensitivity_curve(
+    seq: ImpulseSequence, f_min: float, f_max: float, n: int = 2000, zeta: float = 0.0
+) -> tuple[np.ndarray, np.ndarray]:
+    """(frequencies Hz, V) on n evenly spaced points in [f_min, f_max]."""
+    if not (0 <= f_min < f_max):
+        raise ValueError("need 0 <= f_min < f_max")
+    f = np.linspace(f_min, f_max, int(n))
+    return f, residual_vibration(seq, f, zeta)
+
+
+def insensitivity(
+    seq: ImpulseSequence,
+    freq_hz: float,
+    zeta: float = 0.0,
+    v_tol: float = 0.05,
+    resolution: int = 4000,
+) -> tuple[float, float, float]:
+    """(f_low, f_high, width/f) of the contiguous V <= v_tol band around freq_hz.
+
+    Returns (nan, nan, 0.0) when V(freq_hz) itself exceeds v_tol. The edges are
+    located on a grid of `resolution` points over (0, 3 f] and refined by bisection.
+    """
+    check_mode(freq_hz, zeta)
+    slack = 1e-9  # a design that touches v_tol exactly (EI) still counts as inside
+    if residual_vibration(seq, freq_hz, zeta) > v_tol + slack:
+        return float("nan"), float("nan"), 0.0
+
+    def over(x: float) -> bool:
+        return bool(residual_vibration(seq, x, zeta) > v_tol + slack)
+
+    def edge(direction: int) -> float:
+        grid = (
+            np.linspace(freq_hz, 3.0 * freq_hz, resolution)
+            if direction > 0
+            else np.linspace(freq_hz, 1e-6 * freq_hz, resolution)
+        )
+        v = residual_vibration(seq, grid, zeta)
+        idx = np.nonzero(v > v_tol + slack)[0]
+        if idx.size == 0:
+            return float(grid[-1])
+        lo, hi = grid[idx[0] - 1], grid[idx[0]]
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            if over(mid):
+                hi = mid
+            else:
+                lo = mid
+        return float(lo)
+
+    f_lo, f_hi = edge(-1), edge(+1)
+    return f_lo, f_hi, (f_hi - f_lo) / freq_hz

@@ -1,0 +1,100 @@
+"""SI and SMA designs: constraints re-checked independently on dense grids."""
+
+import numpy as np
+import pytest
+
+from shapers import (
+    FrequencyRange,
+    Mode,
+    ei_shaper,
+    residual_vibration,
+    si_shaper,
+    sma_design,
+)
+from shapers.sma import sma_initial_guess
+
+
+def test_si_one_range_matches_ei_duration():
+    f0 = 0.4
+    # insensitivity 0.4: the band EI achieves at 5 % (0.8 f0 .. 1.2 f0)
+    s = si_shaper(FrequencyRange(0.8 * f0, 1.2 * f0, 0.0, 0.05))
+    f = np.linspace(0.8 * f0, 1.2 * f0, 20001)
+    assert residual_vibration(s, f).max() <= 0.05 + 1e-9
+    assert np.all(s.amplitudes >= 0) and s.gain == pytest.approx(1.0)
+    assert s.duration == pytest.approx(ei_shaper(f0).duration, rel=0.02)
+
+
+def test_si_several_ranges_with_damping():
+    ranges = [
+        FrequencyRange(0.34, 0.42, 0.065, 0.05),
+        FrequencyRange(0.75, 0.83, 0.03, 0.05),
+    ]
+    s = si_shaper(ranges)
+    for r in ranges:
+        f = np.linspace(r.f_low, r.f_high, 20001)
+        assert residual_vibration(s, f, r.zeta).max() <= r.v_tol + 1e-9
+    assert s.gain == pytest.approx(1.0)
+
+
+def test_si_deterministic():
+    r = [FrequencyRange(0.35, 0.45), FrequencyRange(0.7, 0.8)]
+    assert si_shaper(r) == si_shaper(r)
+
+
+def test_si_infeasible_raises():
+    # 1e-4 over a 3:1 band inside 2 periods cannot be had
+    with pytest.raises(ValueError, match="infeasible"):
+        si_shaper(FrequencyRange(0.2, 0.6, 0.0, 1e-4), max_periods=2)
+
+
+def test_si_bad_ranges():
+    with pytest.raises(ValueError):
+        FrequencyRange(0.5, 0.4)
+    with pytest.raises(ValueError):
+        FrequencyRange(-0.1, 0.4)
+    with pytest.raises(ValueError):
+        FrequencyRange(0.3, 0.4, zeta=1.0)
+
+
+@pytest.fixture(scope="module")
+def thesis_sma():
+    # Miller (2015) Table 2.1: amplify 0.45 Hz to >= 65 %, suppress 0.38 and 0.79 Hz to 0
+    return sma_design([Mode(0.38), Mode(0.79)], Mode(0.45, 0.0, 0.65))
+
+
+def test_sma_thesis_case_meets_constraints(thesis_sma):
+    s = thesis_sma.shaper
+    np.testing.assert_array_equal(s.amplitudes, (-1.0) ** np.arange(s.n))
+    assert s.gain == pytest.approx(1.0)
+    v = residual_vibration(s, [0.38, 0.79, 0.45])
+    assert v[0] < 1e-6 and v[1] < 1e-6
+    assert v[2] >= 0.65 - 1e-6
+
+
+def test_sma_shorter_than_initial_guess(thesis_sma):
+    g = sma_initial_guess([Mode(0.38), Mode(0.79)], Mode(0.45))
+    # the guess: UM-ZV(0.38) * UM-ZV(0.79) * UM-MV(0.45): T/3 + T/3 + T
+    assert g.duration == pytest.approx(1 / (3 * 0.38) + 1 / (3 * 0.79) + 1 / 0.45)
+    assert thesis_sma.shaper.duration < g.duration
+    assert thesis_sma.shaper.n < g.n
+
+
+def test_sma_ka_raises_amplification_and_damped_modes():
+    sup = [Mode(0.38, 0.05), Mode(0.79, 0.03)]
+    base = sma_design(sup, Mode(0.45, 0.02))
+    more = sma_design(sup, Mode(0.45, 0.02), k_a=1.3)
+    va = float(residual_vibration(more.shaper, 0.45, 0.02))
+    assert va >= 1.3 * base.va_initial - 1e-6
+    for m in sup:
+        assert residual_vibration(more.shaper, m.freq_hz, m.zeta) < 1e-6
+
+
+def test_sma_relaxed_vj_allows_residual_up_to_bound():
+    r = sma_design([Mode(0.38, 0.0, 0.05), Mode(0.79, 0.0, 0.05)], Mode(0.45, 0.0, 0.65))
+    v = residual_vibration(r.shaper, [0.38, 0.79, 0.45])
+    assert v[0] <= 0.05 + 1e-6 and v[1] <= 0.05 + 1e-6 and v[2] >= 0.65 - 1e-6
+
+
+def test_sma_infeasible_raises():
+    with pytest.raises(ValueError, match="infeasible|beyond"):
+        sma_design([Mode(0.38), Mode(0.79)], Mode(0.45, 0.0, 8.5), max_impulses=7)
