@@ -1,0 +1,105 @@
+"""Static equilibrium of the hanging four-bar, solved (never assumed).
+
+At rest everything lies in the vertical y-z plane through the trolleys: hook 1
+swings on its cable by angle a, hook 2 closes the loop (two circles), and the
+plate hangs in that plane. The equilibrium minimizes the height of the composite
+centre of mass over a; cable tensions follow from force and moment balance.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+from .body import RigidBody, rigid_body
+from .config import CraneConfig
+
+
+@dataclass(frozen=True)
+class Equilibrium:
+    com: np.ndarray  # world position of the composite COM, m
+    rotation: np.ndarray  # 3x3 body -> world
+    pitch: float  # hook-line elevation beta, rad
+    hook_1: np.ndarray
+    hook_2: np.ndarray
+    tensions: np.ndarray  # N, cable 1 and 2
+    trolley_y: tuple[float, float]
+    bridge_x: float
+    body: RigidBody
+
+
+def rot_x(beta: float) -> np.ndarray:
+    c, s = np.cos(beta), np.sin(beta)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def _close_loop(a: float, c: CraneConfig, y1: float, y2: float) -> tuple | None:
+    H = c.suspension_height
+    h1 = np.array([y1 + c.cable_length_1 * np.sin(a), H - c.cable_length_1 * np.cos(a)])
+    s2 = np.array([y2, H])
+    L, L2 = c.payload_length, c.cable_length_2
+    dvec = s2 - h1
+    d = np.hypot(*dvec)
+    if d > L + L2 or d < abs(L - L2) or d == 0:
+        return None
+    # circle-circle intersection: |h2 - h1| = L, |h2 - s2| = L2
+    x = (d**2 + L**2 - L2**2) / (2 * d)
+    yy = np.sqrt(max(L**2 - x**2, 0.0))
+    e = dvec / d
+    nrm = np.array([-e[1], e[0]])
+    cands = [h1 + x * e + yy * nrm, h1 + x * e - yy * nrm]
+    h2 = min(cands, key=lambda p: p[1])  # the cable hangs: take the lower branch
+    return h1, h2
+
+
+def equilibrium(c: CraneConfig, bridge_x: float | None = None, mid_y: float | None = None) -> Equilibrium:
+    """Hanging rest state with the trolleys at (bridge_x, mid_y -/+ separation/2)."""
+    body = rigid_body(c)
+    bx = c.start_x if bridge_x is None else bridge_x
+    my = c.start_y if mid_y is None else mid_y
+    y1, y2 = my - c.trolley_separation / 2, my + c.trolley_separation / 2
+    cu, cw = body.com_uw
+    L = c.payload_length
+
+    def com_of(a: float) -> tuple | None:
+        loop = _close_loop(a, c, y1, y2)
+        if loop is None:
+            return None
+        h1, h2 = loop
+        e = (h2 - h1) / L
+        down = np.array([e[1], -e[0]])
+        return h1 + cu * e + cw * down, h1, h2, e
+
+    def height(a: float) -> float:
+        r = com_of(a)
+        return 1e6 if r is None else float(r[0][1])
+
+    grid = np.linspace(-1.4, 1.4, 561)
+    hs = np.array([height(a) for a in grid])
+    i = int(np.argmin(hs))
+    if hs[i] >= 1e6:
+        raise ValueError("trolley_separation: the payload cannot hang from these trolleys")
+    lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
+    res = minimize_scalar(height, bounds=(lo, hi), method="bounded", options={"xatol": 1e-13})
+    com2, h1, h2, e = com_of(float(res.x))
+    beta = float(np.arctan2(e[1], e[0]))
+    R = rot_x(beta)
+    com = np.array([bx, com2[0], com2[1]])
+    hook_1 = np.array([bx, h1[0], h1[1]])
+    hook_2 = np.array([bx, h2[0], h2[1]])
+    # tensions: the constraint multipliers of grad V + sum lam_i grad g_i = 0,
+    # with grad g_i = [d_i, rho_i x d_i] (force and moment balance together)
+    H = c.suspension_height
+    W = body.mass * c.gravity
+    cols = []
+    for hook, y_top, b in ((hook_1, y1, body.hook_1), (hook_2, y2, body.hook_2)):
+        d = hook - np.array([bx, y_top, H])
+        cols.append(np.concatenate([d, np.cross(R @ b, d)]))
+    G = np.column_stack(cols)
+    lam, *_ = np.linalg.lstsq(G, -np.array([0, 0, W, 0, 0, 0.0]), rcond=None)
+    tensions = lam * np.array([c.cable_length_1, c.cable_length_2])
+    if np.any(tensions <= 0):
+        raise ValueError("configuration: a cable would be slack at rest")
+    return Equilibrium(com, R, beta, hook_1, hook_2, tensions, (y1, y2), bx, body)

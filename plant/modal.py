@@ -1,0 +1,149 @@
+"""Linearization about the equilibrium: frequencies, damping ratios, mode shapes.
+
+Coordinates x = (dr, dth): COM displacement and a small world-frame rotation,
+R = exp([dth]x) R0. Potential V = m g z_com is linear in x, so all stiffness
+comes from constraint curvature: K = N^T (sum_i lam_i Hess g_i) N on the null
+space N of the constraint Jacobian, with the static multipliers lam_i. Mass
+M = N^T diag(m I, I_world) N; damping from the linearized damping forces.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import eig, eigh, null_space
+
+from .config import CraneConfig
+from .equilibrium import Equilibrium, equilibrium
+from .geometry import cable_angles, payload_angles
+
+ANGLE_NAMES = ("phi_1", "phi_2", "theta_1", "theta_2", "beta", "gamma", "psi")
+
+
+def skew(v: np.ndarray) -> np.ndarray:
+    return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+@dataclass(frozen=True)
+class Mode:
+    frequency_hz: float  # undamped natural frequency
+    damping_ratio: float
+    shape: dict[str, float]  # ANGLE_NAMES -> amplitude, scaled (see modes())
+
+    @property
+    def phi(self) -> tuple[float, float]:
+        return self.shape["phi_1"], self.shape["phi_2"]
+
+    @property
+    def theta(self) -> tuple[float, float]:
+        return self.shape["theta_1"], self.shape["theta_2"]
+
+    def to_dict(self) -> dict:
+        return {
+            "frequency_hz": self.frequency_hz,
+            "damping_ratio": self.damping_ratio,
+            "phi": list(self.phi),
+            "theta": list(self.theta),
+            "payload": {k: self.shape[k] for k in ("beta", "gamma", "psi")},
+        }
+
+
+@dataclass(frozen=True)
+class Linearization:
+    mass: np.ndarray  # reduced 4x4
+    stiffness: np.ndarray
+    damping: np.ndarray
+    basis: np.ndarray  # 6x4 null-space basis N
+    angle_jacobian: np.ndarray  # 7x6: d(angles)/dx at equilibrium
+    eq: Equilibrium
+
+
+def _angles_at(x: np.ndarray, eq: Equilibrium, c: CraneConfig) -> np.ndarray:
+    from scipy.spatial.transform import Rotation
+
+    R = Rotation.from_rotvec(x[3:]).as_matrix() @ eq.rotation
+    com = eq.com + x[:3]
+    b = eq.body
+    H = c.suspension_height
+    y1, y2 = eq.trolley_y
+    th1, ph1 = cable_angles(com + R @ b.hook_1, np.array([eq.bridge_x, y1, H]))
+    th2, ph2 = cable_angles(com + R @ b.hook_2, np.array([eq.bridge_x, y2, H]))
+    beta, gamma, psi = payload_angles(R)
+    return np.array([ph1, ph2, th1, th2, beta, gamma, psi], float)
+
+
+def linearize(c: CraneConfig, eq: Equilibrium | None = None) -> Linearization:
+    eq = eq or equilibrium(c)
+    b = eq.body
+    H = c.suspension_height
+    R0 = eq.rotation
+    tops = [np.array([eq.bridge_x, y, H]) for y in eq.trolley_y]
+    rhos = [R0 @ b.hook_1, R0 @ b.hook_2]
+    ds = [eq.com + r - s for r, s in zip(rhos, tops)]
+    J = np.array([np.concatenate([d, np.cross(r, d)]) for d, r in zip(ds, rhos)])
+    lam = eq.tensions / np.array([c.cable_length_1, c.cable_length_2])
+    Hs = np.zeros((6, 6))
+    for li, d, r in zip(lam, ds, rhos):
+        S = skew(r)
+        Hg = np.zeros((6, 6))
+        Hg[:3, :3] = np.eye(3)
+        Hg[:3, 3:] = -S
+        Hg[3:, :3] = -S.T
+        Hg[3:, 3:] = S.T @ S + 0.5 * (np.outer(d, r) + np.outer(r, d)) - np.dot(d, r) * np.eye(3)
+        Hs += li * Hg
+    M6 = np.zeros((6, 6))
+    M6[:3, :3] = b.mass * np.eye(3)
+    M6[3:, 3:] = R0 @ b.inertia @ R0.T
+    C6 = np.zeros((6, 6))
+    if c.damping:
+        for B, d, r, L in zip(
+            (c.cable_damping_1, c.cable_damping_2), ds, rhos, (c.cable_length_1, c.cable_length_2)
+        ):
+            n = d / np.linalg.norm(d)
+            G = np.hstack([np.eye(3), -skew(r)])  # hook velocity = G x'
+            C6 += G.T @ ((B / L**2) * (np.eye(3) - np.outer(n, n))) @ G
+        G = np.hstack([np.eye(3), -skew(R0 @ b.plate_com)])
+        C6 += c.payload_drag * G.T @ G
+    N = null_space(J)
+    h = 1e-6
+    Ja = np.column_stack(
+        [
+            (_angles_at(h * e, eq, c) - _angles_at(-h * e, eq, c)) / (2 * h)
+            for e in np.eye(6)
+        ]
+    )
+    return Linearization(N.T @ M6 @ N, N.T @ Hs @ N, N.T @ C6 @ N, N, Ja, eq)
+
+
+def _scaled_shape(vec: np.ndarray) -> dict[str, float]:
+    """Scale so the largest |hook angle| is +1 (phase-aligned real part if complex)."""
+    hooks = vec[:4]
+    k = int(np.argmax(np.abs(hooks)))
+    v = vec / hooks[k]
+    return {n: float(np.real(x)) for n, x in zip(ANGLE_NAMES, v)}
+
+
+def modes(c: CraneConfig, eq: Equilibrium | None = None) -> list[Mode]:
+    """The four modes sorted by frequency; shapes as hook and payload angles."""
+    lin = linearize(c, eq)
+    if np.any(np.linalg.eigvalsh(0.5 * (lin.stiffness + lin.stiffness.T)) <= 0):
+        raise ValueError("configuration: the equilibrium is not stable")
+    T = lin.angle_jacobian @ lin.basis
+    out = []
+    if not c.damping:
+        w2, V = eigh(lin.stiffness, lin.mass)
+        for k in range(w2.size):
+            out.append(Mode(float(np.sqrt(w2[k]) / (2 * np.pi)), 0.0, _scaled_shape(T @ V[:, k])))
+        return out
+    n = lin.mass.shape[0]
+    Mi = np.linalg.inv(lin.mass)
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-Mi @ lin.stiffness, -Mi @ lin.damping]])
+    lamb, V = eig(A)
+    keep = np.imag(lamb) > 0
+    for lm, v in sorted(zip(lamb[keep], V[:n, keep].T), key=lambda p: abs(p[0])):
+        wn = abs(lm)
+        out.append(Mode(float(wn / (2 * np.pi)), float(-np.real(lm) / wn), _scaled_shape(T @ v)))
+    if len(out) != n:
+        raise ValueError("configuration: a mode is overdamped")
+    return out

@@ -1,0 +1,181 @@
+"""Running the compiled core: parameters, initial state, trajectories, stepping."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import kernel as K
+from .config import CraneConfig
+from .equilibrium import Equilibrium, equilibrium
+from .geometry import cable_angles, matrix_to_quat, payload_angles, quat_to_matrix
+
+AXES = ("bridge_1", "bridge_2", "trolley_1", "trolley_2", "hoist_1", "hoist_2")
+STATUS_NAMES = {K.STATUS_OK: "ok", K.STATUS_SLACK: "slack_cable", K.STATUS_FAULT: "numerical_fault"}
+DEFAULT_STEP = 0.005  # s; RK4 phase error ~ (w h)^5/120 per step keeps 60 s moves < 1e-6 m
+
+
+def pack_params(c: CraneConfig, eq: Equilibrium | None = None) -> np.ndarray:
+    eq = eq or equilibrium(c)
+    b = eq.body
+    P = np.zeros(K.PARAM_SIZE)
+    P[K.P_MASS] = b.mass
+    P[K.P_G] = c.gravity
+    P[K.P_IB : K.P_IB + 9] = b.inertia.ravel()
+    P[K.P_IBI : K.P_IBI + 9] = np.linalg.inv(b.inertia).ravel()
+    P[K.P_B1 : K.P_B1 + 3] = b.hook_1
+    P[K.P_B2 : K.P_B2 + 3] = b.hook_2
+    P[K.P_BP : K.P_BP + 3] = b.plate_com
+    P[K.P_C1], P[K.P_C2], P[K.P_CP] = c.cable_damping_1, c.cable_damping_2, c.payload_drag
+    P[K.P_DAMP] = 1.0 if c.damping else 0.0
+    P[K.P_H] = c.suspension_height
+    return P
+
+
+def rest_state(c: CraneConfig, eq: Equilibrium | None = None) -> tuple[np.ndarray, ...]:
+    """(y, drive positions, drive velocities) hanging at rest."""
+    eq = eq or equilibrium(c)
+    y = np.zeros(13)
+    y[0:3] = eq.com
+    y[3:7] = matrix_to_quat(eq.rotation)
+    dp = np.array(
+        [eq.bridge_x, eq.bridge_x, *eq.trolley_y, c.cable_length_1, c.cable_length_2], float
+    )
+    return y, dp, np.zeros(6)
+
+
+@dataclass
+class Trajectory:
+    """Recorded time series (SI units, angles rad)."""
+
+    t: np.ndarray
+    com: np.ndarray  # (n, 3)
+    quat: np.ndarray  # (n, 4)
+    velocity: np.ndarray
+    omega_body: np.ndarray
+    drive_pos: np.ndarray  # (n, 6) in AXES order
+    drive_vel: np.ndarray
+    tensions: np.ndarray  # (n, 2), N (at the start of each recorded step)
+    hook_1: np.ndarray  # (n, 3)
+    hook_2: np.ndarray
+    status: str
+    constraint_drift_m: float  # largest cable-length error before projection
+    steps: int
+
+    @property
+    def tops(self) -> tuple[np.ndarray, np.ndarray]:
+        z = np.full(self.t.size, np.nan)
+        return (
+            np.column_stack([self.drive_pos[:, 0], self.drive_pos[:, 2], z]),
+            np.column_stack([self.drive_pos[:, 1], self.drive_pos[:, 3], z]),
+        )
+
+    def angles(self, suspension_height: float) -> dict[str, np.ndarray]:
+        """theta_1, theta_2, phi_1, phi_2, beta, gamma, psi over time, rad."""
+        out = {}
+        for i, hook in ((1, self.hook_1), (2, self.hook_2)):
+            top = np.column_stack(
+                [
+                    self.drive_pos[:, i - 1],
+                    self.drive_pos[:, 1 + i],
+                    np.full(self.t.size, suspension_height),
+                ]
+            )
+            out[f"theta_{i}"], out[f"phi_{i}"] = cable_angles(hook, top)
+        out["beta"], out["gamma"], out["psi"] = payload_angles(quat_to_matrix(self.quat))
+        return out
+
+
+def run_segments(
+    c: CraneConfig,
+    seg_t: np.ndarray,
+    seg_acc: np.ndarray,
+    h_max: float = DEFAULT_STEP,
+    record_every: int = 1,
+    state: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+    params: np.ndarray | None = None,
+) -> Trajectory:
+    """Integrate from rest (or `state`) through piecewise-constant drive accelerations."""
+    seg_t = np.ascontiguousarray(seg_t, float)
+    seg_acc = np.ascontiguousarray(seg_acc, float)
+    if seg_acc.ndim != 2 or seg_acc.shape[1] != 6 or seg_t.size != seg_acc.shape[0] + 1:
+        raise ValueError("need seg_t of n+1 times and seg_acc of shape (n, 6)")
+    if not (np.all(np.isfinite(seg_t)) and np.all(np.isfinite(seg_acc))):
+        raise ValueError("drive inputs must be finite (no NaN or inf)")
+    if np.any(np.diff(seg_t) < 0):
+        raise ValueError("segment times must not decrease")
+    if not h_max > 0:
+        raise ValueError("step must be positive")
+    y, dp, dv = (np.array(a, float) for a in (state or rest_state(c)))
+    P = pack_params(c) if params is None else params
+    n_steps = int(np.sum(np.ceil(np.diff(seg_t) / h_max - 1e-9)))
+    out = np.zeros((n_steps // record_every + 3, K.ROW))
+    rows, status, drift, steps = K.simulate_segments(
+        y, dp, dv, seg_t, seg_acc, h_max, P, out, record_every
+    )
+    o = out[:rows]
+    return Trajectory(
+        t=o[:, K.C_T],
+        com=o[:, K.C_R : K.C_R + 3],
+        quat=o[:, K.C_Q : K.C_Q + 4],
+        velocity=o[:, K.C_V : K.C_V + 3],
+        omega_body=o[:, K.C_W : K.C_W + 3],
+        drive_pos=o[:, K.C_DP : K.C_DP + 6],
+        drive_vel=o[:, K.C_DV : K.C_DV + 6],
+        tensions=o[:, K.C_TEN : K.C_TEN + 2],
+        hook_1=o[:, K.C_H1 : K.C_H1 + 3],
+        hook_2=o[:, K.C_H2 : K.C_H2 + 3],
+        status=STATUS_NAMES[int(status)],
+        constraint_drift_m=float(drift),
+        steps=int(steps),
+    )
+
+
+def energy(c: CraneConfig, traj: Trajectory) -> np.ndarray:
+    """Kinetic + gravitational energy of payload and hooks, J (zero at the floor)."""
+    from .body import rigid_body
+
+    b = rigid_body(c)
+    ke = 0.5 * b.mass * np.sum(traj.velocity**2, axis=1)
+    ke += 0.5 * np.einsum("ni,ij,nj->n", traj.omega_body, b.inertia, traj.omega_body)
+    return ke + b.mass * c.gravity * traj.com[:, 2]
+
+
+class Simulator:
+    """A crane stepped a little at a time (the live runtime's plant).
+
+    step() takes drive accelerations held over the step; the status latches on the
+    first slack cable or numerical fault and further steps are refused.
+    """
+
+    def __init__(self, c: CraneConfig) -> None:
+        self.config = c
+        self.eq = equilibrium(c)
+        self.params = pack_params(c, self.eq)
+        self.y, self.dp, self.dv = rest_state(c, self.eq)
+        self.t = 0.0
+        self.status = "ok"
+        self.drift = 0.0
+        self._work = np.zeros((8, 13))
+        self.lam = np.zeros(2)
+
+    def step(self, accel: np.ndarray, h: float) -> str:
+        if self.status != "ok":
+            return self.status
+        a = np.asarray(accel, float)
+        if a.shape != (6,) or not np.all(np.isfinite(a)):
+            raise ValueError("accel must be 6 finite numbers (AXES order)")
+        st, dr = K.rk4_step(self.y, self.dp, self.dv, a, h, self.params, self._work, self.lam)
+        self.t += h
+        self.drift = max(self.drift, dr)
+        self.status = STATUS_NAMES[int(st)]
+        return self.status
+
+    @property
+    def tensions(self) -> np.ndarray:
+        return self.lam * self.dp[4:6]
+
+    def hooks(self) -> tuple[np.ndarray, np.ndarray]:
+        hp = K.hook_positions(self.y, self.params)
+        return np.array(hp[:3]), np.array(hp[3:])
