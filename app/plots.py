@@ -45,3 +45,22 @@ def sensitivity_png(
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def hooks_png(path: str | Path, traj, command_end_s: float) -> Path:
+    """Hook x and y positions over time, the command end marked."""
+    fig, axes = plt.subplots(2, 1, figsize=(10, 6), sharex=True, constrained_layout=True)
+    for ax, j, label in ((axes[0], 0, "x (bridge)"), (axes[1], 1, "y (trolley)")):
+        ax.plot(traj.t, traj.hook_1[:, j], label="hook 1")
+        ax.plot(traj.t, traj.hook_2[:, j], label="hook 2")
+        ax.plot(traj.t, traj.drive_pos[:, j * 2], "k--", lw=0.8, label="trolley 1")
+        ax.axvline(command_end_s, color="gray", ls=":")
+        ax.set_ylabel(f"{label} (m)")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="best", fontsize=8)
+    axes[1].set_xlabel("time (s)")
+    axes[0].set_title(f"hook positions (status: {traj.status})")
+    path = Path(path)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

@@ -1,0 +1,35 @@
+"""The simulated dual-hoist crane: exact nonlinear 3D dynamics, drives, modes.
+
+Imports numpy, scipy and numba only; nothing here knows about shapers or the web.
+"""
+
+from .batch import run_batch
+from .config import AxisLimits, CraneConfig, nominal, preset, study
+from .equilibrium import Equilibrium, equilibrium
+from .modal import Mode, linearize, modes
+from .moves import MoveResult, bcb_steps, residuals, simulate_move
+from .sim import AXES, Simulator, Trajectory, energy, rest_state, run_segments
+
+__all__ = [
+    "AXES",
+    "AxisLimits",
+    "CraneConfig",
+    "Equilibrium",
+    "Mode",
+    "MoveResult",
+    "Simulator",
+    "Trajectory",
+    "bcb_steps",
+    "energy",
+    "equilibrium",
+    "linearize",
+    "modes",
+    "nominal",
+    "preset",
+    "residuals",
+    "rest_state",
+    "run_batch",
+    "run_segments",
+    "simulate_move",
+    "study",
+]

@@ -69,6 +69,10 @@ class CraneConfig:
     def replace(self, **changes: object) -> CraneConfig:
         """A copy with some fields changed (validated again)."""
         limit_fields = {f.name for f in dataclasses.fields(AxisLimits)}
+        known = {f.name for f in dataclasses.fields(CraneConfig)} | limit_fields
+        unknown = sorted(set(changes) - known)
+        if unknown:
+            raise ValueError(f"unknown configuration field {unknown[0]!r}")
         lim = {k: changes.pop(k) for k in list(changes) if k in limit_fields}
         if lim:
             changes["limits"] = dataclasses.replace(self.limits, **lim)

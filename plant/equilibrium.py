@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import minimize_scalar
+from scipy.optimize import brentq, minimize_scalar
 
 from .body import RigidBody, rigid_body
 from .config import CraneConfig
@@ -54,7 +54,9 @@ def _close_loop(a: float, c: CraneConfig, y1: float, y2: float) -> tuple | None:
     return h1, h2
 
 
-def equilibrium(c: CraneConfig, bridge_x: float | None = None, mid_y: float | None = None) -> Equilibrium:
+def equilibrium(
+    c: CraneConfig, bridge_x: float | None = None, mid_y: float | None = None
+) -> Equilibrium:
     """Hanging rest state with the trolleys at (bridge_x, mid_y -/+ separation/2)."""
     body = rigid_body(c)
     bx = c.start_x if bridge_x is None else bridge_x
@@ -82,8 +84,19 @@ def equilibrium(c: CraneConfig, bridge_x: float | None = None, mid_y: float | No
     if hs[i] >= 1e6:
         raise ValueError("trolley_separation: the payload cannot hang from these trolleys")
     lo, hi = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
-    res = minimize_scalar(height, bounds=(lo, hi), method="bounded", options={"xatol": 1e-13})
-    com2, h1, h2, e = com_of(float(res.x))
+    res = minimize_scalar(height, bounds=(lo, hi), method="bounded", options={"xatol": 1e-12})
+    # a minimum is only located to sqrt(eps) by values; refine on the slope's root
+    a_eq = float(res.x)
+
+    def slope(a: float) -> float:
+        h = 1e-5
+        return (height(a + h) - height(a - h)) / (2 * h)
+
+    for width in (1e-6, 1e-5, 1e-4):
+        if slope(a_eq - width) * slope(a_eq + width) < 0:
+            a_eq = brentq(slope, a_eq - width, a_eq + width, xtol=1e-15)
+            break
+    com2, h1, h2, e = com_of(a_eq)
     beta = float(np.arctan2(e[1], e[0]))
     R = rot_x(beta)
     com = np.array([bx, com2[0], com2[1]])

@@ -108,10 +108,7 @@ def linearize(c: CraneConfig, eq: Equilibrium | None = None) -> Linearization:
     N = null_space(J)
     h = 1e-6
     Ja = np.column_stack(
-        [
-            (_angles_at(h * e, eq, c) - _angles_at(-h * e, eq, c)) / (2 * h)
-            for e in np.eye(6)
-        ]
+        [(_angles_at(h * e, eq, c) - _angles_at(-h * e, eq, c)) / (2 * h) for e in np.eye(6)]
     )
     return Linearization(N.T @ M6 @ N, N.T @ Hs @ N, N.T @ C6 @ N, N, Ja, eq)
 
@@ -147,3 +144,49 @@ def modes(c: CraneConfig, eq: Equilibrium | None = None) -> list[Mode]:
     if len(out) != n:
         raise ValueError("configuration: a mode is overdamped")
     return out
+
+
+def modal_basis(c: CraneConfig, eq: Equilibrium | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(frequencies Hz, 6x4 mode vectors in x = (dr, dth)), undamped, sorted."""
+    lin = linearize(c, eq)
+    w2, V = eigh(lin.stiffness, lin.mass)
+    return np.sqrt(w2) / (2 * np.pi), lin.basis @ V
+
+
+def displaced_state(
+    c: CraneConfig, weights: np.ndarray, eq: Equilibrium | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Rest state displaced by sum_k weights[k] * mode_k (unit-mass-normalized), at rest.
+
+    Projected back onto the cable constraints so the nonlinear model starts exact.
+    """
+    from scipy.spatial.transform import Rotation
+
+    from . import kernel as K
+    from .geometry import matrix_to_quat
+    from .sim import pack_params, rest_state
+
+    eq = eq or equilibrium(c)
+    _, vecs = modal_basis(c, eq)
+    x = vecs @ np.asarray(weights, float)
+    y, dp, dv = rest_state(c, eq)
+    y[0:3] = eq.com + x[:3]
+    y[3:7] = matrix_to_quat(Rotation.from_rotvec(x[3:]).as_matrix() @ eq.rotation)
+    for _ in range(3):
+        K.project(y, dp, dv, pack_params(c, eq))
+    return y, dp, dv
+
+
+def modal_coordinates(
+    c: CraneConfig, com: np.ndarray, quat: np.ndarray, eq: Equilibrium | None = None
+) -> np.ndarray:
+    """Least-squares modal coordinates (n, 4) of recorded poses about the rest state."""
+    from scipy.spatial.transform import Rotation
+
+    eq = eq or equilibrium(c)
+    _, vecs = modal_basis(c, eq)
+    R = Rotation.from_quat(np.column_stack([quat[:, 1:], quat[:, :1]])).as_matrix()
+    dth = Rotation.from_matrix(R @ eq.rotation.T).as_rotvec()
+    x = np.column_stack([com - eq.com, dth])
+    eta, *_ = np.linalg.lstsq(vecs, x.T, rcond=None)
+    return eta.T
