@@ -23,10 +23,8 @@ def run_batch(
     out: list = [None] * len(items)
     with ThreadPoolExecutor(max_workers=n) as pool:
         futs = {pool.submit(fn, t): i for i, t in enumerate(items)}
-        done = 0
-        for f in list(futs):
+        for done, f in enumerate(list(futs), start=1):
             out[futs[f]] = f.result()
-            done += 1
             if progress:
                 progress(done, len(items))
     return out

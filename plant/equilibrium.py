@@ -9,6 +9,7 @@ centre of mass over a; cable tensions follow from force and moment balance.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
@@ -54,10 +55,14 @@ def _close_loop(a: float, c: CraneConfig, y1: float, y2: float) -> tuple | None:
     return h1, h2
 
 
+@lru_cache(maxsize=256)
 def equilibrium(
     c: CraneConfig, bridge_x: float | None = None, mid_y: float | None = None
 ) -> Equilibrium:
-    """Hanging rest state with the trolleys at (bridge_x, mid_y -/+ separation/2)."""
+    """Hanging rest state with the trolleys at (bridge_x, mid_y -/+ separation/2).
+
+    Cached: configurations are immutable, and sweeps ask for the same one often.
+    """
     body = rigid_body(c)
     bx = c.start_x if bridge_x is None else bridge_x
     my = c.start_y if mid_y is None else mid_y

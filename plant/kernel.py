@@ -76,104 +76,104 @@ def _m3(M, off, x, y, z):
 
 
 @njit(**_opts)
+def _cable(y, R, ww, dp, dv, da, P, i):
+    """Per-cable terms: d (hook - top), c = b x R^T d, gamma, rho, d'."""
+    off = P_B1 if i == 0 else P_B2
+    b0, b1, b2 = P[off], P[off + 1], P[off + 2]
+    rho = _mv(R, b0, b1, b2)
+    d0 = y[0] + rho[0] - dp[i]
+    d1 = y[1] + rho[1] - dp[2 + i]
+    d2 = y[2] + rho[2] - P[P_H]
+    wr = _cross(ww[0], ww[1], ww[2], rho[0], rho[1], rho[2])
+    dd0 = y[7] + wr[0] - dv[i]
+    dd1 = y[8] + wr[1] - dv[2 + i]
+    dd2 = y[9] + wr[2]
+    wwr = _cross(ww[0], ww[1], ww[2], wr[0], wr[1], wr[2])
+    Lc, Lv, La = dp[4 + i], dv[4 + i], da[4 + i]
+    gam = (
+        Lv * Lv
+        + Lc * La
+        - (dd0 * dd0 + dd1 * dd1 + dd2 * dd2)
+        - (d0 * wwr[0] + d1 * wwr[1] + d2 * wwr[2])
+        + (d0 * da[i] + d1 * da[2 + i])
+    )
+    db = _mtv(R, d0, d1, d2)
+    c = _cross(b0, b1, b2, db[0], db[1], db[2])
+    return (d0, d1, d2), c, gam, rho, (dd0, dd1, dd2)
+
+
+@njit(**_opts)
+def _schur(m, P, d1, c1, d2, c2):
+    """J M^-1 J^T (2x2, symmetric) and M^-1 applied to c1, c2."""
+    ic0 = _m3(P, P_IBI, c1[0], c1[1], c1[2])
+    ic1 = _m3(P, P_IBI, c2[0], c2[1], c2[2])
+    A00 = (d1[0] ** 2 + d1[1] ** 2 + d1[2] ** 2) / m + (
+        c1[0] * ic0[0] + c1[1] * ic0[1] + c1[2] * ic0[2]
+    )
+    A11 = (d2[0] ** 2 + d2[1] ** 2 + d2[2] ** 2) / m + (
+        c2[0] * ic1[0] + c2[1] * ic1[1] + c2[2] * ic1[2]
+    )
+    A01 = (d1[0] * d2[0] + d1[1] * d2[1] + d1[2] * d2[2]) / m + (
+        c1[0] * ic1[0] + c1[1] * ic1[1] + c1[2] * ic1[2]
+    )
+    return A00, A01, A11, ic0, ic1
+
+
+@njit(**_opts)
+def _damping(d, dd, rho, B, f, t):
+    """Cable-trolley viscous damping as a hook force: -B/L^2 times d' across the cable.
+
+    (Torque B * cable rate at the trolley, carried by a massless cable.)
+    """
+    nn = d[0] * d[0] + d[1] * d[1] + d[2] * d[2]
+    along = (d[0] * dd[0] + d[1] * dd[1] + d[2] * dd[2]) / nn
+    k = -B / nn
+    hx = k * (dd[0] - along * d[0])
+    hy = k * (dd[1] - along * d[1])
+    hz = k * (dd[2] - along * d[2])
+    tq = _cross(rho[0], rho[1], rho[2], hx, hy, hz)
+    return (f[0] + hx, f[1] + hy, f[2] + hz), (t[0] + tq[0], t[1] + tq[1], t[2] + tq[2])
+
+
+@njit(**_opts)
 def deriv(y, dp, dv, da, P, out, lam):
     """dy/dt into out; constraint multipliers into lam (tension_i = lam_i L_i)."""
     m = P[P_MASS]
     R = rot(y[3], y[4], y[5], y[6])
     wx, wy, wz = y[10], y[11], y[12]
     ww = _mv(R, wx, wy, wz)  # world angular velocity
-    H = P[P_H]
-    # external force and world torque about the COM
-    fx, fy, fz = 0.0, 0.0, -m * P[P_G]
-    tx, ty, tz = 0.0, 0.0, 0.0
-    # per-cable quantities
-    dvec = np.empty(6)
-    cvec = np.empty(6)
-    gam = np.empty(2)
-    for i in range(2):
-        off = P_B1 if i == 0 else P_B2
-        rho = _mv(R, P[off], P[off + 1], P[off + 2])
-        sx, sy, sz = dp[i], dp[2 + i], H
-        svx, svy = dv[i], dv[2 + i]
-        sax, say = da[i], da[2 + i]
-        Lc, Lv, La = dp[4 + i], dv[4 + i], da[4 + i]
-        d0 = y[0] + rho[0] - sx
-        d1 = y[1] + rho[1] - sy
-        d2 = y[2] + rho[2] - sz
-        wr = _cross(ww[0], ww[1], ww[2], rho[0], rho[1], rho[2])
-        dd0 = y[7] + wr[0] - svx
-        dd1 = y[8] + wr[1] - svy
-        dd2 = y[9] + wr[2]
-        wwr = _cross(ww[0], ww[1], ww[2], wr[0], wr[1], wr[2])
-        gam[i] = (
-            Lv * Lv
-            + Lc * La
-            - (dd0 * dd0 + dd1 * dd1 + dd2 * dd2)
-            - (d0 * wwr[0] + d1 * wwr[1] + d2 * wwr[2])
-            + (d0 * sax + d1 * say)
-        )
-        db = _mtv(R, d0, d1, d2)
-        bi = (P[off], P[off + 1], P[off + 2])
-        c = _cross(bi[0], bi[1], bi[2], db[0], db[1], db[2])
-        dvec[3 * i], dvec[3 * i + 1], dvec[3 * i + 2] = d0, d1, d2
-        cvec[3 * i], cvec[3 * i + 1], cvec[3 * i + 2] = c[0], c[1], c[2]
-        if P[P_DAMP] > 0.0:
-            # viscous cable-trolley damping: force -B/L^2 times the hook's velocity
-            # across the cable (torque B * cable rate at the trolley, massless cable)
-            B = P[P_C1] if i == 0 else P[P_C2]
-            nn = d0 * d0 + d1 * d1 + d2 * d2
-            along = (d0 * dd0 + d1 * dd1 + d2 * dd2) / nn
-            k = -B / nn
-            hx = k * (dd0 - along * d0)
-            hy = k * (dd1 - along * d1)
-            hz = k * (dd2 - along * d2)
-            fx += hx
-            fy += hy
-            fz += hz
-            t = _cross(rho[0], rho[1], rho[2], hx, hy, hz)
-            tx += t[0]
-            ty += t[1]
-            tz += t[2]
+    D1, C1, g1, rho1, dd1 = _cable(y, R, ww, dp, dv, da, P, 0)
+    D2, C2, g2, rho2, dd2 = _cable(y, R, ww, dp, dv, da, P, 1)
+    f = (0.0, 0.0, -m * P[P_G])
+    tw = (0.0, 0.0, 0.0)
     if P[P_DAMP] > 0.0:
+        f, tw = _damping(D1, dd1, rho1, P[P_C1], f, tw)
+        f, tw = _damping(D2, dd2, rho2, P[P_C2], f, tw)
         # aerodynamic drag on the plate's centre of mass
         rp = _mv(R, P[P_BP], P[P_BP + 1], P[P_BP + 2])
         wr = _cross(ww[0], ww[1], ww[2], rp[0], rp[1], rp[2])
         bp = P[P_CP]
         px, py, pz = -bp * (y[7] + wr[0]), -bp * (y[8] + wr[1]), -bp * (y[9] + wr[2])
-        fx += px
-        fy += py
-        fz += pz
-        t = _cross(rp[0], rp[1], rp[2], px, py, pz)
-        tx += t[0]
-        ty += t[1]
-        tz += t[2]
+        tq = _cross(rp[0], rp[1], rp[2], px, py, pz)
+        f = (f[0] + px, f[1] + py, f[2] + pz)
+        tw = (tw[0] + tq[0], tw[1] + tq[1], tw[2] + tq[2])
     # unconstrained accelerations (body-frame Euler equations)
-    tb = _mtv(R, tx, ty, tz)
+    tb = _mtv(R, tw[0], tw[1], tw[2])
     Iw = _m3(P, P_IB, wx, wy, wz)
     gyr = _cross(wx, wy, wz, Iw[0], Iw[1], Iw[2])
-    a0 = (fx / m, fy / m, fz / m)
+    a0 = (f[0] / m, f[1] / m, f[2] / m)
     al0 = _m3(P, P_IBI, tb[0] - gyr[0], tb[1] - gyr[1], tb[2] - gyr[2])
     # Schur complement: (J M^-1 J^T) lam = J acc0 - gamma
-    ic0 = _m3(P, P_IBI, cvec[0], cvec[1], cvec[2])
-    ic1 = _m3(P, P_IBI, cvec[3], cvec[4], cvec[5])
-    A00 = (dvec[0] ** 2 + dvec[1] ** 2 + dvec[2] ** 2) / m + (
-        cvec[0] * ic0[0] + cvec[1] * ic0[1] + cvec[2] * ic0[2]
-    )
-    A11 = (dvec[3] ** 2 + dvec[4] ** 2 + dvec[5] ** 2) / m + (
-        cvec[3] * ic1[0] + cvec[4] * ic1[1] + cvec[5] * ic1[2]
-    )
-    A01 = (dvec[0] * dvec[3] + dvec[1] * dvec[4] + dvec[2] * dvec[5]) / m + (
-        cvec[0] * ic1[0] + cvec[1] * ic1[1] + cvec[2] * ic1[2]
-    )
+    A00, A01, A11, ic0, ic1 = _schur(m, P, D1, C1, D2, C2)
     r0 = (
-        dvec[0] * a0[0] + dvec[1] * a0[1] + dvec[2] * a0[2]
-        + cvec[0] * al0[0] + cvec[1] * al0[1] + cvec[2] * al0[2]
-        - gam[0]
+        D1[0] * a0[0] + D1[1] * a0[1] + D1[2] * a0[2]
+        + C1[0] * al0[0] + C1[1] * al0[1] + C1[2] * al0[2]
+        - g1
     )  # fmt: skip
     r1 = (
-        dvec[3] * a0[0] + dvec[4] * a0[1] + dvec[5] * a0[2]
-        + cvec[3] * al0[0] + cvec[4] * al0[1] + cvec[5] * al0[2]
-        - gam[1]
+        D2[0] * a0[0] + D2[1] * a0[1] + D2[2] * a0[2]
+        + C2[0] * al0[0] + C2[1] * al0[1] + C2[2] * al0[2]
+        - g2
     )  # fmt: skip
     det = A00 * A11 - A01 * A01
     l0 = (A11 * r0 - A01 * r1) / det
@@ -187,9 +187,9 @@ def deriv(y, dp, dv, da, P, out, lam):
     out[4] = 0.5 * (q0 * wx + q2 * wz - q3 * wy)
     out[5] = 0.5 * (q0 * wy + q3 * wx - q1 * wz)
     out[6] = 0.5 * (q0 * wz + q1 * wy - q2 * wx)
-    out[7] = a0[0] - (l0 * dvec[0] + l1 * dvec[3]) / m
-    out[8] = a0[1] - (l0 * dvec[1] + l1 * dvec[4]) / m
-    out[9] = a0[2] - (l0 * dvec[2] + l1 * dvec[5]) / m
+    out[7] = a0[0] - (l0 * D1[0] + l1 * D2[0]) / m
+    out[8] = a0[1] - (l0 * D1[1] + l1 * D2[1]) / m
+    out[9] = a0[2] - (l0 * D1[2] + l1 * D2[2]) / m
     out[10] = al0[0] - (l0 * ic0[0] + l1 * ic1[0])
     out[11] = al0[1] - (l0 * ic0[1] + l1 * ic1[1])
     out[12] = al0[2] - (l0 * ic0[2] + l1 * ic1[2])
@@ -199,15 +199,22 @@ def deriv(y, dp, dv, da, P, out, lam):
 def constraint_error(y, dp, P):
     """(|d_1| - L_1, |d_2| - L_2): cable length errors, m."""
     R = rot(y[3], y[4], y[5], y[6])
-    e = np.empty(2)
-    for i in range(2):
-        off = P_B1 if i == 0 else P_B2
-        rho = _mv(R, P[off], P[off + 1], P[off + 2])
-        d0 = y[0] + rho[0] - dp[i]
-        d1 = y[1] + rho[1] - dp[2 + i]
-        d2 = y[2] + rho[2] - P[P_H]
-        e[i] = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - dp[4 + i]
-    return e
+    D1, _ = _geom(y, R, dp, P, 0)
+    D2, _ = _geom(y, R, dp, P, 1)
+    return (
+        np.sqrt(D1[0] ** 2 + D1[1] ** 2 + D1[2] ** 2) - dp[4],
+        np.sqrt(D2[0] ** 2 + D2[1] ** 2 + D2[2] ** 2) - dp[5],
+    )
+
+
+@njit(**_opts)
+def _geom(y, R, dp, P, i):
+    off = P_B1 if i == 0 else P_B2
+    b0, b1, b2 = P[off], P[off + 1], P[off + 2]
+    rho = _mv(R, b0, b1, b2)
+    d = (y[0] + rho[0] - dp[i], y[1] + rho[1] - dp[2 + i], y[2] + rho[2] - P[P_H])
+    db = _mtv(R, d[0], d[1], d[2])
+    return d, _cross(b0, b1, b2, db[0], db[1], db[2])
 
 
 @njit(**_opts)
@@ -219,46 +226,21 @@ def project(y, dp, dv, P):
     m = P[P_MASS]
     for _ in range(2):
         R = rot(y[3], y[4], y[5], y[6])
-        D = np.empty(6)
-        C = np.empty(6)
-        g = np.empty(2)
-        for i in range(2):
-            off = P_B1 if i == 0 else P_B2
-            bi = (P[off], P[off + 1], P[off + 2])
-            rho = _mv(R, bi[0], bi[1], bi[2])
-            d0 = y[0] + rho[0] - dp[i]
-            d1 = y[1] + rho[1] - dp[2 + i]
-            d2 = y[2] + rho[2] - P[P_H]
-            g[i] = 0.5 * (d0 * d0 + d1 * d1 + d2 * d2 - dp[4 + i] ** 2)
-            db = _mtv(R, d0, d1, d2)
-            c = _cross(bi[0], bi[1], bi[2], db[0], db[1], db[2])
-            D[3 * i], D[3 * i + 1], D[3 * i + 2] = d0, d1, d2
-            C[3 * i], C[3 * i + 1], C[3 * i + 2] = c[0], c[1], c[2]
-        ic0 = _m3(P, P_IBI, C[0], C[1], C[2])
-        ic1 = _m3(P, P_IBI, C[3], C[4], C[5])
-        A00 = (
-            (D[0] ** 2 + D[1] ** 2 + D[2] ** 2) / m + C[0] * ic0[0] + C[1] * ic0[1] + C[2] * ic0[2]
-        )
-        A11 = (
-            (D[3] ** 2 + D[4] ** 2 + D[5] ** 2) / m + C[3] * ic1[0] + C[4] * ic1[1] + C[5] * ic1[2]
-        )
-        A01 = (
-            (D[0] * D[3] + D[1] * D[4] + D[2] * D[5]) / m
-            + C[0] * ic1[0]
-            + C[1] * ic1[1]
-            + C[2] * ic1[2]
-        )
+        D1, C1 = _geom(y, R, dp, P, 0)
+        D2, C2 = _geom(y, R, dp, P, 1)
+        g0 = 0.5 * (D1[0] ** 2 + D1[1] ** 2 + D1[2] ** 2 - dp[4] ** 2)
+        g1 = 0.5 * (D2[0] ** 2 + D2[1] ** 2 + D2[2] ** 2 - dp[5] ** 2)
+        A00, A01, A11, ic0, ic1 = _schur(m, P, D1, C1, D2, C2)
         det = A00 * A11 - A01 * A01
-        k0 = -(A11 * g[0] - A01 * g[1]) / det
-        k1 = -(A00 * g[1] - A01 * g[0]) / det
+        k0 = -(A11 * g0 - A01 * g1) / det
+        k1 = -(A00 * g1 - A01 * g0) / det
         for j in range(3):
-            y[j] += (k0 * D[j] + k1 * D[3 + j]) / m
-        # body-frame rotation vector th; q <- q (x) exp(th/2)
-        th0 = k0 * ic0[0] + k1 * ic1[0]
-        th1 = k0 * ic0[1] + k1 * ic1[1]
-        th2 = k0 * ic0[2] + k1 * ic1[2]
+            y[j] += (k0 * D1[j] + k1 * D2[j]) / m
+        # body-frame rotation vector th; q <- q (x) exp(th/2), renormalized
+        h0 = 0.5 * (k0 * ic0[0] + k1 * ic1[0])
+        h1 = 0.5 * (k0 * ic0[1] + k1 * ic1[1])
+        h2 = 0.5 * (k0 * ic0[2] + k1 * ic1[2])
         q0, q1, q2, q3 = y[3], y[4], y[5], y[6]
-        h0, h1, h2 = 0.5 * th0, 0.5 * th1, 0.5 * th2
         n0 = q0 - q1 * h0 - q2 * h1 - q3 * h2
         n1 = q1 + q0 * h0 + q2 * h2 - q3 * h1
         n2 = q2 + q0 * h1 + q3 * h0 - q1 * h2
@@ -267,40 +249,24 @@ def project(y, dp, dv, P):
         y[3], y[4], y[5], y[6] = n0 / nrm, n1 / nrm, n2 / nrm, n3 / nrm
     # velocities: d_i . (v + w x rho_i - s_i') = L_i L_i'
     R = rot(y[3], y[4], y[5], y[6])
-    D = np.empty(6)
-    C = np.empty(6)
-    e = np.empty(2)
-    for i in range(2):
-        off = P_B1 if i == 0 else P_B2
-        bi = (P[off], P[off + 1], P[off + 2])
-        rho = _mv(R, bi[0], bi[1], bi[2])
-        d0 = y[0] + rho[0] - dp[i]
-        d1 = y[1] + rho[1] - dp[2 + i]
-        d2 = y[2] + rho[2] - P[P_H]
-        db = _mtv(R, d0, d1, d2)
-        c = _cross(bi[0], bi[1], bi[2], db[0], db[1], db[2])
-        D[3 * i], D[3 * i + 1], D[3 * i + 2] = d0, d1, d2
-        C[3 * i], C[3 * i + 1], C[3 * i + 2] = c[0], c[1], c[2]
-        e[i] = (
-            d0 * (y[7] - dv[i]) + d1 * (y[8] - dv[2 + i]) + d2 * y[9]
-            + c[0] * y[10] + c[1] * y[11] + c[2] * y[12]
-            - dp[4 + i] * dv[4 + i]
-        )  # fmt: skip
-    ic0 = _m3(P, P_IBI, C[0], C[1], C[2])
-    ic1 = _m3(P, P_IBI, C[3], C[4], C[5])
-    A00 = (D[0] ** 2 + D[1] ** 2 + D[2] ** 2) / m + C[0] * ic0[0] + C[1] * ic0[1] + C[2] * ic0[2]
-    A11 = (D[3] ** 2 + D[4] ** 2 + D[5] ** 2) / m + C[3] * ic1[0] + C[4] * ic1[1] + C[5] * ic1[2]
-    A01 = (
-        (D[0] * D[3] + D[1] * D[4] + D[2] * D[5]) / m
-        + C[0] * ic1[0]
-        + C[1] * ic1[1]
-        + C[2] * ic1[2]
-    )
+    D1, C1 = _geom(y, R, dp, P, 0)
+    D2, C2 = _geom(y, R, dp, P, 1)
+    e0 = (
+        D1[0] * (y[7] - dv[0]) + D1[1] * (y[8] - dv[2]) + D1[2] * y[9]
+        + C1[0] * y[10] + C1[1] * y[11] + C1[2] * y[12]
+        - dp[4] * dv[4]
+    )  # fmt: skip
+    e1 = (
+        D2[0] * (y[7] - dv[1]) + D2[1] * (y[8] - dv[3]) + D2[2] * y[9]
+        + C2[0] * y[10] + C2[1] * y[11] + C2[2] * y[12]
+        - dp[5] * dv[5]
+    )  # fmt: skip
+    A00, A01, A11, ic0, ic1 = _schur(m, P, D1, C1, D2, C2)
     det = A00 * A11 - A01 * A01
-    k0 = -(A11 * e[0] - A01 * e[1]) / det
-    k1 = -(A00 * e[1] - A01 * e[0]) / det
+    k0 = -(A11 * e0 - A01 * e1) / det
+    k1 = -(A00 * e1 - A01 * e0) / det
     for j in range(3):
-        y[7 + j] += (k0 * D[j] + k1 * D[3 + j]) / m
+        y[7 + j] += (k0 * D1[j] + k1 * D2[j]) / m
     y[10] += k0 * ic0[0] + k1 * ic1[0]
     y[11] += k0 * ic0[1] + k1 * ic1[1]
     y[12] += k0 * ic0[2] + k1 * ic1[2]
@@ -319,9 +285,9 @@ def rk4_step(y, dp, dv, da, h, P, work, lam_out):
     k3 = work[2]
     k4 = work[3]
     yt = work[4]
-    dps = work[5][:6]
-    dvs = work[6][:6]
-    lam = work[7][:2]
+    dps = work[5]
+    dvs = work[6]
+    lam = work[7]
     deriv(y, dp, dv, da, P, k1, lam_out)
     minlam = min(lam_out[0], lam_out[1])
     for stage in range(3):

@@ -162,7 +162,7 @@ def displaced_state(
     """
     from scipy.spatial.transform import Rotation
 
-    from . import kernel as K
+    from . import kernel as K  # noqa: N812
     from .geometry import matrix_to_quat
     from .sim import pack_params, rest_state
 

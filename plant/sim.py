@@ -6,14 +6,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import kernel as K
+from . import kernel as K  # noqa: N812
 from .config import CraneConfig
 from .equilibrium import Equilibrium, equilibrium
 from .geometry import cable_angles, matrix_to_quat, payload_angles, quat_to_matrix
 
 AXES = ("bridge_1", "bridge_2", "trolley_1", "trolley_2", "hoist_1", "hoist_2")
 STATUS_NAMES = {K.STATUS_OK: "ok", K.STATUS_SLACK: "slack_cable", K.STATUS_FAULT: "numerical_fault"}
-DEFAULT_STEP = 0.005  # s; RK4 phase error ~ (w h)^5/120 per step keeps 60 s moves < 1e-6 m
+DEFAULT_STEP = 0.01  # s; RK4 phase error ~ (w h)^5/120 per step: a 60 s move stays < 1e-6 m
 
 
 def pack_params(c: CraneConfig, eq: Equilibrium | None = None) -> np.ndarray:

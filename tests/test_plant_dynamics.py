@@ -87,7 +87,11 @@ def test_single_mode_release_stays_in_its_mode_and_frequency(cables):
 def test_free_swing_300s_conserves_energy_and_constraints():
     c = nominal()
     w = np.array([0.4, 0.3, 0.4, 0.2])  # a large mixed swing, several degrees
-    tr = run_segments(c, np.array([0.0, 300.0]), np.zeros((1, 6)), state=displaced_state(c, w))
+    # 5 ms steps: RK4's energy error per step ~ (w h)^6, so this is the step the
+    # 1e-6 drift budget over 300 s needs (the 10 ms default gives 1.5e-6)
+    tr = run_segments(
+        c, np.array([0.0, 300.0]), np.zeros((1, 6)), state=displaced_state(c, w), h_max=0.005
+    )
     E = energy(c, tr)
     rest = energy(c, run_segments(c, np.array([0.0, 0.01]), np.zeros((1, 6))))[0]
     swing = E[0] - rest
