@@ -30,9 +30,16 @@ def sensitivity_png(
         1, 2, figsize=(10, 4), gridspec_kw={"width_ratios": [3, 1]}, constrained_layout=True
     )
     ax.plot(f, v, lw=1.6)
-    for m in marks:
+    for i, m in enumerate(sorted(marks)):
         ax.axvline(m, color="tab:red", ls="--", lw=1)
-        ax.annotate(f"{m:g} Hz", (m, ax.get_ylim()[1] * 0.95), color="tab:red", fontsize=8)
+        # stagger labels so neighbouring modes stay readable
+        ax.annotate(
+            f" {m:g} Hz",
+            (m, 0.96 - 0.06 * (i % 3)),
+            xycoords=("data", "axes fraction"),
+            color="tab:red",
+            fontsize=8,
+        )
     ax.axhline(5, color="gray", lw=0.8, ls=":")
     ax.set(xlabel="frequency (Hz)", ylabel="residual vibration (%)", title=title)
     ax.set_xlim(0, top)

@@ -159,6 +159,23 @@ def _merge_close(seq: ImpulseSequence, gap: float) -> ImpulseSequence:
     return ImpulseSequence.from_unsorted(t, a)
 
 
+def _tidy(seq: ImpulseSequence, ranges: list, samples: np.ndarray) -> ImpulseSequence:
+    """Polishing can park two impulses a hair apart; fuse them and polish again."""
+    for _ in range(3):
+        gaps = np.diff(seq.times)
+        if gaps.size == 0 or gaps.min() > 0.01 * seq.duration:
+            return seq
+        again = _polish(_merge_close(seq, 0.01 * seq.duration), samples)
+        if (
+            again is None
+            or again.duration > seq.duration * 1.001
+            or max_violation(again, ranges) > 1e-9
+        ):
+            return seq
+        seq = again
+    return seq
+
+
 def max_violation(seq: ImpulseSequence, ranges: list[FrequencyRange]) -> float:
     """Largest V - v_tol over a dense grid of every range (<= 0 means met)."""
     worst = -np.inf
@@ -214,7 +231,7 @@ def si_shaper(
                 and fine.duration <= coarse.duration
                 and max_violation(fine, ranges) <= 1e-9
             ):
-                return fine
+                return _tidy(fine, ranges, samples)
     if max_violation(coarse, ranges) <= 1e-9:
         return coarse
     raise ValueError("SI design could not be made to meet the ranges on a dense grid")

@@ -29,6 +29,10 @@ def residual_vibration(seq: ImpulseSequence, freq_hz: object, zeta: object = 0.0
         raise ValueError("frequencies must be finite and non-negative")
     if np.any((z < 0) | (z >= 1)) or not np.all(np.isfinite(z)):
         raise ValueError("damping ratio zeta must satisfy 0 <= zeta < 1")
+    if f.ndim == 1 and z.ndim == 0 and f.size >= 64:
+        step = np.diff(f)
+        if np.allclose(step, step[0], rtol=1e-12, atol=0):
+            return _uniform_grid(seq, f[0], step[0], f.size, float(z))
     f, z = np.broadcast_arrays(f, z)
     w = TWO_PI * f[..., None]
     zw = z[..., None] * w
@@ -40,6 +44,26 @@ def residual_vibration(seq: ImpulseSequence, freq_hz: object, zeta: object = 0.0
     c = np.sum(e * np.cos(ph), axis=-1)
     s = np.sum(e * np.sin(ph), axis=-1)
     return np.hypot(c, s)
+
+
+def _uniform_grid(seq: ImpulseSequence, f0: float, df: float, n: int, zeta: float) -> np.ndarray:
+    """V on f0 + k df, k < n: phasors by angle addition, e^{i w_k t} = e^{i w_B t} e^{i w_r t}.
+
+    float64 cos/sin cost ~35 ns each in numpy; this needs ~2 sqrt(n) of them per
+    impulse instead of n, and two roundings per value (no long recurrences).
+    """
+    t = seq.times
+    wd_scale = np.sqrt(1.0 - zeta**2)
+    block = max(1, int(np.sqrt(n)))
+    n_blocks = -(-n // block)
+    # complex exponent per unit angular frequency: decay (t - t_n) zeta + i t sqrt(1 - zeta^2)
+    expo = zeta * (t - t[-1]) + 1j * wd_scale * t
+    w_base = TWO_PI * (f0 + df * block * np.arange(n_blocks))
+    w_off = TWO_PI * df * np.arange(block)
+    base = np.exp(np.multiply.outer(w_base, expo)) * seq.amplitudes
+    off = np.exp(np.multiply.outer(w_off, expo))
+    total = np.einsum("bj,rj->br", base, off).ravel()[:n]
+    return np.abs(total)
 
 
 def sensitivity_curve(

@@ -48,6 +48,14 @@ def test_vectorized_v_matches_definition():
     assert grid.shape == (f.size, 2)
 
 
+@pytest.mark.parametrize("zeta", [0.0, 0.05])
+def test_uniform_grid_fast_path_matches_definition(zeta):
+    s = zvd_shaper(0.38).convolve(zvd_shaper(0.45)).convolve(zvd_shaper(0.79))
+    f = np.linspace(0.0, 3.0, 2000)  # uniform: takes the angle-addition path
+    ref = np.array([phasor_v(s.times, s.amplitudes, fi, zeta) for fi in f])
+    np.testing.assert_allclose(residual_vibration(s, f, zeta), ref, rtol=0, atol=1e-12)
+
+
 def test_undamped_zv_is_cosine_and_zvd_its_square():
     f0 = 0.41
     f = np.linspace(0.01, 3.0, 500)

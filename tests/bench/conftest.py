@@ -1,0 +1,22 @@
+"""Benchmarks print tables; they never assert on time."""
+
+import time
+
+
+def best_of(fn, repeat: int = 5, clock=time.process_time) -> float:
+    """Best CPU time of `repeat` calls (after one warm-up call), seconds."""
+    fn()
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = clock()
+        fn()
+        best = min(best, clock() - t0)
+    return best
+
+
+def table(title: str, header: list[str], rows: list[list]) -> None:
+    widths = [max(len(str(x)) for x in col) for col in zip(header, *rows)]
+    line = "  ".join(f"{h:<{w}}" for h, w in zip(header, widths))
+    print(f"\n== {title} ==\n{line}\n{'-' * len(line)}")
+    for r in rows:
+        print("  ".join(f"{str(x):<{w}}" for x, w in zip(r, widths)))
