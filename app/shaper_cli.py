@@ -37,8 +37,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "shaper",
         help="design an input shaper and show its sensitivity",
-        description="Design an input shaper: "
-        + "; ".join(f"{t.name} = {t.about}" for t in SHAPER_TYPES.values()),
+        description="Design an input shaper. Types:\n"
+        + "\n".join(f"  {t.name:10s} {t.about}" for t in SHAPER_TYPES.values()),
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
