@@ -33,21 +33,16 @@ class AxisServo:
             raise ValueError("velocity command must be finite")
         a_max = self.max_accel
         v_cmd = max(-self.max_velocity, min(self.max_velocity, v_cmd))
-        # travel guard: with v^2/2a of room left, command a stop (in either direction)
-        v = self.velocity
-        if v > 0:
-            room = self.upper - self.position
-            if room <= v * v / (2 * a_max) + 2 * v * h:
-                v_cmd = min(v_cmd, 0.0)
-        elif v < 0:
-            room = self.position - self.lower
-            if room <= v * v / (2 * a_max) - 2 * v * h:
-                v_cmd = max(v_cmd, 0.0)
-        if v_cmd > 0 and self.position >= self.upper:
-            v_cmd = 0.0
-        if v_cmd < 0 and self.position <= self.lower:
-            v_cmd = 0.0
-        return max(-a_max, min(a_max, (v_cmd - v) / h))
+        v, x = self.velocity, self.position
+        a = max(-a_max, min(a_max, (v_cmd - v) / h))
+        # travel guard, predictive: if after this step the remaining room could not
+        # absorb a full-deceleration stop (discrete: v^2/2a + v h), brake instead
+        v1 = v + a * h
+        x1 = x + v * h + 0.5 * a * h * h
+        stop = v1 * v1 / (2 * a_max) + abs(v1) * h
+        if (v1 > 0 and self.upper - x1 < stop) or (v1 < 0 and x1 - self.lower < stop):
+            a = max(-a_max, min(a_max, -v / h))
+        return a
 
     def advance(self, accel: float, h: float) -> None:
         """Integrate the drive exactly over one step at constant acceleration."""
