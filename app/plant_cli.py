@@ -189,7 +189,8 @@ def run_move(args: argparse.Namespace) -> int:
         for h in ("hook1", "hook2"):
             r = out["residual_pp_m"][h]
             print(
-                f"  {h} residual p-p: x {1e3 * r['x']:.2f} mm  y {1e3 * r['y']:.2f} mm  total {1e3 * r['total']:.2f} mm"
+                f"  {h} residual p-p: x {1e3 * r['x']:.2f} mm  y {1e3 * r['y']:.2f} mm"
+                f"  total {1e3 * r['total']:.2f} mm"
             )
         print(
             f"  max tension: {out['max_tension_n'][0]:.1f} N, {out['max_tension_n'][1]:.1f} N;"

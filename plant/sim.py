@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -163,8 +164,12 @@ class Simulator:
     def step(self, accel: np.ndarray, h: float) -> str:
         if self.status != "ok":
             return self.status
-        a = np.asarray(accel, float)
-        if a.shape != (6,) or not np.all(np.isfinite(a)):
+        a = (
+            accel
+            if isinstance(accel, np.ndarray) and accel.dtype == float
+            else np.asarray(accel, float)
+        )
+        if a.shape != (6,) or not math.isfinite(float(a.sum())):  # NaN or inf anywhere
             raise ValueError("accel must be 6 finite numbers (AXES order)")
         st, dr = K.rk4_step(self.y, self.dp, self.dv, a, h, self.params, self._work, self.lam)
         self.t += h

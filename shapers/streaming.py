@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .sequence import ImpulseSequence
@@ -21,27 +23,34 @@ class StreamingShaper:
         self.seq = seq
         self.dt = float(dt)
         whole, frac = np.divmod(seq.times / dt, 1.0)
-        self._shift = whole.astype(np.int64)
-        self._w0 = seq.amplitudes * (1.0 - frac)
-        self._w1 = seq.amplitudes * frac
-        self._size = int(self._shift.max()) + 2
-        self._buf = np.zeros(self._size)
+        # plain Python floats: for a handful of taps this beats numpy's per-call cost
+        self._taps = [
+            (int(m), float(a * (1.0 - f)), float(a * f))
+            for m, f, a in zip(whole, frac, seq.amplitudes, strict=True)
+        ]
+        self._size = int(whole.max()) + 2
+        self._buf = [0.0] * self._size
         self._k = 0
 
     def reset(self) -> None:
         """Forget the history (as if every earlier sample were 0)."""
-        self._buf[:] = 0.0
+        self._buf = [0.0] * self._size
         self._k = 0
 
     def step(self, u: float) -> float:
         """Push one command sample, return the shaped sample."""
-        if not np.isfinite(u):
+        if not math.isfinite(u):
             raise ValueError("command sample must be finite")
         k = self._k
-        self._buf[k % self._size] = u
-        i0 = (k - self._shift) % self._size
-        i1 = (k - self._shift - 1) % self._size
-        h0 = np.where(k - self._shift >= 0, self._buf[i0], 0.0)
-        h1 = np.where(k - self._shift - 1 >= 0, self._buf[i1], 0.0)
+        size = self._size
+        buf = self._buf
+        buf[k % size] = u
+        out = 0.0
+        for m, w0, w1 in self._taps:
+            i = k - m
+            if i >= 0:
+                out += w0 * buf[i % size]
+                if i >= 1 and w1 != 0.0:
+                    out += w1 * buf[(i - 1) % size]
         self._k = k + 1
-        return float(np.dot(self._w0, h0) + np.dot(self._w1, h1))
+        return out

@@ -1,0 +1,47 @@
+"""The FastAPI application: REST, websocket, OpenAPI at /docs, static pages."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from fastapi import FastAPI
+from fastapi.responses import FileResponse
+from fastapi.staticfiles import StaticFiles
+
+from .. import __version__
+from ..runtime import Runtime
+from . import crane, moves, pendant, shapers, stream
+
+STATIC = Path(__file__).resolve().parents[2] / "static"
+
+
+def create_app(runtime: Runtime | None = None, viser_url: str | None = None) -> FastAPI:
+    """Build the REST app around a runtime (a fresh nominal one by default)."""
+    app = FastAPI(
+        title="dualhoist",
+        version=__version__,
+        description="Live dual-hoist bridge crane: pendant, state, configuration, shapers, moves.",
+    )
+    app.state.runtime = runtime or Runtime()
+    app.state.viser_url = viser_url
+
+    @app.get("/api/health", tags=["crane"])
+    def health() -> dict:
+        rt = app.state.runtime
+        return {
+            "status": "ok",
+            "version": __version__,
+            "sim_time": rt.sim_time,
+            "viser": app.state.viser_url,
+        }
+
+    for r in (crane.router, pendant.router, shapers.router, moves.router, stream.router):
+        app.include_router(r)
+    if STATIC.is_dir():
+        app.mount("/static", StaticFiles(directory=STATIC), name="static")
+
+        @app.get("/", include_in_schema=False)
+        def index() -> FileResponse:
+            return FileResponse(STATIC / "index.html")
+
+    return app

@@ -1,0 +1,64 @@
+"""/api/state, /api/config, /api/modes, /api/runtime: the live crane itself."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+from fastapi import APIRouter, Body, HTTPException
+
+from plant import CraneConfig
+
+from ..runtime import ConflictError
+from .deps import RuntimeDep, config_error
+
+router = APIRouter(prefix="/api", tags=["crane"])
+
+
+@router.get("/state")
+def state(rt: RuntimeDep) -> dict:
+    return rt.snapshot()
+
+
+@router.get("/config")
+def get_config(rt: RuntimeDep) -> dict:
+    return rt.config.to_dict()
+
+
+@router.put("/config")
+def put_config(
+    changes: Annotated[dict, Body(examples=[{"payload_mass": 20.0, "damping": True}])],
+    rt: RuntimeDep,
+) -> dict:
+    """Change fields of the configuration (validated); needs the crane at rest."""
+    try:
+        cfg = CraneConfig.from_dict({**rt.config.to_dict(), **changes})
+    except ValueError as exc:
+        raise config_error(exc) from None
+    except TypeError as exc:
+        raise config_error(ValueError(f"config: {exc}")) from None
+    try:
+        rt.set_config(cfg)
+    except ConflictError as exc:
+        raise HTTPException(409, detail=str(exc)) from None
+    except ValueError as exc:
+        raise config_error(exc) from None
+    return rt.config.to_dict()
+
+
+@router.get("/modes")
+def get_modes(rt: RuntimeDep) -> dict:
+    return {"modes": [m.to_dict() for m in rt.modes]}
+
+
+@router.post("/runtime/{action}")
+def runtime_action(action: str, rt: RuntimeDep) -> dict:
+    """pause, resume, or reset (back to the start, hanging at rest; clears faults)."""
+    if action == "pause":
+        rt.pause()
+    elif action == "resume":
+        rt.resume()
+    elif action == "reset":
+        rt.reset()
+    else:
+        raise HTTPException(404, detail=f"unknown action {action!r}: pause, resume or reset")
+    return {"paused": rt.paused, "status": rt.snapshot()["status"], "time": rt.sim_time}

@@ -1,0 +1,64 @@
+"""/api/pendant: the same pendant the viser buttons and the stand-alone page drive."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter
+
+from .deps import RuntimeDep, field_error
+from .schemas import PendantSettings, PressRequest, ReleaseRequest, StepRequest
+
+router = APIRouter(prefix="/api/pendant", tags=["pendant"])
+
+
+@router.get("")
+def pendant_state(rt: RuntimeDep) -> dict:
+    return rt.pendant.state()
+
+
+@router.put("")
+def pendant_settings(body: PendantSettings, rt: RuntimeDep) -> dict:
+    if body.mode is not None:
+        rt.pendant.set_mode(body.mode, source="rest")
+    rt.pendant.set_steps(body.step_x, body.step_y)
+    return rt.pendant.state()
+
+
+@router.post("/press")
+def press(body: PressRequest, rt: RuntimeDep) -> dict:
+    accepted = rt.pendant.press(
+        body.axis, body.direction, body.unit, source="rest", hold_s=body.hold_s
+    )
+    return {"accepted": accepted, **rt.pendant.state()}
+
+
+@router.post("/release")
+def release(rt: RuntimeDep, body: ReleaseRequest | None = None) -> dict:
+    body = body or ReleaseRequest()
+    rt.pendant.release(body.axis, body.unit, source=None)
+    return rt.pendant.state()
+
+
+@router.post("/step")
+def step(body: StepRequest, rt: RuntimeDep) -> dict:
+    accepted = rt.pendant.step(body.axis, body.direction, body.unit, source="rest")
+    return {"accepted": accepted, **rt.pendant.state()}
+
+
+@router.post("/estop")
+def estop(rt: RuntimeDep) -> dict:
+    rt.pendant.emergency_stop(source="rest")
+    return rt.pendant.state()
+
+
+@router.post("/reset")
+def reset(rt: RuntimeDep) -> dict:
+    rt.pendant.reset(source="rest")
+    return rt.pendant.state()
+
+
+@router.get("/events")
+def events(rt: RuntimeDep, since: int = 0) -> dict:
+    if since < 0:
+        raise field_error("since", "must be >= 0")
+    evs = rt.pendant.events[since:]
+    return {"since": since, "next": since + len(evs), "events": [e.to_dict() for e in evs]}

@@ -1,0 +1,50 @@
+"""Request bodies of the REST API, in one place (pydantic models = the OpenAPI schema)."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, Field
+
+
+class PressRequest(BaseModel):
+    axis: Literal["bridge", "trolley", "hoist"]
+    direction: Literal[1, -1]
+    unit: Literal[1, 2, "both"] = "both"
+    hold_s: float | None = Field(
+        None, gt=0, lt=3600, description="release automatically after this many seconds"
+    )
+
+
+class StepRequest(BaseModel):
+    axis: Literal["bridge", "trolley", "hoist"]
+    direction: Literal[1, -1]
+    unit: Literal[1, 2, "both"] = "both"
+
+
+class ReleaseRequest(BaseModel):
+    axis: Literal["bridge", "trolley", "hoist"] | None = None
+    unit: Literal[1, 2, "both"] = "both"
+
+
+class PendantSettings(BaseModel):
+    mode: Literal["hold", "step"] | None = None
+    step_x: float | None = Field(None, gt=0, le=10, description="fixed-step bridge distance, m")
+    step_y: float | None = Field(None, gt=0, le=8.5, description="fixed-step trolley distance, m")
+
+
+class ShaperUpdate(BaseModel):
+    spec: str | None = Field(None, description="compact spec, e.g. 'zv:0.41' or 'zv:0.38*zv:0.79'")
+    times: list[float] | None = Field(None, description="impulse times, s (with amplitudes)")
+    amplitudes: list[float] | None = None
+    enabled: bool | None = None
+
+
+class MoveRequest(BaseModel):
+    trolley: float = Field(0.0, description="trolley move (both trolleys), m")
+    bridge: float = Field(0.0, description="bridge move, m")
+    pause: float = Field(0.5, ge=0, le=60)
+    trolley_shaper: str | None = None
+    bridge_shaper: str | None = None
+    duration: float = Field(60.0, gt=0, le=600, description="simulated time after the move, s")
+    config: dict | None = Field(None, description="configuration fields to change for this move")

@@ -1,0 +1,57 @@
+"""/api/shapers/{axis}: the input shaper on each live axis."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, HTTPException
+
+from shapers import ImpulseSequence, parse_spec
+
+from ..runtime import SHAPER_AXES, ConflictError
+from .deps import RuntimeDep, field_error
+from .schemas import ShaperUpdate
+
+router = APIRouter(prefix="/api/shapers", tags=["shapers"])
+
+
+def _axis(axis: str) -> str:
+    if axis not in SHAPER_AXES:
+        raise HTTPException(404, detail=f"axis must be one of {', '.join(SHAPER_AXES)}")
+    return axis
+
+
+@router.get("")
+def all_shapers(rt: RuntimeDep) -> dict:
+    return {a: rt.shaper(a) for a in SHAPER_AXES}
+
+
+@router.get("/{axis}")
+def get_shaper(axis: str, rt: RuntimeDep) -> dict:
+    return rt.shaper(_axis(axis))
+
+
+@router.put("/{axis}")
+def put_shaper(axis: str, body: ShaperUpdate, rt: RuntimeDep) -> dict:
+    _axis(axis)
+    seq = None
+    if body.spec is not None and body.times is not None:
+        raise field_error("spec", "give either spec or times/amplitudes, not both")
+    if body.spec is not None:
+        try:
+            seq = parse_spec(body.spec)
+        except ValueError as exc:
+            raise field_error("spec", str(exc)) from None
+    elif body.times is not None or body.amplitudes is not None:
+        if body.times is None or body.amplitudes is None:
+            raise field_error("times", "times and amplitudes go together")
+        try:
+            seq = ImpulseSequence(body.times, body.amplitudes)
+        except ValueError as exc:
+            raise field_error("times", str(exc)) from None
+    if seq is None and body.enabled is None:
+        raise field_error("spec", "nothing to change: give spec, times/amplitudes or enabled")
+    try:
+        return rt.set_shaper(axis, seq, body.spec, body.enabled)
+    except ConflictError as exc:
+        raise HTTPException(409, detail=str(exc)) from None
+    except ValueError as exc:
+        raise field_error("amplitudes", str(exc)) from None

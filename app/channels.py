@@ -1,0 +1,92 @@
+"""One drive channel: operator command -> rate limit -> input shaper -> servo.
+
+The operator's command (a held direction, or a queued fixed-step BCB profile) is
+first limited to the axis' acceleration, so unshaped it is the usual trapezoid;
+the shaper convolves it sample by sample; the servo then follows the shaped
+velocity exactly (piecewise linear, so a constant acceleration per step), and
+guards the travel limits. E-stop bypasses the shaper and brakes at full decel.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from plant.drives import AxisServo
+from shapers import ImpulseSequence, StreamingShaper
+
+
+def bcb_velocity(distance: float, accel: float, v_max: float, h: float) -> list[float]:
+    """Velocity samples every h s of a BCB move of `distance` m (sign = direction)."""
+    d = abs(distance)
+    ta = min(v_max / accel, np.sqrt(d / accel))
+    tc = d / (accel * ta) - ta
+    total = 2 * ta + tc
+    n = int(np.ceil(total / h)) + 1
+    t = np.arange(1, n + 1) * h
+    v = np.minimum(np.minimum(accel * t, accel * ta), np.maximum(accel * (total - t), 0.0))
+    return list(np.sign(distance) * v)
+
+
+@dataclass
+class AxisChannel:
+    name: str
+    servo: AxisServo
+    h: float
+    shaper: ImpulseSequence = field(default_factory=ImpulseSequence.impulse)
+    shaping: bool = True
+    limited: float = 0.0  # rate-limited operator command, m/s
+    shaped: float = 0.0
+    profile: list = field(default_factory=list)  # pending fixed-step velocity samples
+    stopping: bool = False  # e-stop: braking, shaper bypassed
+
+    def __post_init__(self) -> None:
+        self._filter = StreamingShaper(self.shaper, self.h)
+
+    def set_shaper(self, seq: ImpulseSequence, enabled: bool) -> None:
+        self.shaper = seq
+        self.shaping = enabled
+        self._filter = StreamingShaper(seq, self.h)
+
+    @property
+    def idle(self) -> bool:
+        """At rest with nothing queued (safe to swap shapers or configuration)."""
+        return (
+            not self.profile
+            and self.limited == 0.0
+            and self.servo.velocity == 0.0
+            and abs(self.shaped) < 1e-12
+        )
+
+    def queue_move(self, distance: float) -> None:
+        self.profile.extend(
+            bcb_velocity(distance, self.servo.max_accel, self.servo.max_velocity, self.h)
+        )
+
+    def emergency_stop(self) -> None:
+        self.stopping = True
+        self.profile.clear()
+        self.limited = 0.0
+        self.shaped = 0.0
+        self._filter.reset()
+
+    def step(self, held: int) -> float:
+        """Advance one step with held direction -1/0/+1; returns the drive acceleration."""
+        s = self.servo
+        if self.stopping:
+            a = s.accel_for(0.0, self.h)
+            if s.velocity == 0.0 and a == 0.0:
+                self.stopping = False
+            return a
+        if self.profile:
+            target = self.profile.pop(0)
+            self.limited = target
+        else:
+            target = held * s.max_velocity
+            dv = s.max_accel * self.h
+            self.limited += max(-dv, min(dv, target - self.limited))
+        self.shaped = self._filter.step(self.limited) if self.shaping else self.limited
+        if not self.shaping:
+            self._filter.step(self.limited)  # keep history so switching on is smooth later
+        return s.accel_for(self.shaped, self.h)

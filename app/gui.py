@@ -1,0 +1,193 @@
+"""The viser control panel: pendant, shaping switches, live plots and readouts.
+
+Buttons hold-to-run through on_hold ticks (20 Hz); the pendant treats a gap of
+0.3 s as the release (viser sends no release event), which is also the dead man.
+"""
+
+from __future__ import annotations
+
+import contextlib
+
+import numpy as np
+import viser
+
+from .runtime import CHANNELS, Runtime
+
+HOLD_HZ = 20.0
+UNITS = {"both": "both", "1": 1, "2": 2}
+
+
+class ControlPanel:
+    def __init__(self, server: viser.ViserServer, rt: Runtime) -> None:
+        self.server, self.rt = server, rt
+        gui = server.gui
+        gui.configure_theme(control_width="large")
+        with gui.add_folder("Pendant"):
+            self.mode = gui.add_dropdown(
+                "Mode", ("hold-to-run", "fixed-step"), initial_value="hold-to-run"
+            )
+            self.step_x = gui.add_number(
+                "Step L_x (m)", rt.pendant.step_x, min=0.05, max=10, step=0.05
+            )
+            self.step_y = gui.add_number(
+                "Step L_y (m)", rt.pendant.step_y, min=0.05, max=8, step=0.05
+            )
+            self.bridge_buttons = gui.add_markdown("**Bridge (x)**")
+            self._button("Bridge -x", "bridge", -1, None, icon=viser.Icon.ARROW_LEFT)
+            self._button("Bridge +x", "bridge", +1, None, icon=viser.Icon.ARROW_RIGHT)
+            self.trolley_unit = gui.add_dropdown(
+                "Trolley", ("both", "1", "2"), initial_value="both"
+            )
+            self._button("Trolley -y", "trolley", -1, self.trolley_unit, icon=viser.Icon.ARROW_DOWN)
+            self._button("Trolley +y", "trolley", +1, self.trolley_unit, icon=viser.Icon.ARROW_UP)
+            self.hoist_unit = gui.add_dropdown("Hoist", ("both", "1", "2"), initial_value="both")
+            self._button("Hoist up", "hoist", +1, self.hoist_unit, icon=viser.Icon.CHEVRON_UP)
+            self._button("Hoist down", "hoist", -1, self.hoist_unit, icon=viser.Icon.CHEVRON_DOWN)
+            self.estop = gui.add_button("E-STOP", color="red", icon=viser.Icon.HAND_STOP)
+            self.reset = gui.add_button("Reset e-stop", color="gray")
+        with gui.add_folder("Shaping"):
+            self.shape_boxes = {
+                axis: gui.add_checkbox(f"Shape {axis}", rt.shaping[axis])
+                for axis in ("bridge", "trolley", "hoist")
+            }
+            self.shaper_text = gui.add_markdown("")
+        with gui.add_folder("Readout"):
+            self.readout = gui.add_markdown("")
+        with gui.add_folder("Live plots"):
+            n = 2
+            self.angle_plot = gui.add_uplot(
+                data=(np.zeros(n), *[np.zeros(n)] * 4),
+                series=(
+                    {"label": "t (s)"},
+                    {"label": "phi1", "stroke": "#d62728"},
+                    {"label": "phi2", "stroke": "#ff9896"},
+                    {"label": "theta1", "stroke": "#1f77b4"},
+                    {"label": "theta2", "stroke": "#aec7e8"},
+                ),
+                title="hook angles (deg)",
+                scales={"x": {"time": False}},
+                aspect=1.6,
+            )
+            self.vel_plot = gui.add_uplot(
+                data=(np.zeros(n), *[np.zeros(n)] * 5),
+                series=(
+                    {"label": "t (s)"},
+                    {"label": "bridge", "stroke": "#e6a100"},
+                    {"label": "trolley1", "stroke": "#1f77b4"},
+                    {"label": "trolley2", "stroke": "#9467bd"},
+                    {"label": "hoist1", "stroke": "#2ca02c"},
+                    {"label": "hoist2", "stroke": "#98df8a"},
+                ),
+                title="axis velocities (m/s)",
+                scales={"x": {"time": False}},
+                aspect=1.6,
+            )
+        with gui.add_folder("Crane", expand_by_default=False):
+            self.pause = gui.add_button("Pause / resume")
+            self.restart = gui.add_button("Reset crane")
+        self._wire()
+        self.refresh_text()
+
+    def _button(self, label: str, axis: str, direction: int, unit_dd, icon) -> None:
+        btn = self.server.gui.add_button(label, icon=icon)
+        rt = self.rt
+
+        def unit() -> int | str:
+            return "both" if unit_dd is None else UNITS[unit_dd.value]
+
+        @btn.on_hold(callback_hz=HOLD_HZ)
+        def _(event: viser.GuiEvent) -> None:
+            # a bad unit from a stale dropdown is ignored: never crash the callback
+            with contextlib.suppress(ValueError):
+                rt.pendant.tick(axis, direction, unit(), f"viser:{event.client_id}")
+
+        @btn.on_click
+        def _(event: viser.GuiEvent) -> None:
+            if rt.pendant.mode == "step":
+                rt.pendant.step(axis, direction, unit(), f"viser:{event.client_id}")
+
+    def _wire(self) -> None:
+        rt = self.rt
+
+        @self.mode.on_update
+        def _(event: viser.GuiEvent) -> None:
+            rt.pendant.set_mode(
+                "step" if self.mode.value == "fixed-step" else "hold", f"viser:{event.client_id}"
+            )
+
+        @self.step_x.on_update
+        def _(_: viser.GuiEvent) -> None:
+            try:
+                rt.pendant.set_steps(step_x=float(self.step_x.value))
+            except ValueError:
+                self.step_x.value = rt.pendant.step_x
+
+        @self.step_y.on_update
+        def _(_: viser.GuiEvent) -> None:
+            try:
+                rt.pendant.set_steps(step_y=float(self.step_y.value))
+            except ValueError:
+                self.step_y.value = rt.pendant.step_y
+
+        @self.estop.on_click
+        def _(event: viser.GuiEvent) -> None:
+            rt.pendant.emergency_stop(f"viser:{event.client_id}")
+
+        @self.reset.on_click
+        def _(event: viser.GuiEvent) -> None:
+            rt.pendant.reset(f"viser:{event.client_id}")
+
+        for axis, box in self.shape_boxes.items():
+
+            def toggle(_: viser.GuiEvent, axis: str = axis, box=box) -> None:
+                rt.set_shaper(axis, None, None, bool(box.value))
+                self.refresh_text()
+
+            box.on_update(toggle)
+
+        @self.pause.on_click
+        def _(_: viser.GuiEvent) -> None:
+            rt.resume() if rt.paused else rt.pause()
+
+        @self.restart.on_click
+        def _(_: viser.GuiEvent) -> None:
+            rt.reset()
+
+        @self.server.on_client_disconnect
+        def _(client: viser.ClientHandle) -> None:
+            rt.pendant.disconnect(f"viser:{client.client_id}")
+
+    def refresh_text(self) -> None:
+        rt = self.rt
+        lines = []
+        for axis in ("bridge", "trolley", "hoist"):
+            sh = rt.shaper(axis)
+            state = "on" if sh["enabled"] else "**off**"
+            lines.append(f"- {axis}: `{sh['spec']}` ({state}, {sh['duration_s']:.2f} s)")
+        self.shaper_text.content = "\n".join(lines)
+
+    def update_readout(self, snap: dict) -> None:
+        modes = ", ".join(f"{f:.3f}" for f in snap["modes_hz"])
+        t = snap["tensions_n"]
+        a = snap["angles_deg"]
+        p = snap["pendant"]
+        status = snap["status"]
+        flag = " **E-STOP LATCHED**" if snap["estop"] else ""
+        if status != "ok":
+            flag += f" **FAULT: {status} (Crane > Reset crane)**"
+        self.readout.content = (
+            f"t = {snap['time']:.1f} s, status `{status}`{flag}\n\n"
+            f"modes (Hz): {modes}\n\n"
+            f"tensions: {t[0]:.1f} N, {t[1]:.1f} N\n\n"
+            f"phi {a['phi_1']:+.2f} / {a['phi_2']:+.2f} deg, theta {a['theta_1']:+.2f} / "
+            f"{a['theta_2']:+.2f} deg, twist {a['gamma']:+.2f} deg\n\n"
+            f"mode `{p['mode']}`, pushes {p['button_pushes']}, held {', '.join(p['held']) or '-'}"
+        )
+
+    def update_plots(self) -> None:
+        hist = np.array(self.rt.history, dtype=float)
+        if hist.shape[0] < 2:
+            return
+        t = hist[:, 0]
+        self.angle_plot.data = (t, hist[:, 1], hist[:, 2], hist[:, 3], hist[:, 4])
+        self.vel_plot.data = (t, *[hist[:, 5 + i] for i in range(len(CHANNELS))])

@@ -1,0 +1,269 @@
+"""The pendant: one class every control surface drives (viser buttons, the
+stand-alone page over a websocket, REST, tests).
+
+Hold-to-run: a direction is commanded while held and released on release, on a
+lost connection, or when a hold's lease runs out (the viser buttons renew theirs
+with every on_hold tick, so a tick gap is a release: the dead man). Fixed-step: a
+push queues a BCB move of a set distance. E-stop latches until reset. Every
+action is logged with wall and simulation time stamps, and counted.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+AXES = ("bridge", "trolley", "hoist")
+MODES = ("hold", "step")
+DEAD_MAN_GAP_S = 0.3  # a viser hold whose ticks stop for this long is released
+
+
+def drive_axes(axis: str, unit: int | str) -> tuple[str, ...]:
+    """Pendant axis + unit -> the drive channels it moves.
+
+    Directions: bridge +1 = +x, trolley +1 = +y, hoist +1 = up (cable shortens).
+    """
+    if axis == "bridge":
+        return ("bridge",)
+    if axis not in AXES:
+        raise ValueError(f"axis must be one of {AXES}, got {axis!r}")
+    if unit in (1, "1"):
+        return (f"{axis}_1",)
+    if unit in (2, "2"):
+        return (f"{axis}_2",)
+    if unit == "both":
+        return (f"{axis}_1", f"{axis}_2")
+    raise ValueError(f"unit must be 1, 2 or 'both', got {unit!r}")
+
+
+def check_direction(direction: int) -> int:
+    if direction not in (1, -1) or isinstance(direction, bool):
+        raise ValueError(f"direction must be +1 or -1, got {direction!r}")
+    return int(direction)
+
+
+@dataclass
+class Hold:
+    direction: int
+    source: str  # "viser:<client>", "ws:<id>", "rest", "test"
+    expires: float | None  # monotonic time, or None until released
+
+
+@dataclass
+class PendantEvent:
+    wall_time: float  # unix time, s
+    sim_time: float  # runtime clock, s
+    source: str
+    action: str  # press, release, step, estop, reset, mode, deadman, refused
+    axis: str = ""
+    direction: int = 0
+    unit: str = ""
+    detail: str = ""
+
+    def to_dict(self) -> dict:
+        return dict(self.__dict__)
+
+
+@dataclass
+class StepRequest:
+    channels: tuple[str, ...]
+    direction: int
+
+
+@dataclass
+class Pendant:
+    """Thread-safe pendant state. sim_clock() gives the runtime's time for the log."""
+
+    sim_clock: Callable[[], float] = lambda: 0.0
+    mode: str = "hold"
+    step_x: float = 1.2  # m, fixed-step distance for the bridge (L_x)
+    step_y: float = 0.6  # m, for the trolleys (L_y)
+    step_z: float = 0.1  # m, for the hoists
+    estop: bool = False
+    holds: dict = field(default_factory=dict)  # (channel, source) -> Hold
+    events: list = field(default_factory=list)
+    counts: Counter = field(default_factory=Counter)
+    listeners: list = field(default_factory=list)
+    _steps: list = field(default_factory=list)
+    _lock: threading.RLock = field(default_factory=threading.RLock)
+
+    # -- log -------------------------------------------------------------------------
+    def _log(self, source: str, action: str, **kw: object) -> PendantEvent:
+        ev = PendantEvent(time.time(), float(self.sim_clock()), source, action, **kw)
+        self.events.append(ev)
+        if action in ("press", "step", "estop", "reset"):
+            key = (
+                action
+                if action in ("estop", "reset")
+                else f"{action}:{kw.get('axis')}{kw.get('direction', 0):+d}"
+            )
+            self.counts[key] += 1
+            self.counts["total"] += 1
+        for fn in list(self.listeners):
+            fn(ev)
+        return ev
+
+    @property
+    def button_pushes(self) -> int:
+        return self.counts["total"]
+
+    # -- actions ---------------------------------------------------------------------
+    def press(
+        self,
+        axis: str,
+        direction: int,
+        unit: int | str = "both",
+        source: str = "rest",
+        hold_s: float | None = None,
+    ) -> bool:
+        """Start a hold (hold mode) or a fixed-step move (step mode). False if refused."""
+        channels = drive_axes(axis, unit)
+        direction = check_direction(direction)
+        if hold_s is not None and not (hold_s > 0 and hold_s < 3600):
+            raise ValueError("hold_s must be a positive number of seconds (< 3600)")
+        with self._lock:
+            if self.estop:
+                self._log(
+                    source,
+                    "refused",
+                    axis=axis,
+                    direction=direction,
+                    unit=str(unit),
+                    detail="e-stop latched",
+                )
+                return False
+            if self.mode == "step":
+                return self.step(axis, direction, unit, source)
+            expires = None if hold_s is None else time.monotonic() + hold_s
+            for ch in channels:
+                self.holds[(ch, source)] = Hold(direction, source, expires)
+            self._log(source, "press", axis=axis, direction=direction, unit=str(unit))
+            return True
+
+    def tick(self, axis: str, direction: int, unit: int | str, source: str) -> None:
+        """A viser on_hold tick: press on the first, renew the lease on the rest."""
+        channels = drive_axes(axis, unit)
+        with self._lock:
+            if self.mode == "step":
+                return  # fixed-step pushes come from clicks, not from holding
+            if self.estop:
+                if not any((ch, source) in self.holds for ch in channels):
+                    self.press(axis, direction, unit, source)  # logged as refused
+                return
+            lease = time.monotonic() + DEAD_MAN_GAP_S
+            if not all((ch, source) in self.holds for ch in channels):
+                self.press(axis, direction, unit, source, hold_s=DEAD_MAN_GAP_S)
+                return
+            for ch in channels:
+                self.holds[(ch, source)].expires = lease
+
+    def release(
+        self, axis: str | None = None, unit: int | str = "both", source: str | None = None
+    ) -> None:
+        """Release holds: one axis (from one source, or all), or everything."""
+        with self._lock:
+            chans = None if axis is None else set(drive_axes(axis, unit))
+            gone = [
+                k
+                for k in self.holds
+                if (chans is None or k[0] in chans) and (source is None or k[1] == source)
+            ]
+            for k in gone:
+                del self.holds[k]
+            self._log(source or "all", "release", axis=axis or "", unit=str(unit) if axis else "")
+
+    def disconnect(self, source: str) -> None:
+        """A client went away: drop its holds (dead man)."""
+        with self._lock:
+            gone = [k for k in self.holds if k[1] == source]
+            for k in gone:
+                del self.holds[k]
+            if gone:
+                self._log(source, "deadman", detail="connection lost")
+
+    def step(
+        self, axis: str, direction: int, unit: int | str = "both", source: str = "rest"
+    ) -> bool:
+        """Queue a fixed-step BCB move of step_x / step_y / step_z."""
+        channels = drive_axes(axis, unit)
+        direction = check_direction(direction)
+        with self._lock:
+            if self.estop:
+                self._log(
+                    source,
+                    "refused",
+                    axis=axis,
+                    direction=direction,
+                    unit=str(unit),
+                    detail="e-stop latched",
+                )
+                return False
+            self._steps.append(StepRequest(channels, direction))
+            self._log(source, "step", axis=axis, direction=direction, unit=str(unit))
+            return True
+
+    def emergency_stop(self, source: str = "rest") -> None:
+        with self._lock:
+            self.estop = True
+            self.holds.clear()
+            self._steps.clear()
+            self._log(source, "estop")
+
+    def reset(self, source: str = "rest") -> None:
+        with self._lock:
+            self.estop = False
+            self._log(source, "reset")
+
+    def set_mode(self, mode: str, source: str = "rest") -> None:
+        if mode not in MODES:
+            raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+        with self._lock:
+            self.holds.clear()
+            self.mode = mode
+            self._log(source, "mode", detail=mode)
+
+    def set_steps(self, step_x: float | None = None, step_y: float | None = None) -> None:
+        with self._lock:
+            for name, v in (("step_x", step_x), ("step_y", step_y)):
+                if v is not None:
+                    if not 0 < v <= 10:
+                        raise ValueError(f"{name} must be in (0, 10] m, got {v!r}")
+                    setattr(self, name, float(v))
+
+    # -- read by the runtime ------------------------------------------------------------
+    def commands(self) -> tuple[dict[str, int], list[StepRequest]]:
+        """Held direction per channel (expired leases dropped) and new step requests."""
+        now = time.monotonic()
+        with self._lock:
+            expired = [
+                k for k, h in self.holds.items() if h.expires is not None and h.expires < now
+            ]
+            for k in expired:
+                del self.holds[k]
+            for src in sorted({k[1] for k in expired}):
+                chans = ",".join(sorted(k[0] for k in expired if k[1] == src))
+                if src.startswith("viser"):  # viser has no release event: a tick gap is one
+                    self._log(src, "release", axis=chans, detail="tick gap")
+                else:
+                    self._log(src, "deadman", axis=chans, detail="hold lease ran out")
+            dirs: dict[str, int] = {}
+            for (ch, _), h in self.holds.items():
+                dirs[ch] = dirs.get(ch, 0) + h.direction
+            steps, self._steps = self._steps, []
+        return {ch: (d > 0) - (d < 0) for ch, d in dirs.items()}, steps
+
+    def state(self) -> dict:
+        with self._lock:
+            return {
+                "mode": self.mode,
+                "estop": self.estop,
+                "held": sorted({f"{ch}{h.direction:+d}" for (ch, _), h in self.holds.items()}),
+                "step_x": self.step_x,
+                "step_y": self.step_y,
+                "button_pushes": self.button_pushes,
+                "counts": dict(self.counts),
+                "events": len(self.events),
+            }

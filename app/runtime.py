@@ -1,0 +1,330 @@
+"""The live runtime: owns plant, drive channels, shapers and pendant; steps physics
+in its own thread at a fixed rate locked to the wall clock; publishes snapshots.
+
+Callbacks from viser and FastAPI only post to the pendant or call the small
+methods here (which take the lock); nothing else touches the simulator.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+
+import numpy as np
+
+from plant import CraneConfig, Simulator, modes, nominal
+from plant.drives import crane_servos
+from plant.geometry import cable_angles, payload_angles, quat_to_matrix
+from shapers import ImpulseSequence, parse_spec
+
+from .channels import AxisChannel
+from .pendant import Pendant
+
+CHANNELS = ("bridge", "trolley_1", "trolley_2", "hoist_1", "hoist_2")
+SHAPER_AXES = {
+    "bridge": ("bridge",),
+    "trolley": ("trolley_1", "trolley_2"),
+    "hoist": ("hoist_1", "hoist_2"),
+}
+HISTORY_S = 20.0
+SNAPSHOT_HZ = 30.0
+
+
+class ConflictError(RuntimeError):
+    """The request needs the crane at rest (or not faulted) and it is not."""
+
+
+def default_shaper_specs(c: CraneConfig) -> dict[str, str]:
+    """ZV at the trolley mode; convolved ZV over the bridge modes (from the modal analysis)."""
+    ms = modes(c)
+    trolley = max(ms, key=lambda m: abs(m.theta[0]) + abs(m.theta[1]))
+    bridge = [m for m in ms if m is not trolley and abs(m.phi[0]) + abs(m.phi[1]) > 0.05]
+    z = lambda m: f":{m.damping_ratio:.4f}" if m.damping_ratio > 0 else ""  # noqa: E731
+    return {
+        "trolley": f"zv:{trolley.frequency_hz:.4f}{z(trolley)}",
+        "bridge": "*".join(f"zv:{m.frequency_hz:.4f}{z(m)}" for m in bridge) or "none",
+        "hoist": "none",
+    }
+
+
+class Runtime:
+    """The live crane. rate_hz physics steps per second of wall clock."""
+
+    def __init__(self, config: CraneConfig | None = None, rate_hz: float = 1000.0) -> None:
+        if not 100 <= rate_hz <= 10000:
+            raise ValueError("rate_hz must be within 100-10000")
+        self.rate_hz = float(rate_hz)
+        self.h = 1.0 / self.rate_hz
+        self._lock = threading.RLock()
+        self.pendant = Pendant(sim_clock=lambda: self.sim_time)
+        self.sim_time = 0.0
+        self.paused = False
+        self.overruns = 0
+        self.steps = 0
+        self.fault = ""
+        self.subscribers: list[Callable[[dict], None]] = []
+        self._thread: threading.Thread | None = None
+        self._running = False
+        self._snapshot: dict = {}
+        self._snap_seq = 0
+        self.history: deque = deque(maxlen=int(HISTORY_S * SNAPSHOT_HZ))
+        self.specs: dict[str, str] = {}
+        self.shaping: dict[str, bool] = {"bridge": True, "trolley": True, "hoist": True}
+        self._load(config or nominal(), keep_shapers=False)
+
+    # -- configuration ---------------------------------------------------------------
+    def _load(
+        self, c: CraneConfig, keep_shapers: bool, at: tuple[float, float] | None = None
+    ) -> None:
+        if at is not None:
+            c = c.replace(start_x=at[0], start_y=at[1])
+        self.config = c
+        self.sim = Simulator(c)
+        self.modes = modes(c)
+        self.servos = crane_servos(c, self.sim.dp)
+        self.channels = {n: AxisChannel(n, self.servos[n], self.h) for n in CHANNELS}
+        if not keep_shapers:
+            self.specs = default_shaper_specs(c)
+        for axis, spec in self.specs.items():
+            seq = parse_spec(spec)
+            for ch in SHAPER_AXES[axis]:
+                self.channels[ch].set_shaper(seq, self.shaping[axis])
+        self.fault = ""
+        self._publish(force=True)
+
+    def set_config(self, c: CraneConfig) -> None:
+        """Swap the configuration at rest (at the present bridge and trolley midpoint)."""
+        with self._lock:
+            if not self.at_rest():
+                raise ConflictError("configuration changes need the crane at rest")
+            mid = (self.sim.dp[0], 0.5 * (self.sim.dp[2] + self.sim.dp[3]))
+            self._load(c, keep_shapers=False, at=mid)
+
+    def reset(self) -> None:
+        """Back to the configured start, hanging at rest; clears faults and e-stop."""
+        with self._lock:
+            self.pendant.holds.clear()
+            self.pendant.reset(source="runtime")
+            self._load(self.config, keep_shapers=True)
+
+    def at_rest(self) -> bool:
+        return all(ch.idle for ch in self.channels.values())
+
+    # -- shapers -------------------------------------------------------------------
+    def shaper(self, axis: str) -> dict:
+        if axis not in SHAPER_AXES:
+            raise KeyError(axis)
+        seq = self.channels[SHAPER_AXES[axis][0]].shaper
+        return {
+            "axis": axis,
+            "enabled": self.shaping[axis],
+            "spec": self.specs[axis],
+            **seq.to_dict(),
+        }
+
+    def set_shaper(
+        self, axis: str, seq: ImpulseSequence | None, spec: str | None, enabled: bool | None
+    ) -> dict:
+        if axis not in SHAPER_AXES:
+            raise KeyError(axis)
+        with self._lock:
+            if seq is not None:
+                if not all(self.channels[ch].idle for ch in SHAPER_AXES[axis]):
+                    raise ConflictError(f"the {axis} axis is moving; change its shaper at rest")
+                if abs(seq.gain - 1.0) > 1e-9:
+                    raise ValueError("a shaper for a live axis must have amplitudes summing to 1")
+                self.specs[axis] = spec or "custom"
+            if enabled is not None:
+                self.shaping[axis] = bool(enabled)
+            cur = seq or self.channels[SHAPER_AXES[axis][0]].shaper
+            for ch in SHAPER_AXES[axis]:
+                if seq is not None:
+                    self.channels[ch].set_shaper(cur, self.shaping[axis])
+                else:
+                    self.channels[ch].shaping = self.shaping[axis]
+            self.pendant._log(
+                "runtime",
+                "shaper",
+                axis=axis,
+                detail=f"{self.specs[axis]} {'on' if self.shaping[axis] else 'off'}",
+            )
+            return self.shaper(axis)
+
+    # -- stepping ---------------------------------------------------------------------
+    def _tick(self) -> None:
+        held, steps = self.pendant.commands()
+        if self.pendant.estop:
+            for ch in self.channels.values():
+                if not ch.stopping and not ch.idle:
+                    ch.emergency_stop()
+        for req in steps:
+            for name in req.channels:
+                base = name.split("_")[0]
+                dist = {"bridge": self.pendant.step_x, "trolley": self.pendant.step_y}.get(
+                    base,
+                    -self.pendant.step_z,  # hoist up = shorter cable
+                )
+                self.channels[name].queue_move(req.direction * dist)
+        if self.fault:
+            return
+        acc = np.zeros(6)
+        for name, ch in self.channels.items():
+            d = 0 if self.pendant.estop else held.get(name, 0)
+            a = ch.step(-d if name.startswith("hoist") else d)  # hoist up = shorter cable
+            if name == "bridge":
+                acc[0] = acc[1] = a
+            else:
+                acc[{"trolley_1": 2, "trolley_2": 3, "hoist_1": 4, "hoist_2": 5}[name]] = a
+        self._guard_separation(acc)
+        status = self.sim.step(acc, self.h)
+        for name, ch in self.channels.items():
+            i = {"bridge": 0, "trolley_1": 2, "trolley_2": 3, "hoist_1": 4, "hoist_2": 5}[name]
+            ch.servo.position = float(self.sim.dp[i])
+            ch.servo.velocity = float(self.sim.dv[i])
+        self.sim_time += self.h
+        self.steps += 1
+        if status != "ok":
+            self.fault = status
+            for ch in self.channels.values():
+                ch.emergency_stop()
+            self.pendant._log("runtime", "fault", detail=status)
+
+    def _guard_separation(self, acc: np.ndarray) -> None:
+        """Keep the trolleys between the minimum separation and a reach limit."""
+        c = self.config
+        t1, t2 = self.servos["trolley_1"], self.servos["trolley_2"]
+        sep = t2.position - t1.position
+        rel_v = t2.velocity - t1.velocity
+        rel_a = acc[3] - acc[2]
+        lo = c.limits.min_trolley_separation
+        hi = c.payload_length + min(c.cable_length_1, c.cable_length_2)
+        a_max = c.limits.max_accel
+        v1 = rel_v + rel_a * self.h
+        x1 = sep + rel_v * self.h + 0.5 * rel_a * self.h**2
+        stop = v1 * v1 / (2 * 2 * a_max) + abs(v1) * self.h
+        if (v1 < 0 and x1 - lo < stop) or (v1 > 0 and hi - x1 < stop):
+            for i, s in ((2, t1), (3, t2)):
+                acc[i] = max(-a_max, min(a_max, -s.velocity / self.h))
+
+    def advance(self, seconds: float) -> None:
+        """Step the physics by `seconds` of simulated time at once (tests, headless)."""
+        with self._lock:
+            for _ in range(int(round(seconds * self.rate_hz))):
+                self._tick()
+            self._publish(force=True)
+
+    # -- thread -------------------------------------------------------------------------
+    def start(self) -> None:
+        if self._thread is not None:
+            return
+        self._running = True
+        self._thread = threading.Thread(target=self._loop, name="dualhoist-physics", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._running = False
+        if self._thread is not None:
+            self._thread.join(timeout=2)
+            self._thread = None
+
+    def pause(self) -> None:
+        with self._lock:
+            self.paused = True
+
+    def resume(self) -> None:
+        with self._lock:
+            self.paused = False
+
+    def _loop(self) -> None:
+        t0 = time.monotonic()
+        done = 0
+        last_pub = 0.0
+        cpu0 = time.thread_time()
+        while self._running:
+            now = time.monotonic()
+            with self._lock:
+                if self.paused:
+                    t0 = now - done * self.h  # the wall clock does not run while paused
+                due = int((now - t0) * self.rate_hz) - done
+                if due > self.rate_hz * 0.25:  # fell a quarter second behind: skip, count it
+                    self.overruns += 1
+                    t0 = now - done * self.h
+                    due = 0
+                for _ in range(due):
+                    self._tick()
+                done += due
+                if now - last_pub >= 1.0 / SNAPSHOT_HZ:
+                    self.cpu_share = (time.thread_time() - cpu0) / max(now - t0, 1e-9)
+                    self._publish()
+                    last_pub = now
+            time.sleep(0.002)
+
+    # -- snapshots ---------------------------------------------------------------------
+    def _publish(self, force: bool = False) -> None:
+        snap = self._make_snapshot()
+        self._snapshot = snap
+        self._snap_seq += 1
+        self.history.append(
+            (
+                snap["time"],
+                *[snap["angles_deg"][k] for k in ("phi_1", "phi_2", "theta_1", "theta_2")],
+                *[snap["axes"][k]["velocity"] for k in CHANNELS],
+            )
+        )
+        for fn in list(self.subscribers):
+            try:
+                fn(snap)
+            except Exception:  # a subscriber's bug must not stop the physics
+                self.subscribers.remove(fn)
+
+    def snapshot(self) -> dict:
+        with self._lock:
+            return dict(self._snapshot)
+
+    @property
+    def snapshot_seq(self) -> int:
+        return self._snap_seq
+
+    def _make_snapshot(self) -> dict:
+        sim, c = self.sim, self.config
+        h1, h2 = sim.hooks()
+        H = c.suspension_height
+        top1 = np.array([sim.dp[0], sim.dp[2], H])
+        top2 = np.array([sim.dp[1], sim.dp[3], H])
+        th1, ph1 = cable_angles(h1, top1)
+        th2, ph2 = cable_angles(h2, top2)
+        R = quat_to_matrix(sim.y[3:7])
+        beta, gamma, psi = payload_angles(R)
+        b = sim.eq.body
+        com = sim.y[0:3]
+        ends = [com + R @ b.end_1, com + R @ b.end_2]
+        axes = {}
+        for name, ch in self.channels.items():
+            axes[name] = {
+                "position": ch.servo.position,
+                "velocity": ch.servo.velocity,
+                "shaping": ch.shaping,
+            }
+        deg = np.degrees
+        return {
+            "time": self.sim_time,
+            "status": self.fault or sim.status,
+            "paused": self.paused,
+            "axes": axes,
+            "hooks": {"hook1": h1.tolist(), "hook2": h2.tolist()},
+            "trolleys": {"trolley1": top1.tolist(), "trolley2": top2.tolist()},
+            "payload": {"com": com.tolist(), "quat": sim.y[3:7].tolist()},
+            "laser": [[float(e[0]), float(e[1])] for e in ends],
+            "angles_deg": {
+                "phi_1": float(deg(ph1)), "phi_2": float(deg(ph2)),
+                "theta_1": float(deg(th1)), "theta_2": float(deg(th2)),
+                "beta": float(deg(beta)), "gamma": float(deg(gamma)), "psi": float(deg(psi)),
+            },
+            "tensions_n": sim.tensions.tolist(),
+            "constraint_drift_m": sim.drift,
+            "pendant": self.pendant.state(),
+            "estop": self.pendant.estop,
+            "modes_hz": [m.frequency_hz for m in self.modes],
+        }  # fmt: skip

@@ -1,0 +1,135 @@
+"""The 3D scene in viser: workspace, rails, bridge, trolleys, cables, hooks, payload
+plate in its real shape, and the laser marks on the floor. Poses update in place."""
+
+from __future__ import annotations
+
+import numpy as np
+import viser
+
+from plant import CraneConfig
+from plant.body import rigid_body
+from plant.geometry import quat_to_matrix
+
+RAIL_COLOR = (120, 120, 130)
+BRIDGE_COLOR = (240, 190, 40)
+TROLLEY_COLOR = (60, 90, 160)
+PAYLOAD_COLOR = (200, 110, 60)
+LASER_COLOR = (255, 30, 30)
+
+
+def plate_mesh(c: CraneConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices (body frame) and faces of the payload plate."""
+    b = rigid_body(c)
+    cu, cw = b.com_uw
+    L, w1, w2 = c.payload_length, c.payload_width_1, c.payload_width
+
+    def at(u: float, w: float) -> list[float]:
+        return [0.0, u - cu, cw - w]
+
+    if w1 > 0:
+        verts = np.array([at(0, 0), at(L, 0), at(L, w2), at(0, w1)])
+        faces = np.array([[0, 1, 2], [0, 2, 3]])
+    else:
+        verts = np.array([at(0, 0), at(L, 0), at(L, w2)])
+        faces = np.array([[0, 1, 2]])
+    return verts, faces
+
+
+class CraneScene:
+    """Scene nodes for one crane; update(snapshot) moves them."""
+
+    def __init__(self, server: viser.ViserServer, c: CraneConfig) -> None:
+        self.server = server
+        s = server.scene
+        s.set_up_direction("+z")
+        lim = c.limits
+        X, Y, H = lim.workspace_x, lim.workspace_y, c.suspension_height
+        self.H = H
+        s.add_grid(
+            "/floor",
+            width=X,
+            height=Y,
+            position=(X / 2, Y / 2, 0.0),
+            cell_size=0.5,
+            section_size=1.0,
+            plane_color=(235, 235, 235),
+            plane_opacity=0.6,
+        )
+        for i, y in enumerate((-0.15, Y + 0.15)):
+            s.add_box(
+                f"/rails/{i}",
+                dimensions=(X, 0.12, 0.12),
+                position=(X / 2, y, H + 0.2),
+                color=RAIL_COLOR,
+            )
+            for j, x in enumerate((0.0, X)):
+                s.add_box(
+                    f"/rails/post{i}{j}",
+                    dimensions=(0.12, 0.12, H + 0.2),
+                    position=(x, y, (H + 0.2) / 2),
+                    color=RAIL_COLOR,
+                )
+        self.bridge = s.add_box(
+            "/bridge",
+            dimensions=(0.25, Y + 0.3, 0.18),
+            position=(c.start_x, Y / 2, H + 0.3),
+            color=BRIDGE_COLOR,
+        )
+        self.trolleys = [
+            s.add_box(
+                f"/trolley{i}",
+                dimensions=(0.4, 0.35, 0.2),
+                position=(0, 0, H + 0.1),
+                color=TROLLEY_COLOR,
+            )
+            for i in (1, 2)
+        ]
+        self.cables = s.add_line_segments(
+            "/cables", points=np.zeros((2, 2, 3)), colors=(30, 30, 30), thickness=0.015
+        )
+        self.hooks = [s.add_icosphere(f"/hook{i}", radius=0.06, color=(70, 70, 70)) for i in (1, 2)]
+        self.lasers = [
+            s.add_icosphere(f"/laser{i}", radius=0.05, color=LASER_COLOR) for i in (1, 2)
+        ]
+        self.beams = s.add_line_segments(
+            "/laser_beams", points=np.zeros((2, 2, 3)), colors=LASER_COLOR, thickness=0.004
+        )
+        self.payload = None
+        self.set_config(c)
+
+    def set_config(self, c: CraneConfig) -> None:
+        if self.payload is not None:
+            self.payload.remove()
+        verts, faces = plate_mesh(c)
+        self.payload = self.server.scene.add_mesh_simple(
+            "/payload",
+            vertices=verts,
+            faces=faces,
+            color=PAYLOAD_COLOR,
+            side="double",
+            flat_shading=True,
+        )
+        b = rigid_body(c)
+        self._ends = (b.end_1, b.end_2)
+
+    def update(self, snap: dict) -> None:
+        t1 = np.array(snap["trolleys"]["trolley1"])
+        t2 = np.array(snap["trolleys"]["trolley2"])
+        h1 = np.array(snap["hooks"]["hook1"])
+        h2 = np.array(snap["hooks"]["hook2"])
+        with self.server.atomic():
+            self.bridge.position = (0.5 * (t1[0] + t2[0]), self.bridge.position[1], self.H + 0.3)
+            self.trolleys[0].position = (t1[0], t1[1], self.H + 0.1)
+            self.trolleys[1].position = (t2[0], t2[1], self.H + 0.1)
+            self.cables.points = np.array([[t1, h1], [t2, h2]], dtype=np.float32)
+            self.hooks[0].position = tuple(h1)
+            self.hooks[1].position = tuple(h2)
+            self.payload.position = tuple(snap["payload"]["com"])
+            self.payload.wxyz = tuple(snap["payload"]["quat"])
+            R = quat_to_matrix(np.array(snap["payload"]["quat"]))
+            com = np.array(snap["payload"]["com"])
+            beams = []
+            for i, (end, mark) in enumerate(zip(self._ends, snap["laser"])):
+                self.lasers[i].position = (mark[0], mark[1], 0.01)
+                beams.append([com + R @ end, [mark[0], mark[1], 0.0]])
+            self.beams.points = np.array(beams, dtype=np.float32)

@@ -1,0 +1,69 @@
+"""The viser side: server, scene and panel, and the thread that keeps them current."""
+
+from __future__ import annotations
+
+import threading
+import time
+
+import viser
+
+from .gui import ControlPanel
+from .runtime import Runtime
+from .scene import CraneScene
+
+SCENE_HZ = 30.0
+PLOT_HZ = 5.0
+
+
+class ViserApp:
+    def __init__(self, rt: Runtime, host: str = "127.0.0.1", port: int = 8080) -> None:
+        self.rt = rt
+        self.server = viser.ViserServer(host=host, port=port, label="dualhoist")
+        self.scene = CraneScene(self.server, rt.config)
+        self.panel = ControlPanel(self.server, rt)
+        self._config = rt.config
+        self._running = True
+        self.frames = 0
+        self._thread = threading.Thread(target=self._loop, name="dualhoist-scene", daemon=True)
+        self._thread.start()
+
+        @self.server.on_client_connect
+        def _(client: viser.ClientHandle) -> None:
+            # a three-quarter view of the whole workspace from the start corner
+            lim = rt.config.limits
+            client.camera.position = (-3.5, -4.0, 7.0)
+            client.camera.look_at = (lim.workspace_x / 2, lim.workspace_y / 2, 0.8)
+            client.camera.up_direction = (0.0, 0.0, 1.0)
+
+    @property
+    def port(self) -> int:
+        return self.server.get_port()
+
+    def _loop(self) -> None:
+        last_plot = 0.0
+        last_seq = -1
+        while self._running:
+            t0 = time.monotonic()
+            try:
+                if self.rt.config is not self._config:
+                    self._config = self.rt.config
+                    self.scene.set_config(self._config)
+                    self.panel.refresh_text()
+                seq = self.rt.snapshot_seq
+                if seq != last_seq:
+                    last_seq = seq
+                    snap = self.rt.snapshot()
+                    self.scene.update(snap)
+                    self.frames += 1
+                    if t0 - last_plot >= 1.0 / PLOT_HZ:
+                        self.panel.update_readout(snap)
+                        self.panel.update_plots()
+                        last_plot = t0
+            except Exception as exc:  # keep drawing whatever one frame did
+                print(f"dualhoist scene: {exc!r}", flush=True)
+            time.sleep(max(0.0, 1.0 / SCENE_HZ - (time.monotonic() - t0)))
+
+    def stop(self) -> None:
+        self._running = False
+        self._thread.join(timeout=2)
+        self.server.stop()

@@ -1,0 +1,88 @@
+"""End to end: hold a pendant button in a real browser and see the crane move."""
+
+from __future__ import annotations
+
+import time
+
+import pytest
+from conftest import ARTIFACTS, api
+
+pytestmark = pytest.mark.e2e
+
+
+def bridge_x(server) -> float:
+    return api(server, "/api/state")["axes"]["bridge"]["position"]
+
+
+def settle(server, timeout=20.0) -> None:
+    """Wait until the bridge stands still (shaped stops take a few seconds)."""
+    deadline = time.time() + timeout
+    while time.time() < deadline:
+        if abs(api(server, "/api/state")["axes"]["bridge"]["velocity"]) < 1e-9:
+            return
+        time.sleep(0.2)
+
+
+def test_viser_pendant_hold_moves_bridge(server, browser):
+    # a modest viewport: software WebGL on two cores must keep its 20 Hz hold ticks
+    page = browser.new_page(viewport={"width": 800, "height": 640})
+    page.goto(server["viser"])
+    button = page.get_by_role("button", name="Bridge +x")
+    button.wait_for(timeout=30000)
+    settle(server)
+    x0 = bridge_x(server)
+    box = button.bounding_box()
+    page.mouse.move(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+    page.mouse.down()
+    peak = 0.0
+    for _ in range(10):  # hold for about 2 s, watching the drive through REST
+        page.wait_for_timeout(200)
+        peak = max(peak, api(server, "/api/state")["axes"]["bridge"]["velocity"])
+    page.screenshot(path=str(ARTIFACTS / "viser_pendant_hold.png"))
+    page.mouse.up()
+    # Software WebGL on two cores can delay the 20 Hz ticks past the 0.3 s dead-man
+    # gap, which (correctly) cuts the motion, so ask for clear motion, not full speed.
+    assert peak > 0.03
+    settle(server)
+    x1 = bridge_x(server)
+    assert x1 - x0 > 0.05
+    events = api(server, "/api/pendant/events")["events"]
+    viser_events = [e for e in events if e["source"].startswith("viser")]
+    assert any(e["action"] == "press" and e["axis"] == "bridge" for e in viser_events)
+    # the release came from the tick gap (viser has no release event)
+    assert any(e["action"] == "release" and e["detail"] == "tick gap" for e in viser_events)
+    page.close()
+
+
+def test_standalone_pendant_key_moves_bridge(server, browser):
+    page = browser.new_page(viewport={"width": 800, "height": 900})
+    page.goto(server["api"] + "/static/pendant.html")
+    page.get_by_text("connected").wait_for(timeout=20000)
+    settle(server)
+    x0 = bridge_x(server)
+    page.keyboard.down("ArrowLeft")
+    time.sleep(2.0)
+    moving = api(server, "/api/state")
+    page.screenshot(path=str(ARTIFACTS / "standalone_pendant_key.png"))
+    page.keyboard.up("ArrowLeft")
+    assert moving["axes"]["bridge"]["velocity"] < -0.05
+    settle(server)
+    assert bridge_x(server) - x0 < -0.2
+    page.close()
+
+
+def test_standalone_pendant_lost_connection_stops(server, browser):
+    page = browser.new_page()
+    page.goto(server["api"] + "/static/pendant.html")
+    page.get_by_text("connected").wait_for(timeout=20000)
+    settle(server)
+    page.keyboard.down("ArrowRight")
+    time.sleep(1.0)
+    assert api(server, "/api/state")["axes"]["bridge"]["velocity"] > 0.05
+    # the link drops with the key still down (the page gets no chance to release)
+    page.evaluate("ws.onclose = null; ws.close()")
+    settle(server)
+    assert abs(api(server, "/api/state")["axes"]["bridge"]["velocity"]) < 1e-9
+    events = api(server, "/api/pendant/events")["events"]
+    assert any(e["action"] == "deadman" and e["source"].startswith("ws:") for e in events)
+    page.close()
