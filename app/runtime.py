@@ -29,6 +29,7 @@ SHAPER_AXES = {
     "hoist": ("hoist_1", "hoist_2"),
 }
 HISTORY_S = 20.0
+REACH_MAX = 0.5  # |sep - L| / (L1 + L2): about 30 degrees of cable tilt at most
 SNAPSHOT_HZ = 30.0
 
 
@@ -192,21 +193,35 @@ class Runtime:
             self.pendant._log("runtime", "fault", detail=status)
 
     def _guard_separation(self, acc: np.ndarray) -> None:
-        """Keep the trolleys between the minimum separation and a reach limit."""
-        c = self.config
-        t1, t2 = self.servos["trolley_1"], self.servos["trolley_2"]
-        sep = t2.position - t1.position
-        rel_v = t2.velocity - t1.velocity
-        rel_a = acc[3] - acc[2]
-        lo = c.limits.min_trolley_separation
-        hi = c.payload_length + min(c.cable_length_1, c.cable_length_2)
-        a_max = c.limits.max_accel
-        v1 = rel_v + rel_a * self.h
-        x1 = sep + rel_v * self.h + 0.5 * rel_a * self.h**2
-        stop = v1 * v1 / (2 * 2 * a_max) + abs(v1) * self.h
-        if (v1 < 0 and x1 - lo < stop) or (v1 > 0 and hi - x1 < stop):
-            for i, s in ((2, t1), (3, t2)):
-                acc[i] = max(-a_max, min(a_max, -s.velocity / self.h))
+        """Brake trolleys and hoists before the four-bar runs out of reach.
+
+        Two limits: the minimum trolley separation, and the reach |sep - L| / (L1 + L2)
+        <= REACH_MAX (the loop cannot close at 1; cables lie flat long before). Both
+        are checked on where the axes would stop if braked after this step.
+        """
+        c, h = self.config, self.h
+        sv = self.servos
+        names = ("trolley_1", "trolley_2", "hoist_1", "hoist_2")
+        idx = (2, 3, 4, 5)
+
+        def stop_pos(name: str, i: int) -> float:
+            s = sv[name]
+            v1 = s.velocity + acc[i] * h
+            x1 = s.position + s.velocity * h + 0.5 * acc[i] * h * h
+            return x1 + v1 * abs(v1) / (2 * s.max_accel) + v1 * h
+
+        y1, y2, l1, l2 = (stop_pos(n, i) for n, i in zip(names, idx))
+        now_reach = abs(sv["trolley_2"].position - sv["trolley_1"].position - c.payload_length) / (
+            sv["hoist_1"].position + sv["hoist_2"].position
+        )
+        reach = abs(y2 - y1 - c.payload_length) / (l1 + l2)
+        too_close = y2 - y1 < c.limits.min_trolley_separation and (
+            sv["trolley_2"].velocity - sv["trolley_1"].velocity + (acc[3] - acc[2]) * h < 0
+        )
+        if too_close or (reach > REACH_MAX and reach > now_reach):
+            for n, i in zip(names, idx):
+                s = sv[n]
+                acc[i] = max(-s.max_accel, min(s.max_accel, -s.velocity / h))
 
     def advance(self, seconds: float) -> None:
         """Step the physics by `seconds` of simulated time at once (tests, headless)."""

@@ -159,7 +159,8 @@ class Simulator:
         self.status = "ok"
         self.drift = 0.0
         self._work = np.zeros((8, 13))
-        self.lam = np.zeros(2)
+        # multipliers at rest, so tensions read right before the first step
+        self.lam = self.eq.tensions / np.array([c.cable_length_1, c.cable_length_2])
 
     def step(self, accel: np.ndarray, h: float) -> str:
         if self.status != "ok":

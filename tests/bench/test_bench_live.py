@@ -1,0 +1,97 @@
+"""Live runtime: physics CPU share at 1 kHz, snapshot rate to two websocket clients,
+press-to-motion latency (REST press -> first drive acceleration)."""
+
+import asyncio
+import json
+import socket
+import threading
+import time
+import urllib.request
+
+import uvicorn
+import websockets
+from conftest import table
+
+from app.api import create_app
+from app.runtime import Runtime
+
+
+def serve(rt: Runtime) -> tuple[uvicorn.Server, int]:
+    sock = socket.socket()
+    sock.bind(("127.0.0.1", 0))
+    port = sock.getsockname()[1]
+    server = uvicorn.Server(uvicorn.Config(create_app(rt), log_level="warning"))
+    threading.Thread(target=server.run, kwargs={"sockets": [sock]}, daemon=True).start()
+    while not server.started:
+        time.sleep(0.05)
+    return server, port
+
+
+async def count_snapshots(port: int, seconds: float) -> int:
+    n = 0
+    async with websockets.connect(f"ws://127.0.0.1:{port}/api/stream") as ws:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            msg = json.loads(await asyncio.wait_for(ws.recv(), 2))
+            n += msg["type"] == "snapshot"
+    return n
+
+
+def press_latency(port: int, rt: Runtime) -> float:
+    body = json.dumps({"axis": "bridge", "direction": 1}).encode()
+    req = urllib.request.Request(
+        f"http://127.0.0.1:{port}/api/pendant/press",
+        data=body,
+        headers={"content-type": "application/json"},
+    )
+    t0 = time.perf_counter()
+    urllib.request.urlopen(req).read()
+    while rt.sim.dv[0] == 0.0:
+        time.sleep(0.0001)
+    dt = time.perf_counter() - t0
+    urllib.request.urlopen(
+        urllib.request.Request(f"http://127.0.0.1:{port}/api/pendant/release", data=b"{}",
+                               headers={"content-type": "application/json"})
+    ).read()  # fmt: skip
+    return dt
+
+
+def test_bench_live():
+    rt = Runtime(rate_hz=1000.0)
+    rt.start()
+    server, port = serve(rt)
+    try:
+        time.sleep(1.0)
+        secs = 5.0
+
+        async def two_clients():
+            return await asyncio.gather(count_snapshots(port, secs), count_snapshots(port, secs))
+
+        rt.pendant.press("bridge", 1, source="bench")  # measure while moving
+        counts = asyncio.run(two_clients())
+        cpu = rt.cpu_share
+        rt.pendant.release()
+        time.sleep(5.0)  # let it stop
+        lat = []
+        for _ in range(5):
+            while not rt.at_rest():
+                time.sleep(0.05)
+            lat.append(press_latency(port, rt))
+            time.sleep(4.0)
+        rows = [
+            ["physics thread CPU share at 1 kHz (while moving)", f"{100 * cpu:.1f} %"],
+            [
+                "snapshot rate, client 1 / client 2",
+                f"{counts[0] / secs:.1f} / {counts[1] / secs:.1f} Hz",
+            ],
+            [
+                "press-to-motion latency (REST press -> first drive accel), median of 5",
+                f"{1e3 * sorted(lat)[2]:.1f} ms",
+            ],
+            ["  min / max", f"{1e3 * min(lat):.1f} / {1e3 * max(lat):.1f} ms"],
+            ["overruns (quarter-second stalls)", str(rt.overruns)],
+        ]
+        table("live runtime", ["what", "measured"], rows)
+    finally:
+        server.should_exit = True
+        rt.stop()

@@ -1,0 +1,197 @@
+"""The live runtime stepped by hand (no thread): pendant -> shaper -> drives -> plant."""
+
+import time
+
+import numpy as np
+import pytest
+
+from app.runtime import ConflictError, Runtime
+
+A, V = 1.0, 0.33  # thesis Table 1.1 limits
+
+
+def run(rt: Runtime, seconds: float, every: float = 0.01) -> list[dict]:
+    """Advance and sample the snapshot every `every` s."""
+    out = []
+    for _ in range(int(round(seconds / every))):
+        rt.advance(every)
+        out.append(rt.snapshot())
+    return out
+
+
+def test_held_button_runs_bridge_at_commanded_velocity_within_limits():
+    rt = Runtime()
+    rt.set_shaper("bridge", None, None, enabled=False)
+    x0 = rt.snapshot()["axes"]["bridge"]["position"]
+    rt.pendant.press("bridge", +1, source="test")
+    snaps = run(rt, 4.0)
+    v = np.array([s["axes"]["bridge"]["velocity"] for s in snaps])
+    t = np.array([s["time"] for s in snaps])
+    assert v.max() == pytest.approx(V, abs=1e-12)
+    assert np.all(np.abs(np.diff(v) / np.diff(t)) <= A + 1e-9)
+    # unshaped trapezoid: ramp V/A at A, then cruise
+    expect = V**2 / (2 * A) + V * (t[-1] - V / A)
+    assert snaps[-1]["axes"]["bridge"]["position"] - x0 == pytest.approx(expect, abs=1e-6)
+
+
+def test_release_and_lost_connection_stop():
+    rt = Runtime()
+    rt.pendant.press("bridge", +1, source="ws:7")
+    run(rt, 4.0)
+    assert rt.snapshot()["axes"]["bridge"]["velocity"] > 0.3
+    rt.pendant.disconnect("ws:7")  # the page went away
+    run(rt, 6.0)
+    assert rt.snapshot()["axes"]["bridge"]["velocity"] == 0.0
+    assert rt.pendant.events[-1].action == "deadman"
+    rt.pendant.press("trolley", -1, unit=1, source="rest")
+    run(rt, 2.0)
+    assert rt.snapshot()["axes"]["trolley_1"]["velocity"] < -0.1
+    assert rt.snapshot()["axes"]["trolley_2"]["velocity"] == 0.0
+    rt.pendant.release("trolley", 1)
+    run(rt, 4.0)
+    assert rt.snapshot()["axes"]["trolley_1"]["velocity"] == 0.0
+
+
+def test_viser_tick_gap_is_a_release():
+    rt = Runtime()
+    rt.pendant.tick("bridge", +1, "both", "viser:1")
+    run(rt, 0.1)
+    assert rt.pendant.state()["held"] == ["bridge+1"]
+    time.sleep(0.35)  # no ticks for longer than the 0.3 s dead-man gap
+    run(rt, 0.01)
+    assert rt.pendant.state()["held"] == []
+    assert rt.pendant.events[-1].detail == "tick gap"
+
+
+def test_estop_stops_all_axes_within_decel_limit_and_latches():
+    rt = Runtime()
+    rt.pendant.press("bridge", +1, source="test")
+    rt.pendant.press("trolley", +1, source="test")
+    run(rt, 5.0)
+    v0 = rt.snapshot()["axes"]["bridge"]["velocity"]
+    assert v0 == pytest.approx(V)
+    rt.pendant.emergency_stop("test")
+    snaps = run(rt, 1.0, every=0.001)
+    vb = np.array([s["axes"]["bridge"]["velocity"] for s in snaps])
+    vt = np.array([s["axes"]["trolley_1"]["velocity"] for s in snaps])
+    stop_time = (np.argmax(vb == 0.0) + 1) * 0.001
+    # straight deceleration, no shaper delay: V / A
+    assert stop_time == pytest.approx(V / A, abs=0.003)
+    assert np.all(np.abs(np.diff(vb)) <= A * 0.001 + 1e-12)
+    assert vt[-1] == 0.0
+    assert rt.pendant.press("bridge", +1, source="test") is False  # latched
+    run(rt, 1.0)
+    assert rt.snapshot()["axes"]["bridge"]["velocity"] == 0.0
+    rt.pendant.reset("test")
+    assert rt.pendant.press("bridge", +1, source="test") is True
+    run(rt, 1.0)
+    assert rt.snapshot()["axes"]["bridge"]["velocity"] > 0
+
+
+def test_fixed_step_push_moves_exactly_lx():
+    rt = Runtime()
+    rt.pendant.set_mode("step")
+    rt.pendant.set_steps(step_x=1.3)
+    x0 = rt.snapshot()["axes"]["bridge"]["position"]
+    rt.pendant.press("bridge", +1, source="test")  # a push in step mode
+    run(rt, 12.0, every=0.1)
+    assert rt.at_rest()
+    assert rt.snapshot()["axes"]["bridge"]["position"] - x0 == pytest.approx(1.3, abs=1e-6)
+    rt.pendant.step("trolley", -1, source="test")
+    y0 = rt.snapshot()["axes"]["trolley_1"]["position"]
+    run(rt, 10.0, every=0.1)
+    assert rt.snapshot()["axes"]["trolley_1"]["position"] - y0 == pytest.approx(-0.6, abs=1e-6)
+
+
+def residual_sway(shaped: bool) -> float:
+    rt = Runtime()
+    rt.set_shaper("bridge", None, None, enabled=shaped)
+    rt.pendant.press("bridge", +1, source="test")
+    run(rt, 3.0, every=0.05)
+    rt.pendant.release()
+    run(rt, 5.0, every=0.05)  # the shaped stop finishes inside this
+    assert rt.at_rest()
+    tail = run(rt, 15.0, every=0.02)
+    return max(max(abs(s["angles_deg"]["phi_1"]), abs(s["angles_deg"]["phi_2"])) for s in tail)
+
+
+def test_shaped_jog_leaves_less_sway():
+    un, sh = residual_sway(False), residual_sway(True)
+    assert un > 1.0  # degrees: a real sway
+    assert sh < 0.05 * un
+
+
+def test_fault_stops_and_is_reported_not_raised():
+    rt = Runtime()
+    rt.pendant.press("bridge", +1, source="test")
+    run(rt, 1.0)
+    rt.sim.y[7] = np.nan  # a numerical fault inside the plant
+    run(rt, 0.5)
+    snap = rt.snapshot()
+    assert snap["status"] == "numerical_fault"
+    assert any(e.action == "fault" for e in rt.pendant.events)
+    rt.reset()
+    assert rt.snapshot()["status"] == "ok"
+
+
+def test_config_changes_only_at_rest():
+    rt = Runtime()
+    rt.pendant.press("bridge", +1, source="test")
+    run(rt, 0.5)
+    with pytest.raises(ConflictError):
+        rt.set_config(rt.config.replace(cable_length_1=1.0, cable_length_2=1.0))
+    rt.pendant.release()
+    run(rt, 5.0)
+    rt.set_config(rt.config.replace(cable_length_1=1.0, cable_length_2=1.0))
+    f = min(abs(m.frequency_hz - np.sqrt(9.81) / (2 * np.pi)) for m in rt.modes)
+    assert f < 1e-4
+    assert rt.specs["trolley"].startswith("zv:0.498")  # re-derived from the new modes
+
+
+def test_thread_keeps_wall_clock():
+    rt = Runtime()
+    rt.start()
+    try:
+        t0, s0 = time.monotonic(), rt.sim_time
+        time.sleep(1.0)
+        elapsed, sim = time.monotonic() - t0, rt.sim_time - s0
+    finally:
+        rt.stop()
+    assert sim == pytest.approx(elapsed, abs=0.05)
+    assert rt.overruns == 0
+
+
+def test_min_trolley_separation_and_hoist_limits_hold():
+    rt = Runtime()
+    rt.pendant.press("trolley", +1, unit=1, source="test")  # trolley 1 toward trolley 2
+    run(rt, 8.0, every=0.05)
+    a = rt.snapshot()["axes"]
+    assert a["trolley_2"]["position"] - a["trolley_1"]["position"] >= 1.65 - 1e-9
+    assert a["trolley_1"]["velocity"] == 0.0
+    rt.pendant.release()
+    # trolleys 0.65 m closer than the payload is long: hoisting up splays the cables,
+    # and the reach guard stops it before the four-bar locks
+    rt.pendant.press("hoist", +1, unit="both", source="test")
+    run(rt, 20.0, every=0.1)
+    a = rt.snapshot()["axes"]
+    sep = a["trolley_2"]["position"] - a["trolley_1"]["position"]
+    reach = abs(sep - 2.3) / (a["hoist_1"]["position"] + a["hoist_2"]["position"])
+    assert 0.45 < reach <= 0.5 + 1e-6
+    assert rt.snapshot()["status"] == "ok"
+    assert a["hoist_1"]["velocity"] == 0.0
+
+
+def test_hoist_stops_at_cable_minimum():
+    rt = Runtime()
+    rt.pendant.press("hoist", +1, unit="both", source="test")  # up: cables shorten
+    run(rt, 16.0, every=0.1)
+    a = rt.snapshot()["axes"]
+    lo = rt.config.limits.cable_min
+    assert lo - 1e-9 <= a["hoist_1"]["position"] <= lo + 1e-3
+    assert a["hoist_1"]["velocity"] == 0.0
+    rt.pendant.release()
+    rt.pendant.press("hoist", -1, unit=2, source="test")  # lower hoist 2 only
+    run(rt, 3.0, every=0.1)
+    a = rt.snapshot()["axes"]
+    assert a["hoist_2"]["position"] > a["hoist_1"]["position"] + 0.2
+    assert rt.snapshot()["status"] == "ok"
