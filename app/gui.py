@@ -21,7 +21,6 @@ class ControlPanel:
     def __init__(self, server: viser.ViserServer, rt: Runtime) -> None:
         self.server, self.rt = server, rt
         gui = server.gui
-        gui.configure_theme(control_width="large")
         with gui.add_folder("Pendant"):
             self.mode = gui.add_dropdown(
                 "Mode", ("hold-to-run", "fixed-step"), initial_value="hold-to-run"

@@ -333,13 +333,17 @@ class Runtime:
             "payload": {"com": com.tolist(), "quat": sim.y[3:7].tolist()},
             "laser": [[float(e[0]), float(e[1])] for e in ends],
             "angles_deg": {
-                "phi_1": float(deg(ph1)), "phi_2": float(deg(ph2)),
-                "theta_1": float(deg(th1)), "theta_2": float(deg(th2)),
-                "beta": float(deg(beta)), "gamma": float(deg(gamma)), "psi": float(deg(psi)),
+                "phi_1": float(deg(ph1)),
+                "phi_2": float(deg(ph2)),
+                "theta_1": float(deg(th1)),
+                "theta_2": float(deg(th2)),
+                "beta": float(deg(beta)),
+                "gamma": float(deg(gamma)),
+                "psi": float(deg(psi)),
             },
             "tensions_n": sim.tensions.tolist(),
             "constraint_drift_m": sim.drift,
             "pendant": self.pendant.state(),
             "estop": self.pendant.estop,
             "modes_hz": [m.frequency_hz for m in self.modes],
-        }  # fmt: skip
+        }

@@ -43,13 +43,16 @@ def run(args: argparse.Namespace) -> int:
         if not 0 <= getattr(args, name) <= 65535:
             raise ValueError(f"--{name.replace('_', '-')} must be 0-65535")
     Path(args.data_dir).mkdir(parents=True, exist_ok=True)
+    from .storage import Store
+
+    store = Store(args.data_dir)
     rt = Runtime(preset(args.preset), rate_hz=args.rate)
     rt.start()
-    vis = ViserApp(rt, host=args.host, port=args.viser_port)
+    vis = ViserApp(rt, store, host=args.host, port=args.viser_port)
     viser_url = f"http://{args.host}:{vis.port}"
-    config = uvicorn.Config(
-        create_app(rt, viser_url), host=args.host, port=args.api_port, log_level="warning"
-    )
+    api = create_app(rt, viser_url, store)
+    api.state.design_panel = vis.design  # GET /api/design/panel reads it
+    config = uvicorn.Config(api, host=args.host, port=args.api_port, log_level="warning")
     server = uvicorn.Server(config)
 
     import socket

@@ -7,20 +7,29 @@ import time
 
 import viser
 
+from .design_panel import DesignPanel
 from .gui import ControlPanel
 from .runtime import Runtime
 from .scene import CraneScene
+from .storage import Store
 
 SCENE_HZ = 30.0
 PLOT_HZ = 5.0
 
 
 class ViserApp:
-    def __init__(self, rt: Runtime, host: str = "127.0.0.1", port: int = 8080) -> None:
+    def __init__(
+        self, rt: Runtime, store: Store, host: str = "127.0.0.1", port: int = 8080
+    ) -> None:
         self.rt = rt
         self.server = viser.ViserServer(host=host, port=port, label="dualhoist")
         self.scene = CraneScene(self.server, rt.config)
-        self.panel = ControlPanel(self.server, rt)
+        self.server.gui.configure_theme(control_width="large")
+        tabs = self.server.gui.add_tab_group()
+        with tabs.add_tab("Drive", viser.Icon.STEERING_WHEEL):
+            self.panel = ControlPanel(self.server, rt)
+        with tabs.add_tab("Design", viser.Icon.WAVE_SINE):
+            self.design = DesignPanel(self.server, rt, store)
         self._config = rt.config
         self._running = True
         self.frames = 0

@@ -47,12 +47,16 @@ class FrequencyRange:
             raise ValueError(f"v_tol must be in (0, 1), got {self.v_tol!r}")
 
 
+MAX_POLISH_IMPULSES = 24
+MAX_SAMPLES = 250  # per range; fewer samples only relax the LP, so infeasible stays proven
+
+
 def _samples(ranges: list[FrequencyRange], duration: float, density: float) -> np.ndarray:
     """Rows (f, zeta, v_tol): spacing keeps the phase step 2 pi df T near 0.15/density."""
     rows = []
     for r in ranges:
         step = 0.15 / (TWO_PI * max(duration, 1e-3) * density)
-        n = max(5, int(np.ceil((r.f_high - r.f_low) / step)) + 1)
+        n = min(int(MAX_SAMPLES * density), max(5, int(np.ceil((r.f_high - r.f_low) / step)) + 1))
         rows.extend((f, r.zeta, r.v_tol) for f in np.linspace(r.f_low, r.f_high, n))
     return np.array(rows)
 
@@ -94,8 +98,8 @@ def _grid_sequence(duration: float, amps: np.ndarray) -> ImpulseSequence:
 
 def _polish(seed: ImpulseSequence, samples: np.ndarray) -> ImpulseSequence | None:
     k = seed.n
-    if k < 2:
-        return None
+    if k < 2 or k > MAX_POLISH_IMPULSES:
+        return None  # too big to polish in interactive time; the LP design stands
     vt2 = samples[:, 2] ** 2
 
     def unpack(x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -132,7 +136,7 @@ def _polish(seed: ImpulseSequence, samples: np.ndarray) -> ImpulseSequence | Non
             {"type": "eq", "fun": lambda x: np.sum(x[:k]) - 1.0, "jac": lambda x: sum_grad},
         ],
         method="SLSQP",
-        options={"maxiter": 200, "ftol": 1e-12},
+        options={"maxiter": 100, "ftol": 1e-12},
     )
     a, t = unpack(res.x)
     keep = a > 1e-6 * a.max()  # the LP pattern can leave vanishing impulses behind
@@ -222,7 +226,7 @@ def si_shaper(
     # neighbouring grid impulses stand for one off-grid impulse: fuse them first
     seeds = [_merge_close(coarse, 1.5 * hi / (GRID_POINTS - 1)), coarse]
     for margin in (0.0, 0.005, 0.02):
-        samples = _samples(ranges, hi, 3.0)
+        samples = _samples(ranges, hi, 2.0)
         samples[:, 2] *= 1 - margin
         for seed in seeds:
             fine = _polish(seed, samples)
@@ -234,4 +238,8 @@ def si_shaper(
                 return _tidy(fine, ranges, samples)
     if max_violation(coarse, ranges) <= 1e-9:
         return coarse
-    raise ValueError("SI design could not be made to meet the ranges on a dense grid")
+    raise ValueError(
+        f"SI infeasible in practice: the best grid design ({coarse.duration:.2f} s, "
+        f"{coarse.n} impulses) still exceeds V_tol between samples; relax V_tol or narrow "
+        "the ranges"
+    )

@@ -134,7 +134,8 @@ def sma_design(
     suppress: list[Mode],
     amplify: Mode,
     k_a: float = 1.0,
-    max_impulses: int = 9,
+    max_impulses: int | None = None,
+    random_starts: int = 6,
 ) -> SmaResult:
     """Shortest unity-magnitude shaper meeting every bound (see module doc).
 
@@ -149,15 +150,19 @@ def sma_design(
     guess = sma_initial_guess(suppress, amplify)
     va0 = float(residual_vibration(guess, amplify.freq_hz, amplify.zeta))
     va = k_a * (va0 if amplify.bound is None else amplify.bound)
-    if va > max_impulses:  # n unit impulses in phase give at most V = n
+    n_min = 2 * len(suppress) + 1  # each zero-vibration mode costs two equations
+    # n unit impulses in phase give at most V = n: start where V_a is reachable
+    n_min = max(n_min, int(np.ceil(va)) | 1)
+    if max_impulses is None:
+        max_impulses = n_min + 4
+    if n_min > max_impulses:
         raise ValueError(f"V_a = {va:.3g} is beyond what {max_impulses} unit impulses can reach")
     d0 = guess.duration
     rng = np.random.default_rng(12345)  # fixed seed: same inputs, same design
-    n_min = 2 * len(suppress) + 1  # each zero-vibration mode costs two equations
     best: np.ndarray | None = None
     for n in range(n_min, max_impulses + 1, 2):
         starts = [np.full(n - 1, f * d0 / (n - 1)) for f in (0.3, 0.45, 0.6, 0.8, 1.0)]
-        starts += [rng.uniform(0.2, 1.2, n - 1) * d0 / (n - 1) for _ in range(12)]
+        starts += [rng.uniform(0.2, 1.2, n - 1) * d0 / (n - 1) for _ in range(random_starts)]
         for g0 in starts:
             t = _solve(n, g0, suppress, amplify, va, d0)
             # more impulses must buy at least 1 % of duration to be worth their complexity
@@ -167,7 +172,8 @@ def sma_design(
         raise ValueError(
             f"SMA infeasible: no unity-magnitude shaper of up to {max_impulses} impulses "
             f"amplifies {amplify.freq_hz:g} Hz to V >= {va:.3f} while meeting the "
-            "suppressed-mode bounds"
+            f"suppressed-mode bounds; lower V_a (V_a0 of the initial guess is {va0:.3f}) "
+            "or relax V_j"
         )
     amps = (-1.0) ** np.arange(best.size)
     return SmaResult(ImpulseSequence(best, amps), guess, va0, va)

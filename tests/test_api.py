@@ -11,12 +11,13 @@ with warnings.catch_warnings():
 
 from app.api import create_app
 from app.runtime import Runtime
+from app.storage import Store
 
 
 @pytest.fixture
-def client():
+def client(tmp_path):
     rt = Runtime()  # stepped by hand: rt.advance()
-    with TestClient(create_app(rt)) as c:
+    with TestClient(create_app(rt, store=Store(tmp_path))) as c:
         c.rt = rt
         yield c
 

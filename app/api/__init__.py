@@ -10,13 +10,16 @@ from fastapi.staticfiles import StaticFiles
 
 from .. import __version__
 from ..runtime import Runtime
-from . import crane, moves, pendant, shapers, stream
+from ..storage import Store
+from . import crane, design, moves, pendant, shapers, stream
 
 STATIC = Path(__file__).resolve().parents[2] / "static"
 
 
-def create_app(runtime: Runtime | None = None, viser_url: str | None = None) -> FastAPI:
-    """Build the REST app around a runtime (a fresh nominal one by default)."""
+def create_app(
+    runtime: Runtime | None = None, viser_url: str | None = None, store: Store | None = None
+) -> FastAPI:
+    """Build the REST app around a runtime and a store (fresh ones by default)."""
     app = FastAPI(
         title="dualhoist",
         version=__version__,
@@ -24,6 +27,7 @@ def create_app(runtime: Runtime | None = None, viser_url: str | None = None) -> 
     )
     app.state.runtime = runtime or Runtime()
     app.state.viser_url = viser_url
+    app.state.store = store or Store("data")
 
     @app.get("/api/health", tags=["crane"])
     def health() -> dict:
@@ -35,7 +39,14 @@ def create_app(runtime: Runtime | None = None, viser_url: str | None = None) -> 
             "viser": app.state.viser_url,
         }
 
-    for r in (crane.router, pendant.router, shapers.router, moves.router, stream.router):
+    for r in (
+        crane.router,
+        pendant.router,
+        shapers.router,
+        moves.router,
+        design.router,
+        stream.router,
+    ):
         app.include_router(r)
     if STATIC.is_dir():
         app.mount("/static", StaticFiles(directory=STATIC), name="static")

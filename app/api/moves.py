@@ -36,9 +36,15 @@ async def post_move(body: MoveRequest, rt: RuntimeDep) -> dict:
         raise field_error("bridge", "nothing to move: give trolley and/or bridge distances")
     try:
         res = await run_in_threadpool(
-            simulate_move, cfg, body.trolley, body.bridge, body.pause,
-            shapers.get("trolley_shaper"), shapers.get("bridge_shaper"), body.duration,
-        )  # fmt: skip
+            simulate_move,
+            cfg,
+            body.trolley,
+            body.bridge,
+            body.pause,
+            shapers.get("trolley_shaper"),
+            shapers.get("bridge_shaper"),
+            body.duration,
+        )
     except ValueError as exc:
         field = str(exc).split(":")[0] if ":" in str(exc) else "bridge"
         raise field_error(field if field in ("trolley", "bridge") else "bridge", str(exc)) from None

@@ -48,3 +48,32 @@ class MoveRequest(BaseModel):
     bridge_shaper: str | None = None
     duration: float = Field(60.0, gt=0, le=600, description="simulated time after the move, s")
     config: dict | None = Field(None, description="configuration fields to change for this move")
+
+
+class SequenceBody(BaseModel):
+    times: list[float] = Field(min_length=1, max_length=2000)
+    amplitudes: list[float] = Field(min_length=1, max_length=2000)
+
+
+class EvaluateRequest(SequenceBody):
+    modes: list[dict] | None = Field(None, description="modes as in a design request")
+    f_max: float = Field(3.0, gt=0, le=50)
+    points: int = Field(601, ge=11, le=5000)
+    move: dict | None = None
+
+
+class RobustnessRequest(SequenceBody):
+    axis: Literal["trolley", "bridge"]
+    parameter: Literal["payload_mass", "cable_length"]
+    low: float = Field(gt=0)
+    high: float = Field(gt=0)
+    n: int = Field(11, ge=2, le=101)
+
+
+class SaveDesignRequest(BaseModel):
+    name: str = Field(min_length=1, max_length=100)
+    request: dict = Field(description="a design request (as for POST /api/design)")
+
+
+class ApplyRequest(BaseModel):
+    axis: Literal["trolley", "bridge", "hoist"]

@@ -50,9 +50,12 @@ def press_latency(port: int, rt: Runtime) -> float:
         time.sleep(0.0001)
     dt = time.perf_counter() - t0
     urllib.request.urlopen(
-        urllib.request.Request(f"http://127.0.0.1:{port}/api/pendant/release", data=b"{}",
-                               headers={"content-type": "application/json"})
-    ).read()  # fmt: skip
+        urllib.request.Request(
+            f"http://127.0.0.1:{port}/api/pendant/release",
+            data=b"{}",
+            headers={"content-type": "application/json"},
+        )
+    ).read()
     return dt
 
 

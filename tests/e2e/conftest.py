@@ -35,10 +35,22 @@ def chromium_path() -> str:
 def server(tmp_path_factory):
     data = tmp_path_factory.mktemp("data")
     proc = subprocess.Popen(
-        [sys.executable, "-m", "app.cli", "serve", "--api-port", "0", "--viser-port", "0",
-         "--data-dir", str(data)],
-        stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "app.cli",
+            "serve",
+            "--api-port",
+            "0",
+            "--viser-port",
+            "0",
+            "--data-dir",
+            str(data),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )
     urls: dict[str, str] = {}
     deadline = time.time() + 60
     lines = []
@@ -85,8 +97,14 @@ def browser(chromium_path):
     with sync_playwright() as p:
         b = p.chromium.launch(
             executable_path=chromium_path,
-            args=["--no-sandbox", "--disable-gpu", "--disable-background-networking",
-                  "--disable-component-update", "--no-first-run", "--disable-sync"],
-        )  # fmt: skip
+            args=[
+                "--no-sandbox",
+                "--disable-gpu",
+                "--disable-background-networking",
+                "--disable-component-update",
+                "--no-first-run",
+                "--disable-sync",
+            ],
+        )
         yield b
         b.close()

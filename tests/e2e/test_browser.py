@@ -86,3 +86,32 @@ def test_standalone_pendant_lost_connection_stops(server, browser):
     events = api(server, "/api/pendant/events")["events"]
     assert any(e["action"] == "deadman" and e["source"].startswith("ws:") for e in events)
     page.close()
+
+
+def test_design_panel_frequency_change_redraws_curve(server, browser):
+    page = browser.new_page(viewport={"width": 900, "height": 800})
+    page.goto(server["viser"])
+    page.get_by_role("tab", name="Design").click()
+    before = api(server, "/api/design/panel")
+    assert before["result"] is not None
+    f1 = page.get_by_label("f1 (Hz)")
+    f1.fill("0.5")
+    f1.press("Enter")
+    deadline = time.time() + 15
+    state = before
+    while time.time() < deadline:
+        state = api(server, "/api/design/panel")
+        if (
+            state["request"]["modes"][0]["frequency_hz"] == 0.5
+            and state["drawn_generation"] >= state["generation"]
+        ):
+            break
+        time.sleep(0.1)
+    page.screenshot(path=str(ARTIFACTS / "design_panel.png"))
+    page.close()
+    assert state["request"]["modes"][0]["frequency_hz"] == 0.5
+    f = state["result"]["curve"]["f_hz"]
+    v_new, v_old = state["result"]["curve"]["v"], before["result"]["curve"]["v"]
+    assert v_new != v_old
+    # the redrawn ZV design now zeroes 0.5 Hz (a grid point of the 0-3 Hz curve)
+    assert v_new[f.index(0.5)] < 1e-9

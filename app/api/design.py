@@ -1,0 +1,156 @@
+"""/api/design and /api/designs: design, evaluate, robustness, saved designs, apply."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import numpy as np
+from fastapi import APIRouter, Depends, HTTPException, Request
+from fastapi.concurrency import run_in_threadpool
+from pydantic import ValidationError
+
+from shapers import ImpulseSequence
+
+from ..design import DesignRequest, ModeSpec, axis_modes, design, metrics, robustness
+from ..runtime import ConflictError
+from ..storage import Store
+from .deps import RuntimeDep, config_error, field_error
+from .schemas import ApplyRequest, EvaluateRequest, RobustnessRequest, SaveDesignRequest
+
+router = APIRouter(tags=["design"])
+
+
+def get_store(request: Request) -> Store:
+    return request.app.state.store
+
+
+StoreDep = Annotated[Store, Depends(get_store)]
+
+
+def _plant_modes(rt) -> list[tuple[float, float]]:
+    return [(m.frequency_hz, m.damping_ratio) for m in rt.modes]
+
+
+def _sequence(body) -> ImpulseSequence:
+    try:
+        return ImpulseSequence(body.times, body.amplitudes)
+    except ValueError as exc:
+        raise field_error("times", str(exc)) from None
+
+
+async def run_design(req: DesignRequest, rt) -> dict:
+    try:
+        res = await run_in_threadpool(design, req)
+    except ValueError as exc:
+        # the optimizers explain themselves: "SI infeasible: ...", "modes: ..."
+        text = str(exc)
+        field = text.split(":")[0] if text.split(":")[0] in DesignRequest.model_fields else "type"
+        raise field_error(field, text) from None
+    return res.to_dict(_plant_modes(rt))
+
+
+@router.get("/api/design/modes/{axis}")
+def modes_for_axis(axis: str, rt: RuntimeDep) -> dict:
+    """The plant modes an axis excites, ready to pre-fill a design request."""
+    try:
+        return {"axis": axis, "modes": [m.model_dump() for m in axis_modes(rt.config, axis)]}
+    except ValueError as exc:
+        raise HTTPException(404, detail=str(exc)) from None
+
+
+@router.get("/api/design/panel")
+def panel_state(request: Request) -> dict:
+    """The viser design panel's current request and curve (when the panel runs)."""
+    panel = getattr(request.app.state, "design_panel", None)
+    if panel is None:
+        raise HTTPException(404, detail="no design panel: start with `dualhoist serve`")
+    return panel.state()
+
+
+@router.post("/api/design")
+async def post_design(req: DesignRequest, rt: RuntimeDep) -> dict:
+    return await run_design(req, rt)
+
+
+@router.post("/api/design/evaluate")
+def evaluate(body: EvaluateRequest, rt: RuntimeDep) -> dict:
+    seq = _sequence(body)
+    try:
+        mode_specs = (
+            [ModeSpec(**m) for m in body.modes]
+            if body.modes
+            else [ModeSpec(frequency_hz=f, zeta=z) for f, z in _plant_modes(rt)]
+        )
+        req = DesignRequest(
+            type="zv", modes=mode_specs, f_max=body.f_max, points=body.points, move=body.move
+        )
+    except ValidationError as exc:
+        raise field_error("modes", str(exc.errors()[0]["msg"])) from None
+    out = metrics(seq, req, _plant_modes(rt))
+    out.pop("type")
+    return {**seq.to_dict(), **out}
+
+
+@router.post("/api/design/robustness")
+def post_robustness(body: RobustnessRequest, rt: RuntimeDep) -> dict:
+    if body.high <= body.low:
+        raise field_error("high", "must exceed low")
+    seq = _sequence(body)
+    try:
+        return robustness(
+            seq,
+            rt.config,
+            body.axis,
+            body.parameter,
+            list(np.linspace(body.low, body.high, body.n)),
+        )
+    except ValueError as exc:
+        raise config_error(exc) from None
+
+
+@router.get("/api/designs")
+def list_designs(store: StoreDep) -> dict:
+    return {"designs": store.designs()}
+
+
+@router.post("/api/designs")
+async def save_design(body: SaveDesignRequest, rt: RuntimeDep, store: StoreDep) -> dict:
+    try:
+        req = DesignRequest(**body.request)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        raise field_error(str(err["loc"][-1]) if err["loc"] else "request", err["msg"]) from None
+    result = await run_design(req, rt)
+    store.save_design(
+        body.name, req.model_dump(), result["times"], result["amplitudes"], result["spec"]
+    )
+    return {"name": body.name, **result}
+
+
+@router.get("/api/designs/{name}")
+def get_design(name: str, store: StoreDep) -> dict:
+    d = store.design(name)
+    if d is None:
+        raise HTTPException(404, detail=f"no saved design named {name!r}")
+    return d
+
+
+@router.delete("/api/designs/{name}")
+def delete_design(name: str, store: StoreDep) -> dict:
+    if not store.delete_design(name):
+        raise HTTPException(404, detail=f"no saved design named {name!r}")
+    return {"deleted": name}
+
+
+@router.post("/api/designs/{name}/apply")
+def apply_design(name: str, body: ApplyRequest, rt: RuntimeDep, store: StoreDep) -> dict:
+    d = store.design(name)
+    if d is None:
+        raise HTTPException(404, detail=f"no saved design named {name!r}")
+    seq = ImpulseSequence(d["times"], d["amplitudes"])
+    try:
+        return rt.set_shaper(body.axis, seq, d["spec"] or f"design:{name}", True)
+    except ConflictError as exc:
+        raise HTTPException(409, detail=str(exc)) from None
+    except ValueError as exc:
+        raise field_error("amplitudes", str(exc)) from None

@@ -1,0 +1,461 @@
+"""The shaper design panel (viser): edit a design and see its sensitivity curve redraw.
+
+Every control change posts the current request to a worker thread that designs
+(latest request wins: a slow SI or SMA never queues up stale work) and writes the
+curve into the uPlot in place. Plant modes pre-fill the design frequencies and are
+marked on the curve as spikes.
+"""
+
+from __future__ import annotations
+
+import json
+import threading
+import time
+
+import numpy as np
+import viser
+
+from plant import simulate_move
+from plant.batch import run_batch
+from shapers import ImpulseSequence
+
+from .design import DESIGN_TYPES, DesignRequest, ModeSpec, axis_modes, design, metrics, robustness
+from .runtime import Runtime
+from .storage import Store
+
+MAX_MODES = 4
+LABELS = {
+    "zv": "ZV",
+    "zvd": "ZVD",
+    "zvdd": "ZVDD",
+    "ei": "EI",
+    "ei2": "2-hump EI",
+    "ei3": "3-hump EI",
+    "umzv": "UM-ZV",
+    "ummv": "UM-MV",
+    "si": "SI",
+    "sma": "SMA",
+}
+TYPE_OF = {v: k for k, v in LABELS.items()}
+
+
+class DesignPanel:
+    def __init__(self, server: viser.ViserServer, rt: Runtime, store: Store) -> None:
+        self.server, self.rt, self.store = server, rt, store
+        gui = server.gui
+        self.result: dict | None = None
+        self.seq: ImpulseSequence | None = None
+        self.error = ""
+        self.generation = 0  # bumped per change; the worker designs the newest
+        self.curve_generation = 0  # generation whose curve is on screen
+        self._wake = threading.Event()
+        self._building = True
+        self.axis = gui.add_dropdown("Axis", ("bridge", "trolley"), initial_value="bridge")
+        self.type = gui.add_dropdown(
+            "Shaper", tuple(LABELS[t] for t in DESIGN_TYPES), initial_value="ZV"
+        )
+        n = 3
+        self.plot = gui.add_uplot(
+            data=(np.linspace(0, 3, n), *[np.zeros(n)] * 4),
+            series=(
+                {"label": "f (Hz)"},
+                {"label": "design %", "stroke": "#1f77b4", "width": 2},
+                {"label": "compare %", "stroke": "#999999", "dash": [6, 4]},
+                {"label": "total %", "stroke": "#2ca02c"},
+                {"label": "plant modes", "stroke": "#d62728", "width": 1},
+            ),
+            title="residual vibration (%) vs frequency",
+            scales={"x": {"time": False}},
+            aspect=1.4,
+        )
+        self.summary = gui.add_markdown("")
+        self.rows = []
+        with gui.add_folder("Design modes"):
+            for i in range(1, MAX_MODES + 1):
+                self.rows.append(
+                    {
+                        "use": gui.add_checkbox(f"use mode {i}", True),
+                        "f": gui.add_number(f"f{i} (Hz)", 0.4, min=0.01, max=20.0, step=0.001),
+                        "zeta": gui.add_number(f"zeta{i}", 0.0, min=0.0, max=0.9, step=0.001),
+                        "role": gui.add_dropdown(
+                            f"SMA role {i}", ("suppress", "amplify"), initial_value="suppress"
+                        ),
+                    }
+                )
+        with gui.add_folder("Parameters"):
+            self.vtol = gui.add_number("V_tol (%)", 5.0, min=0.1, max=49.0, step=0.1)
+            self.insens = gui.add_number("SI +/- (%)", 10.0, min=1.0, max=80.0, step=0.5)
+            self.va = gui.add_number("SMA V_a (%), 0 = V_a0", 0.0, min=0.0, max=900.0, step=1.0)
+            self.vj = gui.add_number("SMA V_j (%)", 0.0, min=0.0, max=50.0, step=0.5)
+            self.ka = gui.add_number("SMA k_a", 1.0, min=0.1, max=5.0, step=0.05)
+            self.fmax = gui.add_number("plot to (Hz)", 3.0, min=0.5, max=20.0, step=0.5)
+            self.total = gui.add_checkbox("total shaper of a BCB move", False)
+            self.total_d = gui.add_number("move distance (m)", 1.2, min=0.05, max=10.0, step=0.05)
+            self.compare = gui.add_dropdown(
+                "compare with", ("active shaper", "none"), initial_value="active shaper"
+            )
+        with gui.add_folder("Apply / save"):
+            self.apply_axis = gui.add_dropdown(
+                "apply to", ("bridge", "trolley", "hoist"), initial_value="bridge"
+            )
+            self.apply = gui.add_button("Apply to live axis", color="green")
+            self.name = gui.add_text("name", "my-design")
+            self.save = gui.add_button("Save design")
+            self.load_name = gui.add_dropdown(
+                "saved", self._saved_names(), initial_value=self._saved_names()[0]
+            )
+            self.load = gui.add_button("Load")
+            self.export = gui.add_button("Export JSON")
+            self.io_text = gui.add_markdown("")
+        with gui.add_folder("Robustness", expand_by_default=False):
+            self.rob_param = gui.add_dropdown(
+                "vary", ("payload_mass", "cable_length"), initial_value="payload_mass"
+            )
+            self.rob_low = gui.add_number("from", 5.0, min=0.01, step=0.1)
+            self.rob_high = gui.add_number("to", 100.0, min=0.01, step=0.1)
+            self.rob_run = gui.add_button("Compute")
+            colors = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728")
+            self.rob_plot = gui.add_uplot(
+                data=(np.zeros(2), *[np.zeros(2)] * MAX_MODES),
+                series=(
+                    {"label": "value"},
+                    *[
+                        {"label": f"mode {k + 1} V %", "stroke": colors[k]}
+                        for k in range(MAX_MODES)
+                    ],
+                ),
+                title="V at each mode (%) as the parameter varies",
+                scales={"x": {"time": False}},
+                aspect=1.4,
+            )
+        with gui.add_folder("Try it", expand_by_default=False):
+            self.try_d = gui.add_number("move (m)", 1.2, min=0.05, max=8.0, step=0.05)
+            self.try_run = gui.add_button("Simulate shaped vs unshaped")
+            self.try_text = gui.add_markdown("")
+            self.try_plot = gui.add_uplot(
+                data=(np.zeros(2), np.zeros(2), np.zeros(2)),
+                series=(
+                    {"label": "t (s)"},
+                    {"label": "unshaped hook 2 (m)", "stroke": "#d62728"},
+                    {"label": "shaped hook 2 (m)", "stroke": "#1f77b4"},
+                ),
+                title="hook 2 position along the move",
+                scales={"x": {"time": False}},
+                aspect=1.4,
+            )
+        self.prefill()
+        self._visibility()
+        self._wire()
+        self._building = False
+        threading.Thread(target=self._worker, name="dualhoist-design", daemon=True).start()
+        self.changed()
+
+    # -- request <-> controls ------------------------------------------------------------
+    def prefill(self) -> None:
+        """Design frequencies from the plant's modes for the chosen axis."""
+        ms = axis_modes(self.rt.config, self.axis.value)
+        for i, row in enumerate(self.rows):
+            if i < len(ms):
+                row["f"].value = round(ms[i].frequency_hz, 4)
+                row["zeta"].value = round(ms[i].zeta, 4)
+                row["use"].value = True
+            else:
+                row["use"].value = False
+            row["role"].value = "amplify" if (len(ms) > 1 and i == 1) else "suppress"
+
+    def _visibility(self) -> None:
+        """Show each type's own parameters only."""
+        t = TYPE_OF[self.type.value]
+        n_axis = len(axis_modes(self.rt.config, self.axis.value))
+        for i, row in enumerate(self.rows):
+            shown = i < max(n_axis, 1) or bool(row["use"].value)
+            row["use"].visible = row["f"].visible = row["zeta"].visible = shown
+            row["role"].visible = shown and t == "sma"
+        self.vtol.visible = t in ("ei", "ei2", "ei3", "si")
+        self.insens.visible = t == "si"
+        for h in (self.va, self.vj, self.ka):
+            h.visible = t == "sma"
+
+    def request(self) -> DesignRequest:
+        modes = [
+            ModeSpec(
+                frequency_hz=float(r["f"].value),
+                zeta=float(r["zeta"].value),
+                include=bool(r["use"].value),
+                role=r["role"].value,
+            )
+            for r in self.rows
+            if r["use"].value
+        ]
+        move = {"distance": float(self.total_d.value)} if self.total.value else None
+        lim = self.rt.config.limits
+        if move:
+            move.update(accel=lim.max_accel, v_max=lim.max_velocity)
+        return DesignRequest(
+            type=TYPE_OF[self.type.value],
+            modes=modes or [ModeSpec(frequency_hz=float(self.rows[0]["f"].value), include=False)],
+            vtol=float(self.vtol.value) / 100,
+            insensitivity=float(self.insens.value) / 100,
+            va=(float(self.va.value) / 100) or None,
+            vj=float(self.vj.value) / 100,
+            ka=float(self.ka.value),
+            f_max=float(self.fmax.value),
+            points=601,
+            move=move,
+        )
+
+    def changed(self, *_: object) -> None:
+        if self._building:
+            return
+        self.generation += 1
+        self._wake.set()
+
+    def _wire(self) -> None:
+        self.type.on_update(lambda _: self._visibility())
+        for h in [
+            self.type,
+            self.vtol,
+            self.insens,
+            self.va,
+            self.vj,
+            self.ka,
+            self.fmax,
+            self.total,
+            self.total_d,
+            self.compare,
+        ]:
+            h.on_update(self.changed)
+        for row in self.rows:
+            for h in row.values():
+                h.on_update(self.changed)
+
+        @self.axis.on_update
+        def _(_: viser.GuiEvent) -> None:
+            self._building = True
+            self.prefill()
+            self._visibility()
+            self.apply_axis.value = self.axis.value
+            self._building = False
+            self.changed()
+
+        self.apply.on_click(lambda _: self._apply())
+        self.save.on_click(lambda _: self._save())
+        self.load.on_click(lambda _: self._load())
+        self.export.on_click(self._export)
+        self.rob_run.on_click(
+            lambda _: threading.Thread(target=self._robustness, daemon=True).start()
+        )
+        self.try_run.on_click(lambda _: threading.Thread(target=self._try, daemon=True).start())
+
+    def state(self) -> dict:
+        """What the panel shows now (for REST and tests)."""
+        return {
+            "generation": self.generation,
+            "drawn_generation": self.curve_generation,
+            "request": self.request().model_dump(),
+            "result": self.result,
+            "error": self.error,
+        }
+
+    # -- the worker ----------------------------------------------------------------------
+    def _worker(self) -> None:
+        while True:
+            self._wake.wait()
+            self._wake.clear()
+            gen = self.generation
+            try:
+                req = self.request()
+                self.summary.content = (
+                    "_designing..._" if req.type in ("si", "sma") else self.summary.content
+                )
+                res = design(req)
+                if gen != self.generation:
+                    continue  # a newer change is waiting; skip drawing stale work
+                plant = [(m.frequency_hz, m.damping_ratio) for m in self.rt.modes]
+                self.result = res.to_dict(plant)
+                self.seq = res.shaper
+                self.error = ""
+                self._draw(req)
+            except Exception as exc:  # the panel says why; the loop never dies
+                if gen == self.generation:
+                    self.error = str(exc)
+                    self.result, self.seq = None, None
+                    self.summary.content = f"**Cannot design this:** {exc}"
+            self.curve_generation = gen
+
+    def _draw(self, req: DesignRequest) -> None:
+        r = self.result
+        f = np.asarray(r["curve"]["f_hz"])
+        v = 100 * np.asarray(r["curve"]["v"])
+        cmp = np.zeros_like(f)
+        if self.compare.value == "active shaper":
+            active = self.rt.shaper(self.axis.value)
+            cmp = 100 * np.asarray(
+                metrics(ImpulseSequence(active["times"], active["amplitudes"]), req)["curve"]["v"]
+            )
+        tot = 100 * np.asarray(r["total_curve"]["v"]) if "total_curve" in r else np.zeros_like(f)
+        spikes = np.zeros_like(f)
+        for m in self.rt.modes:
+            k = int(np.argmin(np.abs(f - m.frequency_hz)))
+            spikes[k] = 100.0
+        self.plot.data = (f, v, cmp, tot, spikes)
+        self.summary.content = self._summary_text()
+
+    def _summary_text(self) -> str:
+        r = self.result
+        lines = [
+            f"**{LABELS[r['type']]}**: {r['n_impulses']} impulses, {r['duration_s']:.3f} s "
+            f"({r['duration_periods']:.2f} periods of the lowest mode)"
+        ]
+        ins = r.get("insensitivity_5pct")
+        if ins and ins["f_low"] is not None:
+            lines.append(
+                f"5 % insensitivity: {ins['f_low']:.3f}-{ins['f_high']:.3f} Hz"
+                f" ({100 * ins['relative_width']:.1f} %)"
+            )
+        lines.append(
+            "V at plant modes: "
+            + ", ".join(
+                f"{m['frequency_hz']:.3f} Hz: {100 * m['v']:.2f} %"
+                for m in r.get("v_at_plant_modes", [])
+            )
+        )
+        if "total_shaper_factor" in r:
+            lines.append(
+                "total shaper factor: "
+                + ", ".join(f"{100 * m['v']:.1f} %" for m in r["total_shaper_factor"])
+            )
+        rows = "\n".join(
+            f"| {t:.4f} | {a:+.4f} |" for t, a in list(zip(r["times"], r["amplitudes"]))[:30]
+        )
+        more = f"\n\n({r['n_impulses'] - 30} more impulses)" if r["n_impulses"] > 30 else ""
+        return "\n\n".join(lines) + f"\n\n| t (s) | A |\n|---|---|\n{rows}{more}"
+
+    # -- actions ---------------------------------------------------------------------------
+    def _apply(self) -> None:
+        if self.seq is None:
+            self.io_text.content = "Nothing to apply: " + (self.error or "no design yet")
+            return
+        try:
+            self.rt.set_shaper(
+                self.apply_axis.value, self.seq, self.result.get("spec") or "panel design", True
+            )
+            self.io_text.content = f"Applied to the {self.apply_axis.value} axis."
+        except Exception as exc:
+            self.io_text.content = f"**Not applied:** {exc}"
+
+    def _saved_names(self) -> tuple[str, ...]:
+        names = tuple(d["name"] for d in self.store.designs())
+        return names or ("(none saved)",)
+
+    def _save(self) -> None:
+        if self.seq is None:
+            self.io_text.content = "Nothing to save: " + (self.error or "no design yet")
+            return
+        name = self.name.value.strip()
+        try:
+            self.store.save_design(
+                name,
+                self.request().model_dump(),
+                list(self.seq.times),
+                list(self.seq.amplitudes),
+                self.result.get("spec"),
+            )
+        except ValueError as exc:
+            self.io_text.content = f"**Not saved:** {exc}"
+            return
+        self.load_name.options = self._saved_names()
+        self.load_name.value = name
+        self.io_text.content = f"Saved as `{name}`."
+
+    def _load(self) -> None:
+        d = self.store.design(self.load_name.value)
+        if d is None:
+            self.io_text.content = "No such saved design."
+            return
+        req = DesignRequest(**d["params"])
+        self._building = True
+        self.type.value = LABELS[req.type]
+        for i, row in enumerate(self.rows):
+            if i < len(req.modes):
+                m = req.modes[i]
+                row["f"].value, row["zeta"].value = m.frequency_hz, m.zeta
+                row["use"].value, row["role"].value = m.include, m.role
+            else:
+                row["use"].value = False
+        self.vtol.value, self.insens.value = 100 * req.vtol, 100 * req.insensitivity
+        self.va.value, self.vj.value, self.ka.value = 100 * (req.va or 0), 100 * req.vj, req.ka
+        self._building = False
+        self.changed()
+        self.io_text.content = f"Loaded `{d['name']}`."
+
+    def _export(self, event: viser.GuiEvent) -> None:
+        if self.result is None or event.client is None:
+            return
+        body = {k: self.result[k] for k in ("type", "times", "amplitudes", "duration_s", "spec")}
+        body["request"] = self.request().model_dump()
+        event.client.send_file_download(
+            f"{self.name.value or 'design'}.json", json.dumps(body, indent=2).encode()
+        )
+
+    def _robustness(self) -> None:
+        if self.seq is None:
+            return
+        lo, hi = float(self.rob_low.value), float(self.rob_high.value)
+        try:
+            r = robustness(
+                self.seq,
+                self.rt.config,
+                self.axis.value,
+                self.rob_param.value,
+                list(np.linspace(lo, hi, 15)),
+            )
+        except ValueError as exc:
+            self.io_text.content = f"**Robustness:** {exc}"
+            return
+        x = np.array([row["value"] for row in r["rows"]])
+        ys = [
+            100
+            * np.array(
+                [row["modes"][k]["v"] if k < len(row["modes"]) else 0.0 for row in r["rows"]]
+            )
+            for k in range(MAX_MODES)
+        ]
+        self.rob_plot.data = (x, *ys)
+
+    def _try(self) -> None:
+        if self.seq is None:
+            return
+        d = float(self.try_d.value)
+        c = self.rt.config
+        axis = self.axis.value
+        shaper = (self.seq.times, self.seq.amplitudes)
+
+        def one(s):
+            kw = (
+                {"bridge": d, "bridge_shaper": s}
+                if axis == "bridge"
+                else {"trolley": d, "trolley_shaper": s}
+            )
+            return simulate_move(c, duration=20.0, **kw)
+
+        self.try_text.content = "_simulating..._"
+        t0 = time.perf_counter()
+        un, sh = run_batch(one, [None, shaper])
+        j = 0 if axis == "bridge" else 1
+        rows = "\n".join(
+            f"| {h} | {1e3 * un.residual_pp_m[h]['total']:.1f} mm"
+            f" | {1e3 * sh.residual_pp_m[h]['total']:.1f} mm |"
+            for h in ("hook1", "hook2")
+        )
+        self.try_text.content = (
+            f"{d:g} m {axis} move, residual p-p over 20 s "
+            f"({time.perf_counter() - t0:.2f} s to simulate):\n\n"
+            f"| | unshaped | shaped |\n|---|---|---|\n{rows}"
+        )
+        t = np.linspace(0, max(un.trajectory.t[-1], sh.trajectory.t[-1]), 800)
+        self.try_plot.data = (
+            t,
+            np.interp(t, un.trajectory.t, un.trajectory.hook_2[:, j]),
+            np.interp(t, sh.trajectory.t, sh.trajectory.hook_2[:, j]),
+        )

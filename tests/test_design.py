@@ -1,0 +1,202 @@
+"""Shaper design: the panel's model code and /api/design*, saved designs, apply."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore")
+    from fastapi.testclient import TestClient
+
+from app.api import create_app
+from app.design import DESIGN_TYPES, DesignRequest, ModeSpec, axis_modes, design
+from app.runtime import Runtime
+from app.storage import Store
+from plant import nominal
+from shapers import ImpulseSequence, residual_vibration
+
+BRIDGE = [0.3842, 0.4538, 0.7959]
+
+
+def bridge_modes(amplify: int | None = None) -> list[dict]:
+    return [
+        {"frequency_hz": f, "zeta": 0.0, "role": "amplify" if i == amplify else "suppress"}
+        for i, f in enumerate(BRIDGE)
+    ]
+
+
+@pytest.fixture
+def client(tmp_path):
+    rt = Runtime()
+    with TestClient(create_app(rt, store=Store(tmp_path))) as c:
+        c.rt, c.dir = rt, tmp_path
+        yield c
+
+
+def test_axis_modes_prefill_from_modal_analysis():
+    tr = axis_modes(nominal(), "trolley")
+    assert len(tr) == 1 and tr[0].frequency_hz == pytest.approx(
+        np.sqrt(9.81 / 1.5) / (2 * np.pi), rel=1e-6
+    )
+    br = axis_modes(nominal(), "bridge")
+    assert [m.frequency_hz for m in br] == pytest.approx(BRIDGE, abs=1e-4)
+
+
+@pytest.mark.parametrize("kind", DESIGN_TYPES)
+def test_every_type_designs_through_api_and_model(client, kind):
+    modes = bridge_modes(amplify=1 if kind == "sma" else None)
+    body = {"type": kind, "modes": modes, "points": 301}
+    r = client.post("/api/design", json=body)
+    assert r.status_code == 200, r.text
+    out = r.json()
+    seq = ImpulseSequence(out["times"], out["amplitudes"])
+    # the curve is the shapers library's V on the returned frequencies
+    f = np.asarray(out["curve"]["f_hz"])
+    np.testing.assert_allclose(out["curve"]["v"], residual_vibration(seq, f), atol=1e-12)
+    assert f[0] == 0.0 and f[-1] == pytest.approx(3.0) and f.size == 301
+    # the panel's model code gives the same design
+    model = design(DesignRequest(**body))
+    np.testing.assert_allclose(model.shaper.times, out["times"], atol=1e-9)
+    # figures an engineer reads
+    assert out["duration_periods"] == pytest.approx(out["duration_s"] * min(BRIDGE))
+    assert len(out["v_at_plant_modes"]) == 4
+    v = [m["v"] for m in out["v_at_modes"]]
+    if kind in ("zv", "zvd", "zvdd", "umzv", "ei2"):
+        assert max(v) < 1e-9  # zero at every design mode
+    if kind == "ummv":
+        assert v[0] > 1.0  # UM-MV amplifies its modes
+    if kind == "si":
+        assert max(v) <= 0.05 + 1e-9
+    if kind == "sma":
+        assert v[0] < 1e-6 and v[2] < 1e-6 and v[1] >= out["va_target"] - 1e-6
+
+
+def test_zv_curve_is_the_closed_form(client):
+    out = client.post("/api/design", json={"type": "zv", "modes": [{"frequency_hz": 0.41}]}).json()
+    f = np.asarray(out["curve"]["f_hz"])
+    np.testing.assert_allclose(
+        out["curve"]["v"], np.abs(np.cos(np.pi * f / (2 * 0.41))), atol=1e-12
+    )
+    assert out["spec"] == "zv:0.41:0"
+
+
+def test_total_shaper_curve(client):
+    body = {"type": "zv", "modes": [{"frequency_hz": 0.41}], "move": {"distance": 1.2}}
+    out = client.post("/api/design", json=body).json()
+    from shapers import trapezoid_shaper
+
+    tot = trapezoid_shaper(1.2, 1.0, 0.33).convolve(
+        ImpulseSequence(out["times"], out["amplitudes"])
+    )
+    f = np.asarray(out["total_curve"]["f_hz"])
+    np.testing.assert_allclose(out["total_curve"]["v"], residual_vibration(tot, f), atol=1e-12)
+
+
+def test_infeasible_designs_say_why(client):
+    r = client.post(
+        "/api/design",
+        json={"type": "si", "vtol": 0.0001, "insensitivity": 0.8, "modes": [{"frequency_hz": 0.4}]},
+    )
+    assert r.status_code == 422 and "infeasible" in r.json()["detail"][0]["msg"]
+    r = client.post(
+        "/api/design", json={"type": "sma", "va": 8.9, "modes": bridge_modes(amplify=1)}
+    )
+    assert r.status_code == 422 and "SMA" in r.json()["detail"][0]["msg"]
+    r = client.post("/api/design", json={"type": "sma", "modes": bridge_modes()})  # none amplified
+    assert r.status_code == 422 and "amplif" in r.json()["detail"][0]["msg"]
+    r = client.post("/api/design", json={"type": "zv", "modes": [{"frequency_hz": -1}]})
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"][-1] == "frequency_hz"
+    r = client.post("/api/design", json={"type": "zq", "modes": [{"frequency_hz": 1}]})
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"][-1] == "type"
+
+
+def test_evaluate_and_robustness(client):
+    r = client.post(
+        "/api/design/evaluate", json={"times": [0, 1.2285], "amplitudes": [0.5, 0.5]}
+    ).json()
+    assert r["duration_s"] == pytest.approx(1.2285)
+    trolley = min(r["v_at_plant_modes"], key=lambda m: abs(m["frequency_hz"] - 0.407))
+    assert trolley["v"] < 1e-3
+    bad = client.post("/api/design/evaluate", json={"times": [0, -1], "amplitudes": [0.5, 0.5]})
+    assert bad.status_code == 422
+    rob = client.post(
+        "/api/design/robustness",
+        json={
+            "times": [0, 1 / (2 * 0.40701)],
+            "amplitudes": [0.5, 0.5],
+            "axis": "trolley",
+            "parameter": "cable_length",
+            "low": 1.0,
+            "high": 2.0,
+            "n": 11,
+        },
+    ).json()
+    rows = rob["rows"]
+    assert len(rows) == 11
+    mid = [row for row in rows if abs(row["value"] - 1.5) < 1e-9][0]
+    assert mid["modes"][0]["v"] < 1e-3
+    for row in rows:  # pendulum of the new length; ZV: V = |cos(pi f / 2 f0)|
+        f = row["modes"][0]["frequency_hz"]
+        assert f == pytest.approx(np.sqrt(9.81 / row["value"]) / (2 * np.pi), rel=1e-6)
+        assert row["modes"][0]["v"] == pytest.approx(
+            abs(np.cos(np.pi * f / (2 * 0.40701))), abs=1e-6
+        )
+    assert (
+        client.post(
+            "/api/design/robustness",
+            json={
+                **{"times": [0], "amplitudes": [1]},
+                "axis": "trolley",
+                "parameter": "payload_mass",
+                "low": 5,
+                "high": 1,
+            },
+        ).status_code
+        == 422
+    )
+
+
+def test_save_load_delete_apply(client):
+    body = {"name": "bridge-zv3", "request": {"type": "zv", "modes": bridge_modes()}}
+    r = client.post("/api/designs", json=body)
+    assert r.status_code == 200
+    assert [d["name"] for d in client.get("/api/designs").json()["designs"]] == ["bridge-zv3"]
+    d = client.get("/api/designs/bridge-zv3").json()
+    assert d["params"]["type"] == "zv" and len(d["times"]) == 8
+    a = client.post("/api/designs/bridge-zv3/apply", json={"axis": "bridge"}).json()
+    live = client.get("/api/shapers/bridge").json()
+    assert live["times"] == pytest.approx(d["times"]) and live["enabled"] is True
+    assert a["spec"] == d["spec"]
+    assert client.post("/api/designs/nope/apply", json={"axis": "bridge"}).status_code == 404
+    assert client.post("/api/designs/bridge-zv3/apply", json={"axis": "gantry"}).status_code == 422
+    bad = client.post("/api/designs", json={"name": "x", "request": {"type": "zv", "modes": []}})
+    assert bad.status_code == 422
+    assert client.delete("/api/designs/bridge-zv3").json() == {"deleted": "bridge-zv3"}
+    assert client.get("/api/designs/bridge-zv3").status_code == 404
+
+
+def test_saved_designs_survive_restart(tmp_path):
+    body = {
+        "name": "keep",
+        "request": {"type": "ei", "vtol": 0.03, "modes": [{"frequency_hz": 0.4}]},
+    }
+    with TestClient(create_app(Runtime(), store=Store(tmp_path))) as c:
+        saved = c.post("/api/designs", json=body).json()
+    # a new app and store on the same data directory: the server restarted
+    with TestClient(create_app(Runtime(), store=Store(tmp_path))) as c:
+        d = c.get("/api/designs/keep").json()
+    assert d["times"] == pytest.approx(saved["times"])
+    assert d["params"]["vtol"] == 0.03
+    assert (tmp_path / "dualhoist.sqlite3").exists()
+
+
+def test_modes_route_for_axis(client):
+    r = client.get("/api/design/modes/bridge").json()
+    assert [m["frequency_hz"] for m in r["modes"]] == pytest.approx(BRIDGE, abs=1e-4)
+    assert client.get("/api/design/modes/gantry").status_code == 404
+
+
+def test_design_request_model_defaults():
+    req = DesignRequest(type="zv", modes=[ModeSpec(frequency_hz=0.4)])
+    assert req.f_max == 3.0 and req.vtol == 0.05
