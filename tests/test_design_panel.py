@@ -1,0 +1,89 @@
+"""The viser design panel's actions on a real (headless) viser server."""
+
+import time
+
+import numpy as np
+import pytest
+import viser
+
+from app.design_panel import LABELS, DesignPanel
+from app.runtime import Runtime
+from app.storage import Store
+
+
+@pytest.fixture
+def panel(tmp_path):
+    server = viser.ViserServer(port=0, verbose=False)
+    rt = Runtime()
+    p = DesignPanel(server, rt, Store(tmp_path))
+    yield p
+    server.stop()
+
+
+def redraw(p: DesignPanel) -> None:
+    p.changed()
+    gen = p.generation
+    deadline = time.time() + 30
+    while p.curve_generation < gen and time.time() < deadline:
+        time.sleep(0.01)
+    assert p.curve_generation >= gen
+
+
+def test_prefill_and_curve_data(panel):
+    redraw(panel)
+    f = [r["f"].value for r in panel.rows[:3]]
+    assert f == pytest.approx([0.3842, 0.4538, 0.7959], abs=1e-4)
+    data = panel.plot.data
+    freq, v = np.asarray(data[0]), np.asarray(data[1])
+    # the drawn curve is 100 x V of the designed sequence
+    from shapers import residual_vibration
+
+    np.testing.assert_allclose(v, 100 * residual_vibration(panel.seq, freq), atol=1e-9)
+    panel.axis.value = "trolley"
+    panel._building = True
+    panel.prefill()
+    panel._building = False
+    assert panel.rows[0]["f"].value == pytest.approx(0.407, abs=1e-3)
+    assert panel.rows[1]["use"].value is False
+
+
+def test_apply_save_load(panel):
+    panel.type.value = LABELS["zvd"]
+    redraw(panel)
+    panel.apply_axis.value = "bridge"
+    panel._apply()
+    live = panel.rt.shaper("bridge")
+    assert live["times"] == pytest.approx(list(panel.seq.times))
+    panel.name.value = "zvd-bridge"
+    panel._save()
+    assert panel.store.design("zvd-bridge")["params"]["type"] == "zvd"
+    panel.type.value = LABELS["zv"]
+    redraw(panel)
+    panel.load_name.value = "zvd-bridge"
+    panel._load()
+    assert panel.type.value == "ZVD"
+
+
+def test_infeasible_design_says_why(panel):
+    panel.type.value = LABELS["sma"]
+    panel.va.value = 880.0  # 8.8: out of reach of a short unity-magnitude shaper
+    redraw(panel)
+    assert panel.result is None
+    assert "SMA" in panel.error and "Cannot design" in panel.summary.content
+
+
+def test_try_it_and_robustness(panel):
+    redraw(panel)
+    panel.try_d.value = 1.2
+    panel._try()
+    text = panel.try_text.content
+    assert "unshaped" in text and "hook2" in text
+    t, un, sh = (np.asarray(x) for x in panel.try_plot.data)
+    tail = t > t[-1] - 10
+    assert np.ptp(sh[tail]) < 0.05 * np.ptp(un[tail])  # the shaped move sways far less
+    panel.rob_param.value = "payload_mass"
+    panel.rob_low.value, panel.rob_high.value = 5.0, 100.0
+    panel._robustness()
+    x, *ys = (np.asarray(d) for d in panel.rob_plot.data)
+    assert x[0] == 5.0 and x[-1] == 100.0
+    assert min(ys[0]) < 1.0  # the design mass (7 kg) sits near V = 0
