@@ -20,6 +20,7 @@ from plant.batch import run_batch
 from shapers import ImpulseSequence
 
 from .design import DESIGN_TYPES, DesignRequest, ModeSpec, axis_modes, design, metrics, robustness
+from .gui import line_plot
 from .runtime import Runtime
 from .storage import Store
 
@@ -115,34 +116,18 @@ class DesignPanel:
             self.rob_high = gui.add_number("to", 100.0, min=0.01, step=0.1)
             self.rob_run = gui.add_button("Compute")
             colors = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728")
-            self.rob_plot = gui.add_uplot(
-                data=(np.zeros(2), *[np.zeros(2)] * MAX_MODES),
-                series=(
-                    {"label": "value"},
-                    *[
-                        {"label": f"mode {k + 1} V %", "stroke": colors[k]}
-                        for k in range(MAX_MODES)
-                    ],
-                ),
-                title="V at each mode (%) as the parameter varies",
-                scales={"x": {"time": False}},
-                aspect=1.4,
-            )
+            self.rob_plot = line_plot(
+                gui, "V at each mode (%) as the parameter varies", "value",
+                [(f"mode {k + 1} V %", colors[k]) for k in range(MAX_MODES)],
+            )  # fmt: skip
         with gui.add_folder("Try it", expand_by_default=False):
             self.try_d = gui.add_number("move (m)", 1.2, min=0.05, max=8.0, step=0.05)
             self.try_run = gui.add_button("Simulate shaped vs unshaped")
             self.try_text = gui.add_markdown("")
-            self.try_plot = gui.add_uplot(
-                data=(np.zeros(2), np.zeros(2), np.zeros(2)),
-                series=(
-                    {"label": "t (s)"},
-                    {"label": "unshaped hook 2 (m)", "stroke": "#d62728"},
-                    {"label": "shaped hook 2 (m)", "stroke": "#1f77b4"},
-                ),
-                title="hook 2 position along the move",
-                scales={"x": {"time": False}},
-                aspect=1.4,
-            )
+            self.try_plot = line_plot(
+                gui, "hook 2 position along the move", "t (s)",
+                [("unshaped hook 2 (m)", "#d62728"), ("shaped hook 2 (m)", "#1f77b4")],
+            )  # fmt: skip
         self.prefill()
         self._visibility()
         self._wire()

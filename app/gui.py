@@ -17,6 +17,18 @@ HOLD_HZ = 20.0
 UNITS = {"both": "both", "1": 1, "2": 2}
 
 
+def line_plot(gui, title: str, x_label: str, series: list[tuple[str, str]]) -> viser.GuiUplotHandle:
+    """A uPlot of len(series) lines against a numeric (not date) x axis; data set later."""
+    n = 2
+    return gui.add_uplot(
+        data=(np.zeros(n), *[np.zeros(n)] * len(series)),
+        series=({"label": x_label}, *[{"label": lab, "stroke": col} for lab, col in series]),
+        title=title,
+        scales={"x": {"time": False}},
+        aspect=1.5,
+    )
+
+
 class ControlPanel:
     def __init__(self, server: viser.ViserServer, rt: Runtime) -> None:
         self.server, self.rt = server, rt
@@ -53,34 +65,16 @@ class ControlPanel:
         with gui.add_folder("Readout"):
             self.readout = gui.add_markdown("")
         with gui.add_folder("Live plots"):
-            n = 2
-            self.angle_plot = gui.add_uplot(
-                data=(np.zeros(n), *[np.zeros(n)] * 4),
-                series=(
-                    {"label": "t (s)"},
-                    {"label": "phi1", "stroke": "#d62728"},
-                    {"label": "phi2", "stroke": "#ff9896"},
-                    {"label": "theta1", "stroke": "#1f77b4"},
-                    {"label": "theta2", "stroke": "#aec7e8"},
-                ),
-                title="hook angles (deg)",
-                scales={"x": {"time": False}},
-                aspect=1.6,
-            )
-            self.vel_plot = gui.add_uplot(
-                data=(np.zeros(n), *[np.zeros(n)] * 5),
-                series=(
-                    {"label": "t (s)"},
-                    {"label": "bridge", "stroke": "#e6a100"},
-                    {"label": "trolley1", "stroke": "#1f77b4"},
-                    {"label": "trolley2", "stroke": "#9467bd"},
-                    {"label": "hoist1", "stroke": "#2ca02c"},
-                    {"label": "hoist2", "stroke": "#98df8a"},
-                ),
-                title="axis velocities (m/s)",
-                scales={"x": {"time": False}},
-                aspect=1.6,
-            )
+            self.angle_plot = line_plot(
+                gui, "hook angles (deg)", "t (s)",
+                [("phi1", "#d62728"), ("phi2", "#ff9896"), ("theta1", "#1f77b4"),
+                 ("theta2", "#aec7e8")],
+            )  # fmt: skip
+            self.vel_plot = line_plot(
+                gui, "axis velocities (m/s)", "t (s)",
+                [("bridge", "#e6a100"), ("trolley1", "#1f77b4"), ("trolley2", "#9467bd"),
+                 ("hoist1", "#2ca02c"), ("hoist2", "#98df8a")],
+            )  # fmt: skip
         with gui.add_folder("Crane", expand_by_default=False):
             self.pause = gui.add_button("Pause / resume")
             self.restart = gui.add_button("Reset crane")

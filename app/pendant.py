@@ -106,6 +106,11 @@ class Pendant:
             fn(ev)
         return ev
 
+    def _refuse(self, source: str, axis: str, direction: int, unit: int | str) -> bool:
+        self._log(source, "refused", axis=axis, direction=direction, unit=str(unit),
+                  detail="e-stop latched")  # fmt: skip
+        return False
+
     @property
     def button_pushes(self) -> int:
         return self.counts["total"]
@@ -126,15 +131,7 @@ class Pendant:
             raise ValueError("hold_s must be a positive number of seconds (< 3600)")
         with self._lock:
             if self.estop:
-                self._log(
-                    source,
-                    "refused",
-                    axis=axis,
-                    direction=direction,
-                    unit=str(unit),
-                    detail="e-stop latched",
-                )
-                return False
+                return self._refuse(source, axis, direction, unit)
             if self.mode == "step":
                 return self.step(axis, direction, unit, source)
             expires = None if hold_s is None else time.monotonic() + hold_s
@@ -192,15 +189,7 @@ class Pendant:
         direction = check_direction(direction)
         with self._lock:
             if self.estop:
-                self._log(
-                    source,
-                    "refused",
-                    axis=axis,
-                    direction=direction,
-                    unit=str(unit),
-                    detail="e-stop latched",
-                )
-                return False
+                return self._refuse(source, axis, direction, unit)
             self._steps.append(StepRequest(channels, direction))
             self._log(source, "step", axis=axis, direction=direction, unit=str(unit))
             return True
