@@ -7,7 +7,7 @@ import numpy as np
 import viser
 
 from plant import CraneConfig
-from plant.body import rigid_body
+from plant.body import plate_outline, rigid_body
 from plant.geometry import quat_to_matrix
 
 RAIL_COLOR = (120, 120, 130)
@@ -18,20 +18,9 @@ LASER_COLOR = (255, 30, 30)
 
 
 def plate_mesh(c: CraneConfig) -> tuple[np.ndarray, np.ndarray]:
-    """Vertices (body frame) and faces of the payload plate."""
-    b = rigid_body(c)
-    cu, cw = b.com_uw
-    L, w1, w2 = c.payload_length, c.payload_width_1, c.payload_width
-
-    def at(u: float, w: float) -> list[float]:
-        return [0.0, u - cu, cw - w]
-
-    if w1 > 0:
-        verts = np.array([at(0, 0), at(L, 0), at(L, w2), at(0, w1)])
-        faces = np.array([[0, 1, 2], [0, 2, 3]])
-    else:
-        verts = np.array([at(0, 0), at(L, 0), at(L, w2)])
-        faces = np.array([[0, 1, 2]])
+    """Vertices (body frame) and faces (a fan) of the payload plate."""
+    verts = plate_outline(c)
+    faces = np.array([[0, k, k + 1] for k in range(1, len(verts) - 1)])
     return verts, faces
 
 

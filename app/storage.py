@@ -26,6 +26,51 @@ MIGRATIONS = [
         spec TEXT
     );
     """,
+    """
+    CREATE TABLE participants (
+        id TEXT PRIMARY KEY,
+        created REAL NOT NULL,
+        notes TEXT DEFAULT ''
+    );
+    CREATE TABLE studies (
+        id INTEGER PRIMARY KEY AUTOINCREMENT,
+        created REAL NOT NULL,
+        protocol TEXT NOT NULL,   -- protocol name
+        definition TEXT NOT NULL, -- the protocol as run (JSON), with its seed
+        seed INTEGER NOT NULL
+    );
+    CREATE TABLE trials (
+        id INTEGER PRIMARY KEY AUTOINCREMENT,
+        study_id INTEGER REFERENCES studies(id),
+        participant_id TEXT REFERENCES participants(id),
+        number INTEGER NOT NULL,
+        practice INTEGER NOT NULL DEFAULT 0,
+        status TEXT NOT NULL,     -- running, done, aborted
+        started REAL NOT NULL,    -- wall clock
+        setting TEXT NOT NULL,    -- shaped / unshaped
+        pendant_mode TEXT NOT NULL,
+        distance_m REAL NOT NULL,
+        payload_mass REAL NOT NULL,
+        completion_time_s REAL,
+        collisions INTEGER,
+        button_pushes INTEGER,
+        max_sway_deg REAL,
+        final_sway_deg REAL,
+        path_length_m REAL,
+        details TEXT              -- JSON: pushes per button, shapers, configuration, notes
+    );
+    CREATE TABLE events (
+        id INTEGER PRIMARY KEY AUTOINCREMENT,
+        trial_id INTEGER NOT NULL REFERENCES trials(id),
+        sim_time REAL NOT NULL,
+        wall_time REAL NOT NULL,
+        source TEXT NOT NULL,
+        action TEXT NOT NULL,
+        axis TEXT, direction INTEGER, unit TEXT, detail TEXT
+    );
+    CREATE INDEX trials_by_study ON trials(study_id);
+    CREATE INDEX events_by_trial ON events(trial_id);
+    """,
 ]
 
 
@@ -102,6 +147,91 @@ class Store:
         with self._lock:
             cur = self._db.execute("DELETE FROM shaper_designs WHERE name = ?", (name,))
         return cur.rowcount > 0
+
+    # -- studies and trials ----------------------------------------------------------
+    def add_participant(self, pid: str, notes: str = "") -> None:
+        with self._lock:
+            self._db.execute(
+                "INSERT OR IGNORE INTO participants VALUES (?, ?, ?)", (pid, time.time(), notes)
+            )
+
+    def add_study(self, protocol: str, definition: dict, seed: int) -> int:
+        with self._lock:
+            cur = self._db.execute(
+                "INSERT INTO studies (created, protocol, definition, seed) VALUES (?, ?, ?, ?)",
+                (time.time(), protocol, json.dumps(definition), seed),
+            )
+            return int(cur.lastrowid)
+
+    def start_trial(self, row: dict) -> int:
+        """Insert a running trial (so a crash leaves a trace), return its id."""
+        cols = ("study_id", "participant_id", "number", "practice", "status", "started",
+                "setting", "pendant_mode", "distance_m", "payload_mass")  # fmt: skip
+        with self._lock:
+            self._db.execute(
+                "INSERT OR IGNORE INTO participants VALUES (?, ?, '')",
+                (row["participant_id"], time.time()),
+            )
+            cur = self._db.execute(
+                f"INSERT INTO trials ({', '.join(cols)}) VALUES ({', '.join('?' * len(cols))})",
+                tuple(row[c] for c in cols),
+            )
+            return int(cur.lastrowid)
+
+    def finish_trial(self, trial_id: int, result: dict, events: list[dict]) -> None:
+        """Results and the event log in one transaction, committed at once."""
+        with self._lock:
+            self._db.execute("BEGIN")
+            self._db.execute(
+                "UPDATE trials SET status=?, completion_time_s=?, collisions=?, button_pushes=?,"
+                " max_sway_deg=?, final_sway_deg=?, path_length_m=?, details=? WHERE id=?",
+                (result["status"], result.get("completion_time_s"), result.get("collisions"),
+                 result.get("button_pushes"), result.get("max_sway_deg"),
+                 result.get("final_sway_deg"), result.get("path_length_m"),
+                 json.dumps(result.get("details", {})), trial_id),
+            )  # fmt: skip
+            self._db.executemany(
+                "INSERT INTO events (trial_id, sim_time, wall_time, source, action, axis,"
+                " direction, unit, detail) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                [(trial_id, e["sim_time"], e["wall_time"], e["source"], e["action"],
+                  e.get("axis", ""), e.get("direction", 0), e.get("unit", ""), e.get("detail", ""))
+                 for e in events],
+            )  # fmt: skip
+            self._db.execute("COMMIT")
+
+    def abort_running(self) -> int:
+        """Mark trials left running by a dead server as aborted; returns how many."""
+        with self._lock:
+            cur = self._db.execute(
+                "UPDATE trials SET status='aborted', details=json_object('reason', 'server restart')"
+                " WHERE status='running'"
+            )
+            return cur.rowcount
+
+    def trials(self, study_id: int | None = None) -> list[dict]:
+        q, args = "SELECT * FROM trials", ()
+        if study_id is not None:
+            q, args = q + " WHERE study_id = ?", (study_id,)
+        with self._lock:
+            rows = self._db.execute(q + " ORDER BY id", args).fetchall()
+        out = []
+        for r in rows:
+            d = dict(r)
+            d["details"] = json.loads(d["details"]) if d["details"] else {}
+            out.append(d)
+        return out
+
+    def events(self, trial_id: int | None = None) -> list[dict]:
+        q, args = "SELECT * FROM events", ()
+        if trial_id is not None:
+            q, args = q + " WHERE trial_id = ?", (trial_id,)
+        with self._lock:
+            return [dict(r) for r in self._db.execute(q + " ORDER BY id", args).fetchall()]
+
+    def studies(self) -> list[dict]:
+        with self._lock:
+            rows = self._db.execute("SELECT * FROM studies ORDER BY id").fetchall()
+        return [{**dict(r), "definition": json.loads(r["definition"])} for r in rows]
 
 
 def _design_row(row: sqlite3.Row) -> dict:

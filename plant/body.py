@@ -76,3 +76,11 @@ def rigid_body(c: CraneConfig) -> RigidBody:
         end_2=at(L, w2),
         com_uw=(cu, cw),
     )
+
+
+def plate_outline(c: CraneConfig) -> np.ndarray:
+    """Body-frame corners of the plate in order round its edge (3 or 4 of them)."""
+    b = rigid_body(c)
+    if c.payload_width_1 > 0:
+        return np.array([b.hook_1, b.hook_2, b.end_2, b.end_1])
+    return np.array([b.hook_1, b.hook_2, b.end_2])

@@ -11,7 +11,7 @@ from fastapi.staticfiles import StaticFiles
 from .. import __version__
 from ..runtime import Runtime
 from ..storage import Store
-from . import crane, design, moves, pendant, shapers, stream
+from . import crane, design, moves, pendant, shapers, stream, trials
 
 STATIC = Path(__file__).resolve().parents[2] / "static"
 
@@ -28,6 +28,7 @@ def create_app(
     app.state.runtime = runtime or Runtime()
     app.state.viser_url = viser_url
     app.state.store = store or Store("data")
+    app.state.store.abort_running()  # trials a killed server left open
 
     @app.get("/api/health", tags=["crane"])
     def health() -> dict:
@@ -45,6 +46,7 @@ def create_app(
         shapers.router,
         moves.router,
         design.router,
+        trials.router,
         stream.router,
     ):
         app.include_router(r)

@@ -1,0 +1,130 @@
+"""`dualhoist study run|export`: operator studies from the command line."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import sys
+import time
+
+EPILOG = """examples:
+  dualhoist study run --protocol cbo --bot --participants 2 --seed 1 --json
+  dualhoist study run --protocol mbo --bot --participants 4
+  dualhoist study run --protocol my_protocol.json --bot
+  dualhoist study export --trials trials.csv --events events.csv
+Trials and their event logs are stored in DATA_DIR/dualhoist.sqlite3 as each one ends."""
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("study", help="operator studies on the obstacle course",
+                       description="Run study protocols headless with the operator bot, "
+                       "and export what is stored.", epilog=EPILOG,
+                       formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    ss = p.add_subparsers(dest="study_command", metavar="ACTION", required=True)
+    r = ss.add_parser("run", help="run a protocol", epilog=EPILOG,
+                      formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    r.add_argument("--protocol", required=True, help="mbo, cbo, pmbt, or a protocol JSON file")
+    r.add_argument("--bot", action="store_true", help="the operator bot drives (required headless)")
+    r.add_argument("--participants", type=int, default=2, help="how many (default 2)")
+    r.add_argument("--seed", type=int, default=0, help="orders and distances follow this seed")
+    r.add_argument("--sway", type=float, default=1.0, help="bot: wait below this sway, deg")
+    r.add_argument("--reaction", type=float, default=0.3, help="bot: reaction time, s")
+    r.add_argument("--noise", type=float, default=0.1, help="bot: release timing noise (s, SD)")
+    r.add_argument("--data-dir", default="data", help="where the SQLite file lives")
+    r.add_argument("--json", action="store_true", help="print the statistics as JSON")
+    r.set_defaults(func=run)
+    e = ss.add_parser("export", help="write stored trials and events as CSV")
+    e.add_argument("--trials", metavar="FILE", help="trials CSV")
+    e.add_argument("--events", metavar="FILE", help="events CSV")
+    e.add_argument("--study", type=int, help="only this study id")
+    e.add_argument("--data-dir", default="data")
+    e.set_defaults(func=export)
+
+
+def _bar(done: int, total: int, t0: float, last: dict) -> None:
+    w = 30
+    k = int(w * done / total)
+    status = last.get("status", "")
+    ct = last.get("completion_time_s")
+    info = f"{status} {ct:.1f} s" if ct is not None else status
+    sys.stderr.write(f"\r[{'#' * k}{'.' * (w - k)}] {done}/{total} trials  "
+                     f"{time.perf_counter() - t0:5.1f} s  last: {info:<16}")  # fmt: skip
+    if done == total:
+        sys.stderr.write("\n")
+    sys.stderr.flush()
+
+
+def run(args: argparse.Namespace) -> int:
+    from .bot import OperatorBot
+    from .storage import Store
+    from .studies import load_protocol
+    from .study_runner import run_study
+
+    if not args.bot:
+        raise ValueError("headless studies need --bot (people run studies in the viser panel)")
+    if args.participants < 1 or args.participants > 200:
+        raise ValueError("--participants must be 1-200")
+    protocol = load_protocol(args.protocol, args.seed)
+    store = Store(args.data_dir)
+    t0 = time.perf_counter()
+    bot = OperatorBot(
+        reaction_s=args.reaction, sway_deg=args.sway, noise_s=args.noise, seed=args.seed
+    )
+    stats = run_study(protocol, args.participants, args.seed, store, bot=bot,
+                      progress=lambda d, n, r: _bar(d, n, t0, r))  # fmt: skip
+    stats["elapsed_s"] = time.perf_counter() - t0
+    if args.json:
+        from .shaper_cli import json_safe
+
+        print(json.dumps(json_safe(stats), indent=2))
+        return 0
+    c = stats["conditions"]
+    print(
+        f"study {stats['study_id']} ({stats['protocol']}): {stats['completed']}/{stats['trials']} trials done"
+    )
+    for cond in ("unshaped", "shaped"):
+        ct, bp, co = c[cond]["completion_time_s"], c[cond]["button_pushes"], c[cond]["collisions"]
+        if ct["n"]:
+            print(f"  {cond:9s} time {ct['mean']:6.1f} +/- {ct['sd']:5.1f} s   pushes {bp['mean']:4.1f}"
+                  f"   collisions {co['mean']:4.2f}   (n={ct['n']})")  # fmt: skip
+    a = stats["anova"]
+    if a["F"] is not None:
+        print(
+            f"  one-way ANOVA on completion time: F({a['df'][0]},{a['df'][1]}) = {a['F']:.1f}, p = {a['p']:.2g}"
+        )
+    if "completion_time_reduction" in stats:
+        print(f"  shaping cut completion time by {100 * stats['completion_time_reduction']:.0f} %")
+    return 0
+
+
+def export(args: argparse.Namespace) -> int:
+    from .storage import Store
+
+    store = Store(args.data_dir)
+    if not args.trials and not args.events:
+        raise ValueError("give --trials FILE and/or --events FILE")
+    if args.trials:
+        rows = store.trials(args.study)
+        write_csv(args.trials, rows)
+        print(f"{len(rows)} trials -> {args.trials}")
+    if args.events:
+        ids = {t["id"] for t in store.trials(args.study)}
+        rows = [e for e in store.events() if args.study is None or e["trial_id"] in ids]
+        write_csv(args.events, rows)
+        print(f"{len(rows)} events -> {args.events}")
+    return 0
+
+
+def write_csv(path_or_file, rows: list[dict]) -> None:
+    """Rows of dicts as CSV (nested values as JSON)."""
+    cols = list(rows[0]) if rows else []
+    close = False
+    if isinstance(path_or_file, str):
+        path_or_file, close = open(path_or_file, "w", newline=""), True
+    w = csv.writer(path_or_file)
+    w.writerow(cols)
+    for r in rows:
+        w.writerow([json.dumps(r[c]) if isinstance(r[c], dict | list) else r[c] for c in cols])
+    if close:
+        path_or_file.close()

@@ -1,0 +1,74 @@
+"""Run a whole protocol headless with the operator bot, as fast as the plant allows."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from shapers import ImpulseSequence, parse_spec
+
+from .bot import OperatorBot
+from .course import Course
+from .runtime import Runtime
+from .stats import study_statistics
+from .storage import Store
+from .studies import Protocol, default_shapers, study_config
+from .trials import TrialMonitor
+
+HEADLESS_RATE_HZ = 500.0
+
+
+def run_study(
+    protocol: Protocol,
+    participants: int,
+    seed: int,
+    store: Store,
+    course: Course | None = None,
+    bot: OperatorBot | None = None,
+    progress: Callable[[int, int, dict], None] | None = None,
+) -> dict:
+    """Every participant's trial list, one fresh crane per trial; returns the statistics."""
+    if participants < 1:
+        raise ValueError("--participants must be at least 1")
+    course = course or Course()
+    bot = bot or OperatorBot(seed=seed)
+    study_id = store.add_study(protocol.name, protocol.to_dict(), seed)
+    lists = [protocol.trial_list(i, seed) for i in range(participants)]
+    total = sum(len(x) for x in lists)
+    shaper_cache: dict[float, tuple[ImpulseSequence, ImpulseSequence, str, str]] = {}
+    done = 0
+    for i, trials in enumerate(lists):
+        pid = f"bot-{seed}-{i + 1}"
+        store.add_participant(pid, "operator bot")
+        number = 0
+        for spec in trials:
+            cfg = study_config(spec.payload_mass).replace(
+                start_x=course.start_x, start_y=course.start_y
+            )
+            if spec.payload_mass not in shaper_cache:
+                t_spec, b_spec = default_shapers(protocol.name, cfg)
+                t_spec = protocol.trolley_shaper or t_spec
+                b_spec = protocol.bridge_shaper or b_spec
+                shaper_cache[spec.payload_mass] = (
+                    parse_spec(t_spec),
+                    parse_spec(b_spec),
+                    t_spec,
+                    b_spec,
+                )
+            t_seq, b_seq, t_spec, b_spec = shaper_cache[spec.payload_mass]
+            rt = Runtime(cfg, rate_hz=HEADLESS_RATE_HZ)
+            rt.set_shaper("trolley", t_seq, t_spec, spec.shaped)
+            rt.set_shaper("bridge", b_seq, b_spec, spec.shaped)
+            rt.pendant.set_mode(protocol.pendant_mode, source="study")
+            rt.pendant.set_steps(step_x=spec.distance)
+            if not spec.practice:
+                number += 1
+            mon = TrialMonitor(rt, course, spec, number=number if not spec.practice else 0,
+                               participant=pid, study_id=study_id, store=store)  # fmt: skip
+            result = bot.run_trial(rt, mon)
+            done += 1
+            if progress:
+                progress(done, total, result)
+    out = study_statistics(store.trials(study_id))
+    out["study_id"] = study_id
+    out["protocol"] = protocol.name
+    return out

@@ -1,0 +1,299 @@
+"""Obstacle course, collisions, the trial state machine, storage, statistics, the bot."""
+
+import csv
+import io
+import json
+import subprocess
+import sys
+import warnings
+
+import numpy as np
+import pytest
+from scipy import stats as sst
+
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore")
+    from fastapi.testclient import TestClient
+
+from app.api import create_app
+from app.bot import OperatorBot
+from app.collision import crane_hits_box, segment_hits_box, sphere_hits_box, triangle_hits_box
+from app.course import Box, Course, inside
+from app.runtime import Runtime
+from app.stats import one_way_anova, paired_tests, study_statistics
+from app.storage import Store
+from app.studies import cbo, load_protocol, mbo, pmbt, study_config
+from app.study_runner import run_study
+from app.trials import TrialMonitor, TrialSpec
+
+UNIT = Box(0, 1, 0, 1, 0, 1)
+
+
+# -- collision geometry against hand-made cases -------------------------------------------
+@pytest.mark.parametrize(
+    "tri,hit",
+    [
+        ([[0.5, 0.5, 0.5], [0.6, 0.5, 0.5], [0.5, 0.6, 0.5]], True),  # inside
+        ([[2, 0, 0], [3, 0, 0], [2, 1, 0]], False),  # beside
+        ([[-1, 0.5, 0.5], [2, 0.5, 0.5], [0.5, 0.5, 3]], True),  # pierces through, no vertex inside
+        ([[-1, -1, 2], [3, -1, 2], [-1, 3, 2]], False),  # a big triangle above the box
+        ([[-1, -1, 1.0], [3, -1, 1.0], [-1, 3, 1.0]], True),  # touching the top face
+        ([[1.2, -0.5, 0.5], [2.5, 1.0, 0.5], [1.2, 1.0, 0.5]], False),  # near the edge, outside
+        ([[0.9, -0.5, 0.5], [2.5, 1.0, 0.5], [0.9, 1.0, 0.5]], True),  # overlaps one edge
+        (
+            [[1.5, 0.5, -0.5], [0.5, 1.5, -0.5], [0.5, 1.5, 1.5]],
+            True,
+        ),  # cuts the corner x+y=2? no: 1.5+0.5
+    ],
+)
+def test_triangle_box(tri, hit):
+    assert triangle_hits_box(np.array(tri, float), UNIT) is hit
+
+
+def test_triangle_diagonal_near_miss():
+    # plane x + y = 2.1 stays outside the unit box (its corner has x + y = 2)
+    tri = np.array([[2.1, 0.0, -5], [0.0, 2.1, -5], [1.05, 1.05, 5]])
+    assert triangle_hits_box(tri, UNIT) is False
+    tri[:, :2] -= 0.2  # now x + y = 1.9: it clips the corner
+    assert triangle_hits_box(tri, UNIT) is True
+
+
+def test_segment_and_sphere_box():
+    assert segment_hits_box(np.array([-1, 0.5, 0.5]), np.array([2, 0.5, 0.5]), UNIT)
+    assert not segment_hits_box(np.array([-1, 1.5, 0.5]), np.array([2, 1.5, 0.5]), UNIT)
+    assert not segment_hits_box(np.array([-1, -1, 0.5]), np.array([-0.1, 2, 0.5]), UNIT)
+    assert segment_hits_box(np.array([0.5, 0.5, 3]), np.array([0.5, 0.5, 0.9]), UNIT)
+    assert sphere_hits_box(np.array([1.05, 0.5, 0.5]), 0.06, UNIT)
+    assert not sphere_hits_box(np.array([1.05, 1.05, 1.05]), 0.06, UNIT)  # corner: 0.0866 away
+    assert sphere_hits_box(np.array([1.04, 1.04, 1.04]), 0.07, UNIT)  # 0.069 away
+
+
+def test_cable_alone_can_collide():
+    plate = [np.array([5, 5, 0.5]), np.array([6, 5, 0.5]), np.array([6, 5, 0.2])]
+    hooks = [np.array([0.5, 0.5, 1.5])]
+    tops = [np.array([0.5, 0.5, 3.0])]
+    assert not crane_hits_box(plate, hooks, tops, Box(0, 1, 0, 1, 0, 1.0))
+    assert crane_hits_box(plate, hooks, tops, Box(0, 1, 0, 1, 2.0, 2.5))  # the cable passes
+
+
+def test_course_geometry():
+    c = Course()
+    posts = c.posts(1.2)
+    gap = posts[1].y0 - posts[0].y1
+    assert gap == pytest.approx(3.5)  # SD_obs
+    assert posts[0].x0 + posts[0].x1 == pytest.approx(2 * (2.0 + 0.6))  # halfway
+    t = c.target(1.2)
+    assert inside((3.2, 4.25), t) and not inside((3.2 + 0.2, 4.25), t)
+    with pytest.raises(ValueError):
+        Course(settle_s=0)
+    assert Course.from_dict(json.loads(json.dumps(c.to_dict()))) == c
+
+
+# -- the state machine and the completion rule ---------------------------------------------
+def new_trial(tmp_path=None, distance=1.0, shaped=True, mode="hold"):
+    rt = Runtime(study_config(), rate_hz=500)
+    rt.set_shaper("bridge", None, None, shaped)
+    rt.pendant.set_mode(mode)
+    rt.pendant.set_steps(step_x=distance)
+    store = Store(tmp_path) if tmp_path else None
+    return rt, TrialMonitor(
+        rt, Course(), TrialSpec(distance, shaped), participant="p1", store=store
+    )
+
+
+def test_ready_until_first_motion_then_completion_rule():
+    rt, mon = new_trial(mode="step")
+    for _ in range(50):
+        rt.advance(0.02)
+        assert mon.update() == "ready"  # nobody touched anything
+    rt.pendant.press("bridge", 1, source="test")  # one fixed step of exactly 1.0 m
+    while mon.update() in ("ready", "running") and rt.sim_time < 60:
+        rt.advance(0.02)
+    assert mon.state == "done"
+    r = mon.result
+    # completion: entry of both marks into the target, measured from first motion, and
+    # the crane was at rest inside for the settle time after it
+    assert 0 < r["completion_time_s"] < rt.sim_time - mon.t_start - Course().settle_s + 0.05
+    assert r["button_pushes"] == 1 and r["collisions"] == 0
+    xs = [m[0] for m in mon.marks()]
+    assert all(inside(m, mon.target) for m in mon.marks()) and np.ptp(xs) < 0.3
+
+
+def test_marks_leaving_target_restart_the_settle_clock():
+    rt, mon = new_trial(mode="step", shaped=False)
+    rt.pendant.press("bridge", 1, source="test")
+    entries = 0
+    was_in = False
+    while mon.update() in ("ready", "running") and rt.sim_time < 120:
+        rt.advance(0.02)
+        now_in = mon.t_in is not None
+        entries += now_in and not was_in
+        was_in = now_in
+    assert mon.state == "done"
+    assert entries > 1  # unshaped: the swinging marks went in and out before settling
+
+
+def test_abort_and_restart_marks_open_trial_aborted(tmp_path):
+    rt, mon = new_trial(tmp_path)
+    rt.pendant.press("bridge", 1, source="test")
+    rt.advance(0.5)
+    mon.update()
+    assert mon.state == "running"
+    store = mon.store
+    assert store.trials()[0]["status"] == "running"  # in the file from its start
+    # the server dies here; a new app on the same data directory cleans up
+    with TestClient(create_app(Runtime(), store=Store(tmp_path))) as c:
+        t = c.get("/api/trials").json()["trials"][0]
+    assert t["status"] == "aborted" and t["details"]["reason"] == "server restart"
+    # an explicit abort records the reason and the events so far
+    rt2, mon2 = new_trial(tmp_path)
+    rt2.pendant.press("bridge", 1, source="test")
+    rt2.advance(0.3)
+    mon2.update()
+    mon2.abort("experimenter stopped it")
+    rows = Store(tmp_path).trials()
+    assert (
+        rows[-1]["status"] == "aborted"
+        and rows[-1]["details"]["reason"] == "experimenter stopped it"
+    )
+    assert mon2.update() == "aborted"  # terminal
+    assert any(e["action"] == "press" for e in Store(tmp_path).events(rows[-1]["id"]))
+
+
+def test_collision_counted_once_per_episode():
+    rt, mon = new_trial(mode="hold")
+    # an obstacle right in the payload's path, low enough for the plate to strike
+    x = rt.sim.y[0] + 0.8
+    mon.posts = [Box(x, x + 0.2, 3.0, 5.5, 0.0, 2.5)]
+    rt.pendant.press("bridge", 1, source="test")
+    for _ in range(300):
+        rt.advance(0.02)
+        mon.update()
+    assert mon.collisions == 1  # one long contact, not one per step
+    assert any(e.action == "collision" for e in rt.pendant.events)
+
+
+# -- statistics against scipy on known data -------------------------------------------------
+def test_anova_matches_scipy():
+    rng = np.random.default_rng(3)
+    groups = [rng.normal(35, 8, 60).tolist(), rng.normal(18, 5, 60).tolist()]
+    mine = one_way_anova(groups)
+    ref = sst.f_oneway(*groups)
+    assert mine["F"] == pytest.approx(ref.statistic, rel=1e-10)
+    assert mine["p"] == pytest.approx(ref.pvalue, rel=1e-8)
+    assert mine["df"] == [1, 118]
+    three = [[1, 2, 3, 4.0], [2, 4, 6, 8.0], [5, 5, 6, 7.0]]
+    assert one_way_anova(three)["F"] == pytest.approx(sst.f_oneway(*three).statistic, rel=1e-12)
+
+
+def test_paired_tests_match_scipy():
+    a = [35.0, 31.2, 40.1, 28.3, 33.3, 37.9]
+    b = [18.2, 19.0, 17.5, 16.1, 21.0, 18.8]
+    mine = paired_tests(a, b)
+    ref = sst.ttest_rel(a, b)
+    assert mine["t"] == pytest.approx(ref.statistic, rel=1e-12)
+    assert mine["p_t"] == pytest.approx(ref.pvalue, rel=1e-10)
+    assert mine["wilcoxon_p"] == pytest.approx(sst.wilcoxon(a, b).pvalue)
+    d = np.subtract(a, b)
+    assert mine["cohens_dz"] == pytest.approx(d.mean() / d.std(ddof=1))
+
+
+def test_study_statistics_from_rows():
+    rows = [{"status": "done", "practice": 0, "participant_id": f"p{i % 3}", "setting": s,
+             "completion_time_s": t, "button_pushes": n, "collisions": 0}
+            for i, (s, t, n) in enumerate([("unshaped", 30, 5), ("shaped", 15, 2), ("unshaped", 40, 7),
+                                           ("shaped", 20, 3), ("unshaped", 35, 6), ("shaped", 17, 2)])]  # fmt: skip
+    st = study_statistics(rows)
+    assert st["conditions"]["unshaped"]["completion_time_s"]["mean"] == pytest.approx(35)
+    assert st["conditions"]["shaped"]["completion_time_s"]["sd"] == pytest.approx(
+        np.std([15, 20, 17], ddof=1)
+    )
+    assert st["completion_time_reduction"] == pytest.approx(1 - (52 / 3) / 35)
+
+
+# -- protocols ------------------------------------------------------------------------------
+def test_protocols_as_data(tmp_path):
+    m = mbo()
+    assert [t["distance"] for t in m.trials[::2]] == [1.1, 1.2, 1.3, 1.4]
+    assert [t["shaped"] for t in m.trials[:2]] == [False, True]  # unshaped, then shaped
+    c = cbo(seed=5)
+    ds = sorted({t["distance"] for t in c.trials})
+    assert len(ds) == 4 and all(1.0 <= d <= 2.0 for d in ds)
+    a, b = c.trial_list(0, 5), c.trial_list(0, 5)
+    assert [(x.distance, x.shaped) for x in a] == [(x.distance, x.shaped) for x in b]  # seeded
+    assert [(x.distance, x.shaped) for x in c.trial_list(1, 5)] != [
+        (x.distance, x.shaped) for x in a
+    ]
+    assert len(pmbt().trials) == 18
+    f = tmp_path / "p.json"
+    f.write_text(
+        json.dumps(
+            {"name": "mine", "pendant_mode": "hold", "trials": [{"distance": 1.0, "shaped": True}]}
+        )
+    )
+    assert load_protocol(str(f)).trials[0]["distance"] == 1.0
+    f.write_text(json.dumps({"name": "bad", "pendant_mode": "fly", "trials": []}))
+    with pytest.raises(ValueError, match="pendant_mode"):
+        load_protocol(str(f))
+
+
+# -- the bot, storage and export --------------------------------------------------------------
+def test_short_bot_study_completes_and_stores_every_trial(tmp_path):
+    proto = load_protocol("cbo", seed=2)
+    proto.trials = proto.trials[:4]
+    store = Store(tmp_path)
+    out = run_study(proto, participants=1, seed=2, store=store, bot=OperatorBot(seed=2))
+    rows = store.trials(out["study_id"])
+    assert len(rows) == 1 + 4  # one practice trial, four recorded
+    assert all(r["status"] == "done" for r in rows)
+    assert all(r["completion_time_s"] > 0 and r["button_pushes"] >= 1 for r in rows)
+    assert all(store.events(r["id"]) for r in rows)  # every trial's event log is there
+    assert out["completed"] == 4
+
+
+def test_api_and_csv_export_round_trip(tmp_path):
+    proto = load_protocol("mbo")
+    proto.trials = proto.trials[:2]
+    store = Store(tmp_path)
+    out = run_study(proto, participants=1, seed=0, store=store, bot=OperatorBot())
+    with TestClient(create_app(Runtime(), store=Store(tmp_path))) as c:
+        api = c.get("/api/trials", params={"study": out["study_id"]}).json()["trials"]
+        text = c.get("/api/export/trials.csv", params={"study": out["study_id"]}).text
+        ev_text = c.get("/api/export/events.csv").text
+        st = c.get(f"/api/studies/{out['study_id']}/stats").json()
+        assert c.get("/api/studies/999/stats").status_code == 404
+    rows = list(csv.DictReader(io.StringIO(text)))
+    assert len(rows) == len(api) == 3
+    for r, a in zip(rows, api):
+        assert int(r["id"]) == a["id"] and float(r["completion_time_s"]) == pytest.approx(
+            a["completion_time_s"]
+        )
+        assert json.loads(r["details"])["per_button"] == a["details"]["per_button"]
+    evs = list(csv.DictReader(io.StringIO(ev_text)))
+    assert {e["action"] for e in evs} >= {"step"}  # fixed-step pushes, logged per trial
+    assert st["completed"] == 2
+    # the CLI writes the same CSV
+    f = tmp_path / "t.csv"
+    p = subprocess.run([sys.executable, "-m", "app.cli", "study", "export", "--trials", str(f),
+                        "--data-dir", str(tmp_path)], capture_output=True, text=True)  # fmt: skip
+    assert p.returncode == 0, p.stderr
+    assert list(csv.DictReader(f.open())) == rows
+
+
+def test_study_cli_json_contract(tmp_path):
+    p = subprocess.run(
+        [sys.executable, "-m", "app.cli", "study", "run", "--protocol", "mbo", "--bot",
+         "--participants", "1", "--seed", "3", "--json", "--data-dir", str(tmp_path)],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert p.returncode == 0, p.stderr
+    out = json.loads(p.stdout)
+    assert out["trials"] == 9
+    for cond in ("shaped", "unshaped"):
+        for k in ("completion_time_s", "button_pushes", "collisions"):
+            assert set(out["conditions"][cond][k]) >= {"mean", "sd"}
+    assert set(out["anova"]) >= {"F", "p"}
+    assert "trials" in p.stderr  # the progress bar
+    bad = subprocess.run([sys.executable, "-m", "app.cli", "study", "run", "--protocol", "nope", "--bot"],
+                         capture_output=True, text=True)  # fmt: skip
+    assert bad.returncode == 2 and bad.stderr.count("\n") == 1
