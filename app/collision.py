@@ -62,9 +62,12 @@ def sphere_hits_box(center: np.ndarray, radius: float, b: Box) -> bool:
 
 
 def crane_hits_box(
-    plate: list[np.ndarray], hooks: list[np.ndarray], tops: list[np.ndarray], b: Box,
+    plate: list[np.ndarray],
+    hooks: list[np.ndarray],
+    tops: list[np.ndarray],
+    b: Box,
     hook_radius: float = 0.06,
-) -> bool:  # fmt: skip
+) -> bool:
     """Plate triangles (fan of the outline), hook spheres, cable segments vs one box."""
     if len(plate) >= 3:
         for k in range(1, len(plate) - 1):

@@ -60,8 +60,12 @@ class Course:
     def target(self, distance: float) -> tuple[float, float, float, float]:
         """(x0, x1, y0, y1) of the target rectangle for a move of `distance` m."""
         xc = self.start_x + distance
-        return (xc - self.target_length / 2, xc + self.target_length / 2,
-                self.start_y - self.target_width / 2, self.start_y + self.target_width / 2)  # fmt: skip
+        return (
+            xc - self.target_length / 2,
+            xc + self.target_length / 2,
+            self.start_y - self.target_width / 2,
+            self.start_y + self.target_width / 2,
+        )
 
     def to_dict(self) -> dict:
         return asdict(self)

@@ -165,8 +165,18 @@ class Store:
 
     def start_trial(self, row: dict) -> int:
         """Insert a running trial (so a crash leaves a trace), return its id."""
-        cols = ("study_id", "participant_id", "number", "practice", "status", "started",
-                "setting", "pendant_mode", "distance_m", "payload_mass")  # fmt: skip
+        cols = (
+            "study_id",
+            "participant_id",
+            "number",
+            "practice",
+            "status",
+            "started",
+            "setting",
+            "pendant_mode",
+            "distance_m",
+            "payload_mass",
+        )
         with self._lock:
             self._db.execute(
                 "INSERT OR IGNORE INTO participants VALUES (?, ?, '')",
@@ -185,25 +195,44 @@ class Store:
             self._db.execute(
                 "UPDATE trials SET status=?, completion_time_s=?, collisions=?, button_pushes=?,"
                 " max_sway_deg=?, final_sway_deg=?, path_length_m=?, details=? WHERE id=?",
-                (result["status"], result.get("completion_time_s"), result.get("collisions"),
-                 result.get("button_pushes"), result.get("max_sway_deg"),
-                 result.get("final_sway_deg"), result.get("path_length_m"),
-                 json.dumps(result.get("details", {})), trial_id),
-            )  # fmt: skip
+                (
+                    result["status"],
+                    result.get("completion_time_s"),
+                    result.get("collisions"),
+                    result.get("button_pushes"),
+                    result.get("max_sway_deg"),
+                    result.get("final_sway_deg"),
+                    result.get("path_length_m"),
+                    json.dumps(result.get("details", {})),
+                    trial_id,
+                ),
+            )
             self._db.executemany(
                 "INSERT INTO events (trial_id, sim_time, wall_time, source, action, axis,"
                 " direction, unit, detail) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                [(trial_id, e["sim_time"], e["wall_time"], e["source"], e["action"],
-                  e.get("axis", ""), e.get("direction", 0), e.get("unit", ""), e.get("detail", ""))
-                 for e in events],
-            )  # fmt: skip
+                [
+                    (
+                        trial_id,
+                        e["sim_time"],
+                        e["wall_time"],
+                        e["source"],
+                        e["action"],
+                        e.get("axis", ""),
+                        e.get("direction", 0),
+                        e.get("unit", ""),
+                        e.get("detail", ""),
+                    )
+                    for e in events
+                ],
+            )
             self._db.execute("COMMIT")
 
     def abort_running(self) -> int:
         """Mark trials left running by a dead server as aborted; returns how many."""
         with self._lock:
             cur = self._db.execute(
-                "UPDATE trials SET status='aborted', details=json_object('reason', 'server restart')"
+                "UPDATE trials SET status='aborted',"
+                " details=json_object('reason', 'server restart')"
                 " WHERE status='running'"
             )
             return cur.rowcount

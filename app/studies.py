@@ -43,8 +43,10 @@ class Protocol:
         specs = [
             TrialSpec(r["distance"], bool(r["shaped"]), r.get("payload_mass", 7.0)) for r in rows
         ]
-        practice = [TrialSpec(specs[0].distance, s, specs[0].payload_mass, practice=True)
-                    for s in (False, True)[: self.practice]]  # fmt: skip
+        practice = [
+            TrialSpec(specs[0].distance, s, specs[0].payload_mass, practice=True)
+            for s in (False, True)[: self.practice]
+        ]
         return practice + specs
 
 
@@ -64,10 +66,12 @@ def default_shapers(name: str, c: CraneConfig) -> tuple[str, str]:
     t_spec = f"zv:{trolley.frequency_hz:.4f}:{trolley.damping_ratio:.4f}"
     swing, twist = br[0], br[1]
     if name == "mbo":  # two-mode ZV
-        b_spec = f"zv:{swing.frequency_hz:.4f}:{swing.damping_ratio:.4f}*zv:{twist.frequency_hz:.4f}:{twist.damping_ratio:.4f}"
+        b_spec = "*".join(f"zv:{m.frequency_hz:.4f}:{m.damping_ratio:.4f}" for m in (swing, twist))
     elif name == "cbo":  # two-mode SI, zeta 0.065 and 0.03 as in the thesis, 5 %
-        b_spec = (f"si:{0.95 * swing.frequency_hz:.4f}-{1.05 * swing.frequency_hz:.4f}@0.065,"
-                  f"{0.95 * twist.frequency_hz:.4f}-{1.05 * twist.frequency_hz:.4f}@0.03:0.05")  # fmt: skip
+        b_spec = (
+            f"si:{0.95 * swing.frequency_hz:.4f}-{1.05 * swing.frequency_hz:.4f}@0.065,"
+            f"{0.95 * twist.frequency_hz:.4f}-{1.05 * twist.frequency_hz:.4f}@0.03:0.05"
+        )
     else:  # three-mode SI
         b_spec = (
             "si:"
@@ -82,23 +86,49 @@ def default_shapers(name: str, c: CraneConfig) -> tuple[str, str]:
 
 def mbo() -> Protocol:
     trials = [{"distance": d, "shaped": s} for d in (1.1, 1.2, 1.3, 1.4) for s in (False, True)]
-    return Protocol("mbo", "step", trials, "as_listed", description=(
-        "fixed-step pendant, L_x 1.1-1.4 m, unshaped then shaped per distance (thesis MBO)"))  # fmt: skip
+    return Protocol(
+        "mbo",
+        "step",
+        trials,
+        "as_listed",
+        description=(
+            "fixed-step pendant, L_x 1.1-1.4 m, unshaped then shaped per distance (thesis MBO)"
+        ),
+    )
 
 
 def cbo(seed: int = 0) -> Protocol:
     rng = np.random.default_rng(seed)
     ds = sorted(rng.choice(np.round(np.arange(1.0, 2.01, 0.1), 1), 4, replace=False).tolist())
     trials = [{"distance": d, "shaped": s} for d in ds for s in (False, True)]
-    return Protocol("cbo", "hold", trials, "random", description=(
-        "hold-to-run pendant, 4 random L_x in 1.0-2.0 m x both settings, random order (thesis CBO)"))  # fmt: skip
+    return Protocol(
+        "cbo",
+        "hold",
+        trials,
+        "random",
+        description=(
+            "hold-to-run pendant, 4 random L_x in 1.0-2.0 m x both settings, random order"
+            " (thesis CBO)"
+        ),
+    )
 
 
 def pmbt() -> Protocol:
-    trials = [{"distance": d, "shaped": s, "payload_mass": m}
-              for m in (7.0, 35.0, 70.0) for d in (1.1, 1.25, 1.4) for s in (False, True)]  # fmt: skip
-    return Protocol("pmbt", "hold", trials, "random", description=(
-        "three payload masses x three distances x both settings, three-mode SI (thesis PMBT)"))  # fmt: skip
+    trials = [
+        {"distance": d, "shaped": s, "payload_mass": m}
+        for m in (7.0, 35.0, 70.0)
+        for d in (1.1, 1.25, 1.4)
+        for s in (False, True)
+    ]
+    return Protocol(
+        "pmbt",
+        "hold",
+        trials,
+        "random",
+        description=(
+            "three payload masses x three distances x both settings, three-mode SI (thesis PMBT)"
+        ),
+    )
 
 
 def load_protocol(name_or_path: str, seed: int = 0) -> Protocol:

@@ -17,13 +17,21 @@ Trials and their event logs are stored in DATA_DIR/dualhoist.sqlite3 as each one
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("study", help="operator studies on the obstacle course",
-                       description="Run study protocols headless with the operator bot, "
-                       "and export what is stored.", epilog=EPILOG,
-                       formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    p = sub.add_parser(
+        "study",
+        help="operator studies on the obstacle course",
+        description="Run study protocols headless with the operator bot, "
+        "and export what is stored.",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     ss = p.add_subparsers(dest="study_command", metavar="ACTION", required=True)
-    r = ss.add_parser("run", help="run a protocol", epilog=EPILOG,
-                      formatter_class=argparse.RawDescriptionHelpFormatter)  # fmt: skip
+    r = ss.add_parser(
+        "run",
+        help="run a protocol",
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     r.add_argument("--protocol", required=True, help="mbo, cbo, pmbt, or a protocol JSON file")
     r.add_argument("--bot", action="store_true", help="the operator bot drives (required headless)")
     r.add_argument("--participants", type=int, default=2, help="how many (default 2)")
@@ -48,8 +56,10 @@ def _bar(done: int, total: int, t0: float, last: dict) -> None:
     status = last.get("status", "")
     ct = last.get("completion_time_s")
     info = f"{status} {ct:.1f} s" if ct is not None else status
-    sys.stderr.write(f"\r[{'#' * k}{'.' * (w - k)}] {done}/{total} trials  "
-                     f"{time.perf_counter() - t0:5.1f} s  last: {info:<16}")  # fmt: skip
+    sys.stderr.write(
+        f"\r[{'#' * k}{'.' * (w - k)}] {done}/{total} trials  "
+        f"{time.perf_counter() - t0:5.1f} s  last: {info:<16}"
+    )
     if done == total:
         sys.stderr.write("\n")
     sys.stderr.flush()
@@ -71,8 +81,14 @@ def run(args: argparse.Namespace) -> int:
     bot = OperatorBot(
         reaction_s=args.reaction, sway_deg=args.sway, noise_s=args.noise, seed=args.seed
     )
-    stats = run_study(protocol, args.participants, args.seed, store, bot=bot,
-                      progress=lambda d, n, r: _bar(d, n, t0, r))  # fmt: skip
+    stats = run_study(
+        protocol,
+        args.participants,
+        args.seed,
+        store,
+        bot=bot,
+        progress=lambda d, n, r: _bar(d, n, t0, r),
+    )
     stats["elapsed_s"] = time.perf_counter() - t0
     if args.json:
         from .shaper_cli import json_safe
@@ -81,17 +97,22 @@ def run(args: argparse.Namespace) -> int:
         return 0
     c = stats["conditions"]
     print(
-        f"study {stats['study_id']} ({stats['protocol']}): {stats['completed']}/{stats['trials']} trials done"
+        f"study {stats['study_id']} ({stats['protocol']}): "
+        f"{stats['completed']}/{stats['trials']} trials done"
     )
     for cond in ("unshaped", "shaped"):
         ct, bp, co = c[cond]["completion_time_s"], c[cond]["button_pushes"], c[cond]["collisions"]
         if ct["n"]:
-            print(f"  {cond:9s} time {ct['mean']:6.1f} +/- {ct['sd']:5.1f} s   pushes {bp['mean']:4.1f}"
-                  f"   collisions {co['mean']:4.2f}   (n={ct['n']})")  # fmt: skip
+            print(
+                f"  {cond:9s} time {ct['mean']:6.1f} +/- {ct['sd']:5.1f} s"
+                f"   pushes {bp['mean']:4.1f}"
+                f"   collisions {co['mean']:4.2f}   (n={ct['n']})"
+            )
     a = stats["anova"]
     if a["F"] is not None:
         print(
-            f"  one-way ANOVA on completion time: F({a['df'][0]},{a['df'][1]}) = {a['F']:.1f}, p = {a['p']:.2g}"
+            f"  one-way ANOVA on completion time: F({a['df'][0]},{a['df'][1]}) = {a['F']:.1f},"
+            f" p = {a['p']:.2g}"
         )
     if "completion_time_reduction" in stats:
         print(f"  shaping cut completion time by {100 * stats['completion_time_reduction']:.0f} %")
@@ -118,13 +139,12 @@ def export(args: argparse.Namespace) -> int:
 
 def write_csv(path_or_file, rows: list[dict]) -> None:
     """Rows of dicts as CSV (nested values as JSON)."""
-    cols = list(rows[0]) if rows else []
-    close = False
     if isinstance(path_or_file, str):
-        path_or_file, close = open(path_or_file, "w", newline=""), True
+        with open(path_or_file, "w", newline="") as f:
+            write_csv(f, rows)
+        return
+    cols = list(rows[0]) if rows else []
     w = csv.writer(path_or_file)
     w.writerow(cols)
     for r in rows:
         w.writerow([json.dumps(r[c]) if isinstance(r[c], dict | list) else r[c] for c in cols])
-    if close:
-        path_or_file.close()

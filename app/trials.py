@@ -135,11 +135,17 @@ class TrialMonitor:
 
     def _row(self, status: str) -> dict:
         return {
-            "study_id": self.study_id, "participant_id": self.participant, "number": self.number,
-            "practice": int(self.spec.practice), "status": status, "started": time.time(),
-            "setting": self.spec.setting, "pendant_mode": self.rt.pendant.mode,
-            "distance_m": self.spec.distance, "payload_mass": self.rt.config.payload_mass,
-        }  # fmt: skip
+            "study_id": self.study_id,
+            "participant_id": self.participant,
+            "number": self.number,
+            "practice": int(self.spec.practice),
+            "status": status,
+            "started": time.time(),
+            "setting": self.spec.setting,
+            "pendant_mode": self.rt.pendant.mode,
+            "distance_m": self.spec.distance,
+            "payload_mass": self.rt.config.payload_mass,
+        }
 
     def events(self) -> list[dict]:
         return [e.to_dict() for e in self.rt.pendant.events[self._events_from :]]
@@ -155,7 +161,9 @@ class TrialMonitor:
         done = status == "done"
         self.result = {
             "status": status,
-            "completion_time_s": (self.t_in - self.t_start) if done and self.t_start is not None else None,
+            "completion_time_s": (self.t_in - self.t_start)
+            if done and self.t_start is not None
+            else None,
             "collisions": self.collisions,
             "button_pushes": len(pushes),
             "max_sway_deg": self.max_sway_deg,
@@ -170,7 +178,7 @@ class TrialMonitor:
                 "reason": reason,
                 "notes": self.notes,
             },
-        }  # fmt: skip
+        }
         if self.store is not None:
             if self.trial_id is None:
                 self.trial_id = self.store.start_trial(self._row("running"))

@@ -199,10 +199,27 @@ def test_paired_tests_match_scipy():
 
 
 def test_study_statistics_from_rows():
-    rows = [{"status": "done", "practice": 0, "participant_id": f"p{i % 3}", "setting": s,
-             "completion_time_s": t, "button_pushes": n, "collisions": 0}
-            for i, (s, t, n) in enumerate([("unshaped", 30, 5), ("shaped", 15, 2), ("unshaped", 40, 7),
-                                           ("shaped", 20, 3), ("unshaped", 35, 6), ("shaped", 17, 2)])]  # fmt: skip
+    rows = [
+        {
+            "status": "done",
+            "practice": 0,
+            "participant_id": f"p{i % 3}",
+            "setting": s,
+            "completion_time_s": t,
+            "button_pushes": n,
+            "collisions": 0,
+        }
+        for i, (s, t, n) in enumerate(
+            [
+                ("unshaped", 30, 5),
+                ("shaped", 15, 2),
+                ("unshaped", 40, 7),
+                ("shaped", 20, 3),
+                ("unshaped", 35, 6),
+                ("shaped", 17, 2),
+            ]
+        )
+    ]
     st = study_statistics(rows)
     assert st["conditions"]["unshaped"]["completion_time_s"]["mean"] == pytest.approx(35)
     assert st["conditions"]["shaped"]["completion_time_s"]["sd"] == pytest.approx(
@@ -274,18 +291,48 @@ def test_api_and_csv_export_round_trip(tmp_path):
     assert st["completed"] == 2
     # the CLI writes the same CSV
     f = tmp_path / "t.csv"
-    p = subprocess.run([sys.executable, "-m", "app.cli", "study", "export", "--trials", str(f),
-                        "--data-dir", str(tmp_path)], capture_output=True, text=True)  # fmt: skip
+    p = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "app.cli",
+            "study",
+            "export",
+            "--trials",
+            str(f),
+            "--data-dir",
+            str(tmp_path),
+        ],
+        capture_output=True,
+        text=True,
+    )
     assert p.returncode == 0, p.stderr
     assert list(csv.DictReader(f.open())) == rows
 
 
 def test_study_cli_json_contract(tmp_path):
     p = subprocess.run(
-        [sys.executable, "-m", "app.cli", "study", "run", "--protocol", "mbo", "--bot",
-         "--participants", "1", "--seed", "3", "--json", "--data-dir", str(tmp_path)],
-        capture_output=True, text=True, timeout=300,
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "app.cli",
+            "study",
+            "run",
+            "--protocol",
+            "mbo",
+            "--bot",
+            "--participants",
+            "1",
+            "--seed",
+            "3",
+            "--json",
+            "--data-dir",
+            str(tmp_path),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert p.returncode == 0, p.stderr
     out = json.loads(p.stdout)
     assert out["trials"] == 9
@@ -294,6 +341,9 @@ def test_study_cli_json_contract(tmp_path):
             assert set(out["conditions"][cond][k]) >= {"mean", "sd"}
     assert set(out["anova"]) >= {"F", "p"}
     assert "trials" in p.stderr  # the progress bar
-    bad = subprocess.run([sys.executable, "-m", "app.cli", "study", "run", "--protocol", "nope", "--bot"],
-                         capture_output=True, text=True)  # fmt: skip
+    bad = subprocess.run(
+        [sys.executable, "-m", "app.cli", "study", "run", "--protocol", "nope", "--bot"],
+        capture_output=True,
+        text=True,
+    )
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1
