@@ -31,6 +31,7 @@ SHAPER_AXES = {
 HISTORY_S = 20.0
 REACH_MAX = 0.5  # |sep - L| / (L1 + L2): about 30 degrees of cable tilt at most
 SNAPSHOT_HZ = 30.0
+OBSERVE_S = 0.02
 
 
 class ConflictError(RuntimeError):
@@ -66,6 +67,9 @@ class Runtime:
         self.steps = 0
         self.fault = ""
         self.subscribers: list[Callable[[dict], None]] = []
+        # called from the physics thread every OBSERVE_S of simulated time (trials)
+        self.observers: list[Callable[[Runtime], None]] = []
+        self._observe_every = max(1, int(round(OBSERVE_S * self.rate_hz)))
         self._thread: threading.Thread | None = None
         self._running = False
         self._snapshot: dict = {}
@@ -186,6 +190,13 @@ class Runtime:
             ch.servo.velocity = float(self.sim.dv[i])
         self.sim_time += self.h
         self.steps += 1
+        if self.observers and self.steps % self._observe_every == 0:
+            for fn in list(self.observers):
+                try:
+                    fn(self)
+                except Exception as exc:  # an observer's bug must not stop the crane
+                    self.observers.remove(fn)
+                    self.pendant._log("runtime", "observer_error", detail=repr(exc))
         if status != "ok":
             self.fault = status
             for ch in self.channels.values():

@@ -86,6 +86,40 @@ class CraneScene:
         self.payload = None
         self.set_config(c)
 
+    def show_course(self, course, distance: float) -> None:
+        """Draw (or redraw) the two posts and the target for a move of `distance` m."""
+        for h in getattr(self, "_course_nodes", []):
+            h.remove()
+        self._course_nodes = []
+        s = self.server.scene
+        for i, b in enumerate(course.posts(distance)):
+            self._course_nodes.append(
+                s.add_box(
+                    f"/course/post{i}",
+                    dimensions=(b.x1 - b.x0, b.y1 - b.y0, b.z1 - b.z0),
+                    position=((b.x0 + b.x1) / 2, (b.y0 + b.y1) / 2, (b.z0 + b.z1) / 2),
+                    color=(90, 160, 90),
+                )
+            )
+        x0, x1, y0, y1 = course.target(distance)
+        self._course_nodes.append(
+            s.add_box(
+                "/course/target",
+                dimensions=(x1 - x0, y1 - y0, 0.01),
+                position=((x0 + x1) / 2, (y0 + y1) / 2, 0.005),
+                color=(60, 200, 60),
+                opacity=0.5,
+            )
+        )
+        self._contact = {}
+
+    def show_contacts(self, contacts: dict) -> None:
+        """Posts turn red while something touches them."""
+        for i, hit in contacts.items():
+            if self._contact.get(i) != hit and i < len(self._course_nodes) - 1:
+                self._course_nodes[i].color = (220, 40, 40) if hit else (90, 160, 90)
+            self._contact[i] = hit
+
     def set_config(self, c: CraneConfig) -> None:
         if self.payload is not None:
             self.payload.remove()

@@ -46,6 +46,9 @@ def run(args: argparse.Namespace) -> int:
     from .storage import Store
 
     store = Store(args.data_dir)
+    n = store.abort_running()
+    if n:
+        print(f"dualhoist: marked {n} trial(s) left running by a stopped server as aborted")
     rt = Runtime(preset(args.preset), rate_hz=args.rate)
     rt.start()
     vis = ViserApp(rt, store, host=args.host, port=args.viser_port)

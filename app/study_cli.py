@@ -40,6 +40,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     r.add_argument("--reaction", type=float, default=0.3, help="bot: reaction time, s")
     r.add_argument("--noise", type=float, default=0.1, help="bot: release timing noise (s, SD)")
     r.add_argument("--data-dir", default="data", help="where the SQLite file lives")
+    r.add_argument("--plot", metavar="FILE.png", help="box plots and time vs distance as PNG")
     r.add_argument("--json", action="store_true", help="print the statistics as JSON")
     r.set_defaults(func=run)
     e = ss.add_parser("export", help="write stored trials and events as CSV")
@@ -90,6 +91,11 @@ def run(args: argparse.Namespace) -> int:
         progress=lambda d, n, r: _bar(d, n, t0, r),
     )
     stats["elapsed_s"] = time.perf_counter() - t0
+    if args.plot:
+        from .study_plots import study_png
+
+        study_png(args.plot, store.trials(stats["study_id"]))
+        stats["plot"] = args.plot
     if args.json:
         from .shaper_cli import json_safe
 

@@ -12,6 +12,7 @@ from .gui import ControlPanel
 from .runtime import Runtime
 from .scene import CraneScene
 from .storage import Store
+from .study_panel import StudyPanel
 
 SCENE_HZ = 30.0
 PLOT_HZ = 5.0
@@ -30,6 +31,8 @@ class ViserApp:
             self.panel = ControlPanel(self.server, rt)
         with tabs.add_tab("Design", viser.Icon.WAVE_SINE):
             self.design = DesignPanel(self.server, rt, store)
+        with tabs.add_tab("Study", viser.Icon.USERS):
+            self.study = StudyPanel(self.server, rt, store, self.scene)
         self._config = rt.config
         self._running = True
         self.frames = 0
