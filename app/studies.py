@@ -29,6 +29,7 @@ class Protocol:
     bridge_shaper: str = ""  # spec; "" = from the modal analysis ("zv2")
     trolley_shaper: str = ""
     practice: int = 1  # practice trials before the recorded ones
+    counterbalance: bool = True  # as_listed: every other participant runs shaped first
     description: str = ""
     extra: dict = field(default_factory=dict)
 
@@ -40,6 +41,11 @@ class Protocol:
         rng = np.random.default_rng([seed, participant_index])
         if self.order == "random":
             rows = [rows[i] for i in rng.permutation(len(rows))]
+        elif self.counterbalance and participant_index % 2 == 1:
+            # swap each (unshaped, shaped) pair: half the participants meet shaping first
+            for k in range(0, len(rows) - 1, 2):
+                if rows[k]["distance"] == rows[k + 1]["distance"]:
+                    rows[k], rows[k + 1] = rows[k + 1], rows[k]
         specs = [
             TrialSpec(r["distance"], bool(r["shaped"]), r.get("payload_mass", 7.0)) for r in rows
         ]

@@ -39,6 +39,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     r.add_argument("--sway", type=float, default=1.0, help="bot: wait below this sway, deg")
     r.add_argument("--reaction", type=float, default=0.3, help="bot: reaction time, s")
     r.add_argument("--noise", type=float, default=0.1, help="bot: release timing noise (s, SD)")
+    r.add_argument("--course", metavar="FILE", help="course JSON (default: the thesis-like one)")
     r.add_argument("--data-dir", default="data", help="where the SQLite file lives")
     r.add_argument("--plot", metavar="FILE.png", help="box plots and time vs distance as PNG")
     r.add_argument("--json", action="store_true", help="print the statistics as JSON")
@@ -82,11 +83,18 @@ def run(args: argparse.Namespace) -> int:
     bot = OperatorBot(
         reaction_s=args.reaction, sway_deg=args.sway, noise_s=args.noise, seed=args.seed
     )
+    from .course import Course
+
+    try:
+        course = Course.load(args.course) if args.course else Course()
+    except (OSError, ValueError, TypeError) as exc:
+        raise ValueError(f"--course: {exc}") from None
     stats = run_study(
         protocol,
         args.participants,
         args.seed,
         store,
+        course=course,
         bot=bot,
         progress=lambda d, n, r: _bar(d, n, t0, r),
     )

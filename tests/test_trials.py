@@ -347,3 +347,55 @@ def test_study_cli_json_contract(tmp_path):
         text=True,
     )
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1
+
+
+def test_counterbalanced_order():
+    m = mbo()
+    first = [x.shaped for x in m.trial_list(0, 0) if not x.practice]
+    second = [x.shaped for x in m.trial_list(1, 0) if not x.practice]
+    assert first[:2] == [False, True] and second[:2] == [True, False]
+
+
+def test_killed_process_loses_no_finished_trial(tmp_path):
+    import os
+    import signal
+    import time
+
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "app.cli",
+            "study",
+            "run",
+            "--protocol",
+            "mbo",
+            "--bot",
+            "--participants",
+            "3",
+            "--data-dir",
+            str(tmp_path),
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    deadline = time.time() + 120
+    done = []
+    while time.time() < deadline:
+        if (tmp_path / "dualhoist.sqlite3").exists():
+            done = [t for t in Store(tmp_path).trials() if t["status"] == "done"]
+            if len(done) >= 2:
+                break
+        time.sleep(0.2)
+    os.kill(proc.pid, signal.SIGKILL)  # no shutdown, no cleanup
+    proc.wait()
+    assert len(done) >= 2
+    store = Store(tmp_path)  # "restart"
+    store.abort_running()
+    rows = store.trials()
+    kept = {t["id"] for t in rows if t["status"] == "done"}
+    assert {t["id"] for t in done} <= kept  # every trial finished before the kill is there
+    assert all(t["status"] in ("done", "aborted") for t in rows)
+    for t in rows:
+        if t["status"] == "done":
+            assert t["completion_time_s"] > 0 and store.events(t["id"])
