@@ -1,0 +1,1 @@
+"""Input-Shaped System Identification: camera model and modal estimators."""

@@ -1,0 +1,55 @@
+"""Estimators on a thesis-like record over 100 seeds: 0.38 / 0.45 / 0.79 Hz, the third
+10x smaller, 60 s, about 20 dB SNR, 15 dropouts. How often all three are within 1 %."""
+
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+from conftest import table
+
+from app.sysid.camera import Camera
+from app.sysid.estimators import damped_sinusoids, fft_peaks
+
+F = [0.38, 0.45, 0.79]
+
+
+def one_seed(seed: int) -> dict:
+    t = np.arange(0, 60, 0.005)
+    x = sum(
+        a * np.exp(-0.01 * 2 * np.pi * f * t) * np.cos(2 * np.pi * f * t + i)
+        for i, (f, a) in enumerate(zip(F, (1.0, 0.8, 0.1)))
+    )
+    ts, y = Camera(snr_db=20, dropouts=15, seed=seed).measure(t, x)
+    out = {}
+    for name, fn in (("fft", fft_peaks), ("parametric", damped_sinusoids)):
+        t0 = time.perf_counter()
+        est = [e.frequency_hz for e in fn(ts, y)]
+        out[name] = (
+            [min(abs(g - f) / f for g in est) if est else 1.0 for f in F],
+            time.perf_counter() - t0,
+        )
+    return out
+
+
+def test_bench_sysid_estimators():
+    with ProcessPoolExecutor(2) as pool:
+        results = list(pool.map(one_seed, range(100)))
+    rows = []
+    for name in ("fft", "parametric"):
+        errs = np.array([r[name][0] for r in results])
+        secs = np.array([r[name][1] for r in results])
+        hit = np.mean(np.all(errs < 0.01, axis=1))
+        med = np.median(errs, axis=0)
+        rows.append(
+            [
+                name,
+                f"{100 * hit:.0f} %",
+                *[f"{100 * m:.3f} %" for m in med],
+                f"{1e3 * np.median(secs):.0f} ms",
+            ]
+        )
+    table(
+        "100 seeds, 20 dB, 15 dropouts: all three within 1 %, median error per mode",
+        ["estimator", "all 3 < 1 %", "0.38 Hz", "0.45 Hz", "0.79 Hz", "time/record"],
+        rows,
+    )
