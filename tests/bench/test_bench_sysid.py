@@ -1,6 +1,8 @@
 """Estimators on a thesis-like record over 100 seeds: 0.38 / 0.45 / 0.79 Hz, the third
 10x smaller, 60 s, about 20 dB SNR, 15 dropouts. How often all three are within 1 %."""
 
+import multiprocessing
+import os
 import time
 from concurrent.futures import ProcessPoolExecutor
 
@@ -32,7 +34,11 @@ def one_seed(seed: int) -> dict:
 
 
 def test_bench_sysid_estimators():
-    with ProcessPoolExecutor(2) as pool:
+    # one BLAS thread per worker: two workers on two cores, no oversubscription
+    os.environ["OPENBLAS_NUM_THREADS"] = "1"
+    os.environ["OMP_NUM_THREADS"] = "1"
+    ctx = multiprocessing.get_context("spawn")  # children read the variables at start
+    with ProcessPoolExecutor(2, mp_context=ctx) as pool:
         results = list(pool.map(one_seed, range(100)))
     rows = []
     for name in ("fft", "parametric"):
