@@ -310,17 +310,16 @@ def test_api_and_csv_export_round_trip(tmp_path):
     assert list(csv.DictReader(f.open())) == rows
 
 
+def study_cmd(*args: str) -> list[str]:
+    """The `dualhoist study run` command line for a bot run."""
+    return [sys.executable, "-m", "app.cli", "study", "run", "--bot", *args]
+
+
 def test_study_cli_json_contract(tmp_path):
     p = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "app.cli",
-            "study",
-            "run",
+        study_cmd(
             "--protocol",
             "mbo",
-            "--bot",
             "--participants",
             "1",
             "--seed",
@@ -328,7 +327,7 @@ def test_study_cli_json_contract(tmp_path):
             "--json",
             "--data-dir",
             str(tmp_path),
-        ],
+        ),
         capture_output=True,
         text=True,
         timeout=300,
@@ -362,20 +361,7 @@ def test_killed_process_loses_no_finished_trial(tmp_path):
     import time
 
     proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "app.cli",
-            "study",
-            "run",
-            "--protocol",
-            "mbo",
-            "--bot",
-            "--participants",
-            "3",
-            "--data-dir",
-            str(tmp_path),
-        ],
+        study_cmd("--protocol", "mbo", "--participants", "3", "--data-dir", str(tmp_path)),
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
