@@ -1,0 +1,78 @@
+"""`dualhoist identify`: Input-Shaped System Identification on the simulated crane."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+EPILOG = """examples:
+  dualhoist identify --json
+  dualhoist identify --axis bridge --noise-snr 20 --dropouts 15 --seed 3
+  dualhoist identify --estimator fft --set payload_mass=70
+The crane's own drives excite it (a 1/2 BCB), the camera measures the hook angles, and
+found modes are shaped away on the next run until nothing new appears."""
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    from .plant_cli import _config_args
+
+    p = sub.add_parser(
+        "identify",
+        help="identify the crane's modes through its own drives",
+        description=__doc__,
+        epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    _config_args(p)
+    p.add_argument("--axis", default="bridge", choices=["bridge", "trolley"])
+    p.add_argument("--noise-snr", type=float, metavar="DB", help="white noise at this SNR")
+    p.add_argument("--noise-peak", type=float, metavar="DEG", help="thesis scaling: noise peak")
+    p.add_argument("--dropouts", type=int, default=0, help="camera dropouts per record")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--estimator", default="parametric", choices=["fft", "parametric"])
+    p.add_argument("--record", type=float, default=60.0, help="seconds measured per run")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from plant import modes
+
+    from .plant_cli import config_from_args
+    from .shaper_cli import json_safe
+    from .sysid.camera import Camera
+    from .sysid.procedure import identify_frequencies
+
+    if args.noise_snr is not None and args.noise_peak is not None:
+        raise ValueError("give --noise-snr or --noise-peak, not both")
+    if args.dropouts < 0 or args.record <= 5:
+        raise ValueError("--dropouts must be >= 0 and --record > 5 s")
+    cfg = config_from_args(args)
+    cam = Camera(
+        snr_db=args.noise_snr,
+        noise_peak_deg=args.noise_peak,
+        dropouts=args.dropouts,
+        seed=args.seed,
+    )
+    t0 = time.perf_counter()
+    ident = identify_frequencies(cfg, args.axis, cam, args.estimator, args.record)
+    out = ident.to_dict()
+    out["elapsed_s"] = time.perf_counter() - t0
+    out["modal_analysis_hz"] = [m.frequency_hz for m in modes(cfg)]
+    if args.json:
+        print(json.dumps(json_safe(out), indent=2))
+        return 0
+    print(
+        f"{len(ident.modes)} modes found on the {args.axis} axis in {len(ident.iterations)} runs"
+        f" ({out['elapsed_s']:.1f} s):"
+    )
+    for m in ident.modes:
+        z = m["damping_ratio"]
+        print(
+            f"  {m['frequency_hz']:.4f} Hz  zeta {'-' if z is None else f'{z:.4f}'}"
+            f"  amplitude {m['amplitude_deg'][0]:.3f} / {m['amplitude_deg'][1]:.3f} deg"
+            f"  shape 1 : {m['shape'][1]:+.3f}"
+        )
+    print("  modal analysis: " + ", ".join(f"{f:.4f}" for f in out["modal_analysis_hz"]) + " Hz")
+    return 0

@@ -1,0 +1,145 @@
+"""Input-Shaped System Identification, frequency part (Miller 2015, ch. 3):
+the crane's own drives make the excitation, no shaker.
+
+1. apply the 1/2 BCB (accelerate for t_a, then coast) on one axis, measure the hook
+   angles with the camera; 2. find the spectral peaks; 3. design a low-robustness ZV
+   for every mode found so far; 4. repeat the move shaped, which hides the known modes
+   and lets smaller ones show; 5. stop when a run finds nothing new.
+Hook 1 and hook 2 are then fitted at the identified frequencies together, giving each
+mode's response amplitude on each hook and the mode shape (hook 2 : hook 1).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from plant import CraneConfig, run_segments
+from plant.moves import BRIDGE, TROLLEY, AxisCommand, segments, shape_steps
+from shapers import ImpulseSequence, convolve_all, zv_shaper
+
+from .camera import Camera, dropout_mask
+from .estimators import ModeEstimate, _basis, damped_sinusoids, fft_peaks
+
+NEW_MODE_TOL = 0.03  # a peak within 3 % of a known mode is that mode again
+
+
+@dataclass
+class Identification:
+    axis: str
+    modes: list[dict] = field(default_factory=list)
+    iterations: list[dict] = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        return {"axis": self.axis, "modes": self.modes, "iterations": self.iterations}
+
+
+def half_bcb_record(
+    c: CraneConfig, axis: str, shaper: ImpulseSequence | None, record_s: float, camera: Camera
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(t, hook-1 angle, hook-2 angle) in degrees, measured while coasting after a 1/2 BCB."""
+    lim = c.limits
+    ta = lim.max_velocity / lim.max_accel
+    steps = (np.array([0.0, ta]), lim.max_accel * np.array([1.0, -1.0]))
+    sh = None if shaper is None else (shaper.times, shaper.amplitudes)
+    t_steps, jumps = shape_steps(*steps, sh)
+    cmd = AxisCommand(BRIDGE if axis == "bridge" else TROLLEY, t_steps, jumps)
+    t_end = cmd.end
+    seg_t, seg_acc = segments([cmd], t_end + record_s)
+    tr = run_segments(c, seg_t, seg_acc, record_every=2)
+    if tr.status != "ok":
+        raise ValueError(f"the identification move failed: {tr.status}")
+    ang = tr.angles(c.suspension_height)
+    key = "phi" if axis == "bridge" else "theta"
+    sel = tr.t >= t_end
+    out = []
+    for i, hook in enumerate((1, 2)):
+        cam = Camera(
+            camera.rate_hz,
+            camera.noise_peak_deg,
+            camera.snr_db,
+            camera.dropouts,
+            camera.dropout_s,
+            camera.seed + 7919 * i,
+        )
+        ts, y = cam.measure(tr.t[sel], np.degrees(ang[f"{key}_{hook}"][sel]))
+        out.append((ts, y))
+    return out[0][0], out[0][1], out[1][1]
+
+
+def _estimate(estimator: str, t: np.ndarray, y: np.ndarray) -> list[ModeEstimate]:
+    if estimator == "fft":
+        return fft_peaks(t, y)
+    if estimator == "parametric":
+        return damped_sinusoids(t, y)
+    raise ValueError(f"--estimator must be fft or parametric, got {estimator!r}")
+
+
+def identify_frequencies(
+    c: CraneConfig,
+    axis: str = "bridge",
+    camera: Camera | None = None,
+    estimator: str = "parametric",
+    record_s: float = 60.0,
+    max_iterations: int = 4,
+) -> Identification:
+    if axis not in ("bridge", "trolley"):
+        raise ValueError(f"--axis must be bridge or trolley, got {axis!r}")
+    camera = camera or Camera()
+    found: list[ModeEstimate] = []
+    ident = Identification(axis)
+    shaper = None
+    for it in range(max_iterations):
+        t, y1, y2 = half_bcb_record(c, axis, shaper, record_s, camera)
+        peaks = _estimate(estimator, t, y1)
+        new = [
+            p
+            for p in peaks
+            if all(
+                abs(p.frequency_hz - f.frequency_hz) > NEW_MODE_TOL * f.frequency_hz for f in found
+            )
+        ]
+        ident.iterations.append(
+            {
+                "iteration": it + 1,
+                "shaper": None if shaper is None else shaper.to_dict(),
+                "peaks_hz": [p.frequency_hz for p in peaks],
+                "new_hz": [p.frequency_hz for p in new],
+            }
+        )
+        if not new:
+            break
+        found.extend(new)
+        # low-robustness shaper for every mode so far: the next run shows what is left
+        shaper = convolve_all([zv_shaper(f.frequency_hz) for f in found])
+    # both hooks at the identified frequencies (first, unshaped record): amplitudes, shape
+    t, y1, y2 = half_bcb_record(c, axis, None, record_s, camera)
+    m = dropout_mask(y1) & dropout_mask(y2)
+    found = sorted(found, key=lambda e: e.frequency_hz)
+    theta = np.array(
+        [
+            [
+                2 * np.pi * f.frequency_hz * np.sqrt(1 - (f.damping_ratio or 0) ** 2),
+                2 * np.pi * f.frequency_hz * (f.damping_ratio or 0),
+            ]
+            for f in found
+        ]
+    ).ravel()
+    A = _basis(t[m] - t[0], theta)
+    amps = []
+    for y in (y1, y2):
+        coef, *_ = np.linalg.lstsq(A, y[m], rcond=None)
+        amps.append(coef[1::2] + 1j * coef[2::2])
+    for k, f in enumerate(found):
+        a1, a2 = amps[0][k], amps[1][k]
+        ident.modes.append(
+            {
+                "frequency_hz": f.frequency_hz,
+                "frequency_sd_hz": f.frequency_sd_hz,
+                "damping_ratio": f.damping_ratio,
+                "amplitude_deg": [float(abs(a1)), float(abs(a2))],
+                "shape": [1.0, float(np.real(a2 / a1))] if abs(a1) > 0 else [0.0, 1.0],
+            }
+        )
+    return ident

@@ -1,0 +1,76 @@
+"""Input-Shaped System Identification (frequency part) on the simulated crane."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from app.sysid.camera import Camera
+from app.sysid.procedure import identify_frequencies
+from plant import modes, nominal
+
+
+def bridge_modes(c):
+    return [m for m in modes(c) if abs(m.phi[0]) + abs(m.phi[1]) > 0.05]
+
+
+def check(ident, c, tol=0.01):
+    ref = bridge_modes(c)
+    got = [m["frequency_hz"] for m in ident.modes]
+    for m in ref:
+        assert min(abs(g - m.frequency_hz) / m.frequency_hz for g in got) < tol
+    return ref
+
+
+def test_noise_free_recovers_modal_frequencies_and_shapes():
+    c = nominal()
+    ident = identify_frequencies(c, "bridge")
+    ref = check(ident, c)
+    assert len(ident.modes) == 3
+    assert len(ident.iterations) >= 2  # shaped re-runs until nothing new
+    assert ident.iterations[-1]["new_hz"] == []
+    for m, r in zip(ident.modes, ref):
+        # mode shape phi_2 : phi_1 from the fit vs the modal analysis
+        assert m["shape"][1] == pytest.approx(r.phi[1] / r.phi[0], rel=0.05)
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_parametric_at_20db_with_dropouts(seed):
+    c = nominal()
+    ident = identify_frequencies(c, "bridge", Camera(snr_db=20, dropouts=15, seed=seed))
+    check(ident, c)
+
+
+def test_trolley_axis_finds_the_pendulum():
+    c = nominal()
+    ident = identify_frequencies(c, "trolley")
+    f = [m["frequency_hz"] for m in ident.modes]
+    assert min(abs(x - 0.40701) for x in f) / 0.40701 < 0.01
+
+
+def test_identify_cli_json_and_errors():
+    p = subprocess.run(
+        [sys.executable, "-m", "app.cli", "identify", "--json", "--record", "40"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert p.returncode == 0, p.stderr
+    out = json.loads(p.stdout)
+    assert {"modes", "iterations", "modal_analysis_hz"} <= set(out)
+    assert all(
+        {"frequency_hz", "damping_ratio", "amplitude_deg", "shape"} <= set(m) for m in out["modes"]
+    )
+    for args in (
+        ["--axis", "hoist"],
+        ["--dropouts", "-1"],
+        ["--noise-snr", "20", "--noise-peak", "4"],
+    ):
+        bad = subprocess.run(
+            [sys.executable, "-m", "app.cli", "identify", *args],
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
+        assert bad.returncode == 2 and bad.stderr.count("\n") == 1
