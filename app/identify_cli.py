@@ -32,6 +32,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--estimator", default="parametric", choices=["fft", "parametric"])
     p.add_argument("--record", type=float, default=60.0, help="seconds measured per run")
+    p.add_argument(
+        "--amplitudes",
+        action="store_true",
+        help="also identify per-impulse amplitudes with SMA shapers (one run per mode)",
+    )
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=run)
 
@@ -57,6 +62,12 @@ def run(args: argparse.Namespace) -> int:
     )
     t0 = time.perf_counter()
     ident = identify_frequencies(cfg, args.axis, cam, args.estimator, args.record)
+    if args.amplitudes:
+        from .sysid.procedure import identify_amplitudes
+
+        for m, a in zip(ident.modes, identify_amplitudes(cfg, ident, cam, args.record)):
+            m["per_impulse_deg"] = a["per_impulse_deg"]
+            m["total_shaper_factor"] = a["total_shaper_factor"]
     out = ident.to_dict()
     out["elapsed_s"] = time.perf_counter() - t0
     out["modal_analysis_hz"] = [m.frequency_hz for m in modes(cfg)]
@@ -74,5 +85,9 @@ def run(args: argparse.Namespace) -> int:
             f"  amplitude {m['amplitude_deg'][0]:.3f} / {m['amplitude_deg'][1]:.3f} deg"
             f"  shape 1 : {m['shape'][1]:+.3f}"
         )
+        if "per_impulse_deg" in m:
+            pi = m["per_impulse_deg"]
+            print(f"      per unit impulse {pi[0]:.3f} / {pi[1]:.3f} deg"
+                  f" (total shaper factor {m['total_shaper_factor']:.3f})")  # fmt: skip
     print("  modal analysis: " + ", ".join(f"{f:.4f}" for f in out["modal_analysis_hz"]) + " Hz")
     return 0

@@ -306,8 +306,9 @@ class Runtime:
                 self.subscribers.remove(fn)
 
     def snapshot(self) -> dict:
-        with self._lock:
-            return dict(self._snapshot)
+        # no lock: the snapshot is replaced whole, never mutated, so readers (REST, the
+        # scene) never wait for the physics thread
+        return dict(self._snapshot)
 
     @property
     def snapshot_seq(self) -> int:

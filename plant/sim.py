@@ -161,6 +161,18 @@ class Simulator:
         self._work = np.zeros((8, 13))
         # multipliers at rest, so tensions read right before the first step
         self.lam = self.eq.tensions / np.array([c.cable_length_1, c.cable_length_2])
+        # compile (or load from cache) now, not inside the first live step: a cold numba
+        # cache takes seconds, and the live runtime holds its lock while stepping
+        K.rk4_step(
+            self.y.copy(),
+            self.dp.copy(),
+            self.dv.copy(),
+            np.zeros(6),
+            1e-3,
+            self.params,
+            np.zeros((8, 13)),
+            np.zeros(2),
+        )
 
     def step(self, accel: np.ndarray, h: float) -> str:
         if self.status != "ok":

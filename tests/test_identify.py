@@ -74,3 +74,35 @@ def test_identify_cli_json_and_errors():
             timeout=60,
         )
         assert bad.returncode == 2 and bad.stderr.count("\n") == 1
+
+
+def test_amplitude_identification_matches_modal_projection():
+    import numpy as np
+
+    from app.sysid.procedure import identify_amplitudes
+    from plant import linearize, run_segments
+    from plant.modal import modal_basis, modal_coordinates
+    from shapers import half_bcb_shaper, residual_vibration
+
+    c = nominal()
+    ident = identify_frequencies(c, "bridge")
+    amps = identify_amplitudes(c, ident)
+    # direct: project the unshaped 1/2 BCB response onto the linear modes
+    ta = 0.33
+    seg_t = np.array([0.0, ta, ta + 60.0])
+    acc = np.zeros((2, 6))
+    acc[0, :2] = 1.0
+    tr = run_segments(c, seg_t, acc, record_every=2)
+    sel = tr.t > ta
+    # the bridge coasts on: measure the pose relative to the moving trolleys
+    com = tr.com[sel].copy()
+    com[:, 0] -= tr.drive_pos[sel, 0] - tr.drive_pos[0, 0]
+    eta = modal_coordinates(c, com, tr.quat[sel])
+    freqs, vecs = modal_basis(c)
+    T = linearize(c).angle_jacobian[:2]  # d(phi_1, phi_2)/dx
+    for a in amps:
+        k = int(np.argmin(np.abs(freqs - a["frequency_hz"])))
+        eta_amp = 0.5 * np.ptp(eta[:, k])
+        hook_amp = np.degrees(np.abs(T @ vecs[:, k]) * eta_amp)
+        per_impulse = hook_amp / float(residual_vibration(half_bcb_shaper(ta), freqs[k]))
+        np.testing.assert_allclose(a["per_impulse_deg"], per_impulse, rtol=0.05)

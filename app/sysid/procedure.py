@@ -143,3 +143,58 @@ def identify_frequencies(
             }
         )
     return ident
+
+
+def identify_amplitudes(
+    c: CraneConfig,
+    ident: Identification,
+    camera: Camera | None = None,
+    record_s: float = 60.0,
+) -> list[dict]:
+    """Per-impulse amplitude of each identified mode on each hook (thesis ch. 3).
+
+    For mode k an SMA shaper suppresses every other identified mode and amplifies k;
+    the reference command is the 1/2 BCB (the crane's mode periods exceed t_a), so the
+    total shaper is the 1/2 BCB convolved with it. The residual amplitude on each hook,
+    fitted at f_k, divided by the total shaper factor V(total, f_k), is the amplitude of
+    mode k per unit impulse. The acceleration stays the same in every run.
+    """
+    from shapers import Mode, half_bcb_shaper, residual_vibration, sma_design
+    from shapers.sma import sma_initial_guess
+
+    camera = camera or Camera()
+    lim = c.limits
+    ta = lim.max_velocity / lim.max_accel
+    found = ident.modes
+    out = []
+    for k, m in enumerate(found):
+        fk = m["frequency_hz"]
+        others = [Mode(o["frequency_hz"]) for j, o in enumerate(found) if j != k]
+        if others:
+            # V_a0 of the thesis' initial guess, capped at 100 %: identification needs the
+            # mode to show, not a record amplification (a high-frequency V_a0 can be ~10)
+            va0 = float(residual_vibration(sma_initial_guess(others, Mode(fk)), fk))
+            sma = sma_design(others, Mode(fk, 0.0, min(va0, 1.0))).shaper
+        else:
+            sma = ImpulseSequence.impulse()
+        total = half_bcb_shaper(ta).convolve(sma)
+        factor = float(residual_vibration(total, fk))
+        t, y1, y2 = half_bcb_record(c, ident.axis, sma, record_s, camera)
+        msk = dropout_mask(y1) & dropout_mask(y2)
+        z = m["damping_ratio"] or 0.0
+        theta = np.array([2 * np.pi * fk * np.sqrt(1 - z * z), 2 * np.pi * fk * z])
+        A = _basis(t[msk] - t[0], theta)
+        amps = []
+        for y in (y1, y2):
+            coef, *_ = np.linalg.lstsq(A, y[msk], rcond=None)
+            amps.append(float(np.hypot(coef[1], coef[2])))
+        out.append(
+            {
+                "frequency_hz": fk,
+                "sma_impulses": sma.n,
+                "total_shaper_factor": factor,
+                "residual_deg": amps,
+                "per_impulse_deg": [a / factor for a in amps],
+            }
+        )
+    return out

@@ -70,6 +70,12 @@ def server(tmp_path_factory):
     if len(urls) < 2:
         proc.kill()
         pytest.fail("dualhoist serve did not start:\n" + "".join(lines))
+    while time.time() < deadline:  # the API answers before any test talks to it
+        try:
+            api(urls, "/api/health")
+            break
+        except OSError:
+            time.sleep(0.2)
     yield urls
     proc.terminate()
     try:
