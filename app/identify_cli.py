@@ -80,6 +80,7 @@ def run(args: argparse.Namespace) -> int:
     )
     for m in ident.modes:
         z = m["damping_ratio"]
+        z = 0.0 if z is not None and abs(z) < 5e-5 else z  # no "-0.0000" for an undamped crane
         print(
             f"  {m['frequency_hz']:.4f} Hz  zeta {'-' if z is None else f'{z:.4f}'}"
             f"  amplitude {m['amplitude_deg'][0]:.3f} / {m['amplitude_deg'][1]:.3f} deg"
