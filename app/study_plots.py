@@ -11,7 +11,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 
-def study_figure(trials: list[dict]):
+def study_figure(trials: list[dict]) -> plt.Figure:
     """A figure: completion time and button pushes by condition, and time vs distance."""
     done = [t for t in trials if t["status"] == "done" and not t["practice"]]
     fig, axes = plt.subplots(1, 3, figsize=(13, 4), constrained_layout=True)

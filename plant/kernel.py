@@ -33,7 +33,7 @@ def _cross(a0, a1, a2, b0, b1, b2):
 
 
 @njit(**_opts)
-def rot(q0, q1, q2, q3):
+def rot(q0: float, q1: float, q2: float, q3: float) -> tuple:
     """Rotation matrix of a unit quaternion, as 9 scalars row-major."""
     return (
         1 - 2 * (q2 * q2 + q3 * q3),
@@ -136,7 +136,10 @@ def _damping(d, dd, rho, B, f, t):
 
 
 @njit(**_opts)
-def deriv(y, dp, dv, da, P, out, lam):
+def deriv(
+    y: np.ndarray, dp: np.ndarray, dv: np.ndarray, da: np.ndarray, P: np.ndarray,
+    out: np.ndarray, lam: np.ndarray,
+) -> None:  # fmt: skip
     """dy/dt into out; constraint multipliers into lam (tension_i = lam_i L_i)."""
     m = P[P_MASS]
     R = rot(y[3], y[4], y[5], y[6])
@@ -196,7 +199,7 @@ def deriv(y, dp, dv, da, P, out, lam):
 
 
 @njit(**_opts)
-def constraint_error(y, dp, P):
+def constraint_error(y: np.ndarray, dp: np.ndarray, P: np.ndarray) -> tuple:
     """(|d_1| - L_1, |d_2| - L_2): cable length errors, m."""
     R = rot(y[3], y[4], y[5], y[6])
     D1, _ = _geom(y, R, dp, P, 0)
@@ -218,7 +221,7 @@ def _geom(y, R, dp, P, i):
 
 
 @njit(**_opts)
-def project(y, dp, dv, P):
+def project(y: np.ndarray, dp: np.ndarray, dv: np.ndarray, P: np.ndarray) -> None:
     """Move y back onto both cable constraints, positions then velocities.
 
     Mass-weighted minimal corrections (Gauss-Newton, two passes for positions).
@@ -273,7 +276,10 @@ def project(y, dp, dv, P):
 
 
 @njit(**_opts)
-def rk4_step(y, dp, dv, da, h, P, work, lam_out):
+def rk4_step(
+    y: np.ndarray, dp: np.ndarray, dv: np.ndarray, da: np.ndarray, h: float, P: np.ndarray,
+    work: np.ndarray, lam_out: np.ndarray,
+) -> tuple:  # fmt: skip
     """One RK4 step of length h with drive accelerations da held constant.
 
     Advances y, dp, dv in place, projects y onto the constraints, and returns
@@ -318,7 +324,7 @@ def rk4_step(y, dp, dv, da, h, P, work, lam_out):
 
 
 @njit(**_opts)
-def hook_positions(y, P):
+def hook_positions(y: np.ndarray, P: np.ndarray) -> tuple:
     R = rot(y[3], y[4], y[5], y[6])
     r1 = _mv(R, P[P_B1], P[P_B1 + 1], P[P_B1 + 2])
     r2 = _mv(R, P[P_B2], P[P_B2 + 1], P[P_B2 + 2])
@@ -342,7 +348,10 @@ def _record(out, row, t, y, dp, dv, lam, P):
 
 
 @njit(**_opts)
-def simulate_segments(y, dp, dv, seg_t, seg_acc, h_max, P, out, record_every):
+def simulate_segments(
+    y: np.ndarray, dp: np.ndarray, dv: np.ndarray, seg_t: np.ndarray, seg_acc: np.ndarray,
+    h_max: float, P: np.ndarray, out: np.ndarray, record_every: int,
+) -> tuple:  # fmt: skip
     """Integrate through piecewise-constant drive accelerations.
 
     Segment k spans [seg_t[k], seg_t[k+1]) with accelerations seg_acc[k]; each is
