@@ -15,12 +15,13 @@ def build_parser() -> OneLineParser:
     )
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineParser)
     shaper_cli.add_parser(sub)
-    from . import identify_cli, plant_cli, serve_cli, study_cli
+    from . import identify_cli, plant_cli, report_cli, serve_cli, study_cli
 
     plant_cli.add_parsers(sub)
     serve_cli.add_parser(sub)
     study_cli.add_parser(sub)
     identify_cli.add_parser(sub)
+    report_cli.add_parser(sub)
     return p
 
 

@@ -1,0 +1,26 @@
+"""`dualhoist report`: regenerate the thesis' chapter-4 analyses."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "report",
+        help="regenerate the thesis' chapter-4 analyses",
+        description="Residual amplitude vs distance, L-shaped moves, modal "
+        "coupling, modes vs mass/width/width ratio, mode shapes: PNG, CSV and "
+        "summary.md.",
+    )
+    p.add_argument("--out", default="report", help="output folder (default ./report)")
+    p.add_argument("--quick", action="store_true", help="coarse grids and short records")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from .report import build_report
+
+    res = build_report(args.out, args.quick)
+    print(f"report written to {args.out}/ in {res['elapsed_s']:.0f} s (summary.md, PNG, CSV)")
+    return 0

@@ -1,0 +1,35 @@
+"""`dualhoist report --quick` writes every figure and CSV."""
+
+import csv
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+FILES = ["residual_vs_distance", "l_shaped", "modal_coupling", "modes_vs_parameters", "mode_shapes"]
+
+
+def test_report_quick_writes_everything(tmp_path):
+    p = subprocess.run(
+        [sys.executable, "-m", "app.cli", "report", "--quick", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert p.returncode == 0, p.stderr
+    for name in FILES:
+        assert (tmp_path / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
+        rows = list(csv.DictReader((tmp_path / f"{name}.csv").open()))
+        assert rows, name
+    assert "Mode shapes" in (tmp_path / "summary.md").read_text()
+    # the mass sweep's modal frequencies at 5 kg differ from those at 100 kg, and the trolley
+    # pendulum is absent from the bridge sweep; identification lands within 1 % where it ran
+    rows = list(csv.DictReader((tmp_path / "modes_vs_parameters.csv").open()))
+    ident = [r for r in rows if r["identified_hz"]]
+    assert ident
+    for r in ident:
+        assert float(r["identified_hz"]) == pytest.approx(float(r["modal_hz"]), rel=0.01)
+    f = [float(r["modal_hz"]) for r in rows]
+    assert min(abs(x - np.sqrt(9.81 / 1.5) / (2 * np.pi)) for x in f) > 1e-3
+    assert "modes vs parameters" in p.stderr  # progress bars
