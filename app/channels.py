@@ -14,15 +14,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from plant.drives import AxisServo
-from shapers import ImpulseSequence, StreamingShaper
+from shapers import ImpulseSequence, StreamingShaper, bcb_timing
 
 
 def bcb_velocity(distance: float, accel: float, v_max: float, h: float) -> list[float]:
     """Velocity samples every h s of a BCB move of `distance` m (sign = direction)."""
-    d = abs(distance)
-    ta = min(v_max / accel, np.sqrt(d / accel))
-    tc = d / (accel * ta) - ta
-    total = 2 * ta + tc
+    tm = bcb_timing(distance, accel, v_max)
+    ta, total = tm.accel_time, tm.duration
     n = int(np.ceil(total / h)) + 1
     t = np.arange(1, n + 1) * h
     v = np.minimum(np.minimum(accel * t, accel * ta), np.maximum(accel * (total - t), 0.0))

@@ -14,7 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 from pydantic import BaseModel, Field
 
-from plant import CraneConfig, modes
+from plant import CraneConfig
+from plant import axis_modes as plant_axis_modes
 from shapers import (
     SHAPER_TYPES,
     FrequencyRange,
@@ -194,16 +195,9 @@ def design(req: DesignRequest) -> DesignResult:
 
 
 def axis_modes(c: CraneConfig, axis: str) -> list[ModeSpec]:
-    """The plant's modes an axis excites: the trolley mode, or the bridge modes."""
-    ms = modes(c)
-    trolley = max(ms, key=lambda m: abs(m.theta[0]) + abs(m.theta[1]))
-    if axis == "trolley":
-        chosen = [trolley]
-    elif axis == "bridge":
-        chosen = [m for m in ms if m is not trolley and abs(m.phi[0]) + abs(m.phi[1]) > 0.05]
-    else:
-        raise ValueError(f"axis must be trolley or bridge, got {axis!r}")
-    return [ModeSpec(frequency_hz=m.frequency_hz, zeta=m.damping_ratio) for m in chosen]
+    """The plant's modes an axis excites (plant.axis_modes), as design-request modes."""
+    ms = plant_axis_modes(c, axis)
+    return [ModeSpec(frequency_hz=m.frequency_hz, zeta=m.damping_ratio) for m in ms]
 
 
 def robustness(

@@ -14,7 +14,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from plant import CraneConfig, Simulator, modes, nominal
+from plant import CraneConfig, Simulator, axis_modes, modes, nominal
 from plant.drives import crane_servos
 from plant.geometry import cable_angles, payload_angles, quat_to_matrix
 from shapers import ImpulseSequence, parse_spec
@@ -23,6 +23,13 @@ from .channels import AxisChannel
 from .pendant import Pendant
 
 CHANNELS = ("bridge", "trolley_1", "trolley_2", "hoist_1", "hoist_2")
+DRIVE_INDEX = {
+    "bridge": 0,
+    "trolley_1": 2,
+    "trolley_2": 3,
+    "hoist_1": 4,
+    "hoist_2": 5,
+}  # plant AXES
 SHAPER_AXES = {
     "bridge": ("bridge",),
     "trolley": ("trolley_1", "trolley_2"),
@@ -40,9 +47,8 @@ class ConflictError(RuntimeError):
 
 def default_shaper_specs(c: CraneConfig) -> dict[str, str]:
     """ZV at the trolley mode; convolved ZV over the bridge modes (from the modal analysis)."""
-    ms = modes(c)
-    trolley = max(ms, key=lambda m: abs(m.theta[0]) + abs(m.theta[1]))
-    bridge = [m for m in ms if m is not trolley and abs(m.phi[0]) + abs(m.phi[1]) > 0.05]
+    (trolley,) = axis_modes(c, "trolley")
+    bridge = axis_modes(c, "bridge")
     z = lambda m: f":{m.damping_ratio:.4f}" if m.damping_ratio > 0 else ""  # noqa: E731
     return {
         "trolley": f"zv:{trolley.frequency_hz:.4f}{z(trolley)}",
@@ -64,9 +70,9 @@ class Runtime:
         self.sim_time = 0.0
         self.paused = False
         self.overruns = 0
+        self.cpu_share = 0.0  # physics thread CPU / wall time, measured while running
         self.steps = 0
         self.fault = ""
-        self.subscribers: list[Callable[[dict], None]] = []
         # called from the physics thread every OBSERVE_S of simulated time (trials)
         self.observers: list[Callable[[Runtime], None]] = []
         self._observe_every = max(1, int(round(OBSERVE_S * self.rate_hz)))
@@ -97,7 +103,7 @@ class Runtime:
             for ch in SHAPER_AXES[axis]:
                 self.channels[ch].set_shaper(seq, self.shaping[axis])
         self.fault = ""
-        self._publish(force=True)
+        self._publish()
 
     def set_config(self, c: CraneConfig) -> None:
         """Swap the configuration at rest (at the present bridge and trolley midpoint)."""
@@ -178,14 +184,12 @@ class Runtime:
         for name, ch in self.channels.items():
             d = 0 if self.pendant.estop else held.get(name, 0)
             a = ch.step(-d if name.startswith("hoist") else d)  # hoist up = shorter cable
-            if name == "bridge":
-                acc[0] = acc[1] = a
-            else:
-                acc[{"trolley_1": 2, "trolley_2": 3, "hoist_1": 4, "hoist_2": 5}[name]] = a
+            acc[DRIVE_INDEX[name]] = a
+        acc[1] = acc[0]  # one rigid bridge: both ends move together
         self._guard_separation(acc)
         status = self.sim.step(acc, self.h)
         for name, ch in self.channels.items():
-            i = {"bridge": 0, "trolley_1": 2, "trolley_2": 3, "hoist_1": 4, "hoist_2": 5}[name]
+            i = DRIVE_INDEX[name]
             ch.servo.position = float(self.sim.dp[i])
             ch.servo.velocity = float(self.sim.dv[i])
         self.sim_time += self.h
@@ -239,7 +243,7 @@ class Runtime:
         with self._lock:
             for _ in range(int(round(seconds * self.rate_hz))):
                 self._tick()
-            self._publish(force=True)
+            self._publish()
 
     # -- thread -------------------------------------------------------------------------
     def start(self) -> None:
@@ -288,7 +292,7 @@ class Runtime:
             time.sleep(0.002)
 
     # -- snapshots ---------------------------------------------------------------------
-    def _publish(self, force: bool = False) -> None:
+    def _publish(self) -> None:
         snap = self._make_snapshot()
         self._snapshot = snap
         self._snap_seq += 1
@@ -299,11 +303,6 @@ class Runtime:
                 *[snap["axes"][k]["velocity"] for k in CHANNELS],
             )
         )
-        for fn in list(self.subscribers):
-            try:
-                fn(snap)
-            except Exception:  # a subscriber's bug must not stop the physics
-                self.subscribers.remove(fn)
 
     def snapshot(self) -> dict:
         # no lock: the snapshot is replaced whole, never mutated, so readers (REST, the

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from plant import CraneConfig, modes, study
+from plant import CraneConfig, axis_modes, study
 
 from .trials import TrialSpec
 
@@ -60,15 +60,10 @@ def study_config(payload_mass: float = 7.0) -> CraneConfig:
     return study().replace(damping=True, payload_mass=payload_mass)
 
 
-def bridge_modes(c: CraneConfig) -> list:
-    ms = modes(c)
-    trolley = max(ms, key=lambda m: abs(m.theta[0]) + abs(m.theta[1]))
-    return trolley, [m for m in ms if m is not trolley and abs(m.phi[0]) + abs(m.phi[1]) > 0.05]
-
-
 def default_shapers(name: str, c: CraneConfig) -> tuple[str, str]:
     """(trolley spec, bridge spec) for a thesis protocol on configuration c."""
-    trolley, br = bridge_modes(c)
+    (trolley,) = axis_modes(c, "trolley")
+    br = axis_modes(c, "bridge")
     t_spec = f"zv:{trolley.frequency_hz:.4f}:{trolley.damping_ratio:.4f}"
     swing, twist = br[0], br[1]
     if name == "mbo":  # two-mode ZV

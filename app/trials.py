@@ -110,7 +110,7 @@ class TrialMonitor:
                 self._finish("done")
         else:
             self.t_in = None
-        if self.rt.snapshot().get("status", "ok") != "ok":
+        if self.rt.fault or self.rt.sim.status != "ok":
             self._finish("aborted", reason=self.rt.fault or "fault")
         return self.state
 

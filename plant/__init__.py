@@ -6,7 +6,7 @@ Imports numpy, scipy and numba only; nothing here knows about shapers or the web
 from .batch import run_batch
 from .config import AxisLimits, CraneConfig, nominal, preset, study
 from .equilibrium import Equilibrium, equilibrium
-from .modal import Mode, linearize, modes
+from .modal import Mode, axis_modes, linearize, modes
 from .moves import MoveResult, bcb_steps, residuals, simulate_move
 from .sim import AXES, Simulator, Trajectory, energy, rest_state, run_segments
 
@@ -19,6 +19,7 @@ __all__ = [
     "MoveResult",
     "Simulator",
     "Trajectory",
+    "axis_modes",
     "bcb_steps",
     "energy",
     "equilibrium",

@@ -190,3 +190,18 @@ def modal_coordinates(
     x = np.column_stack([com - eq.com, dth])
     eta, *_ = np.linalg.lstsq(vecs, x.T, rcond=None)
     return eta.T
+
+
+def axis_modes(c: CraneConfig, axis: str) -> list[Mode]:
+    """The modes a drive axis excites: the trolley pendulum, or the bridge-direction modes.
+
+    The trolley mode is the one with the largest theta; the bridge modes are the others
+    with a visible phi (the rectangle's twist mode has phi_1 = -phi_2, so it counts).
+    """
+    ms = modes(c)
+    trolley = max(ms, key=lambda m: abs(m.theta[0]) + abs(m.theta[1]))
+    if axis == "trolley":
+        return [trolley]
+    if axis == "bridge":
+        return [m for m in ms if m is not trolley and abs(m.phi[0]) + abs(m.phi[1]) > 0.05]
+    raise ValueError(f"axis must be trolley or bridge, got {axis!r}")

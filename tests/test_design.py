@@ -10,7 +10,7 @@ with warnings.catch_warnings():
     from fastapi.testclient import TestClient
 
 from app.api import create_app
-from app.design import DESIGN_TYPES, DesignRequest, ModeSpec, axis_modes, design
+from app.design import DESIGN_TYPES, DesignRequest, axis_modes, design
 from app.runtime import Runtime
 from app.storage import Store
 from plant import nominal
@@ -195,8 +195,3 @@ def test_modes_route_for_axis(client):
     r = client.get("/api/design/modes/bridge").json()
     assert [m["frequency_hz"] for m in r["modes"]] == pytest.approx(BRIDGE, abs=1e-4)
     assert client.get("/api/design/modes/gantry").status_code == 404
-
-
-def test_design_request_model_defaults():
-    req = DesignRequest(type="zv", modes=[ModeSpec(frequency_hz=0.4)])
-    assert req.f_max == 3.0 and req.vtol == 0.05

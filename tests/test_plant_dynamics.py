@@ -14,7 +14,6 @@ def zero_crossing_freq(t, x):
     """Mean frequency from the interval between the first and last upward zero crossing."""
     s = np.sign(x - x.mean())
     idx = np.nonzero((s[:-1] < 0) & (s[1:] >= 0))[0]
-    tc = t[idx] - x[idx] * 0  # refine linearly
     tc = t[idx] + (t[idx + 1] - t[idx]) * (-(x[idx] - x.mean()) / (x[idx + 1] - x[idx]))
     return (len(tc) - 1) / (tc[-1] - tc[0])
 

@@ -43,7 +43,7 @@ UNIT = Box(0, 1, 0, 1, 0, 1)
         (
             [[1.5, 0.5, -0.5], [0.5, 1.5, -0.5], [0.5, 1.5, 1.5]],
             True,
-        ),  # cuts the corner x+y=2? no: 1.5+0.5
+        ),  # a vertical slab on x + y = 2: grazes the box edge
     ],
 )
 def test_triangle_box(tri, hit):

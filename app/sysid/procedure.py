@@ -11,6 +11,7 @@ mode's response amplitude on each hook and the mode shape (hook 2 : hook 1).
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -55,14 +56,7 @@ def half_bcb_record(
     sel = tr.t >= t_end
     out = []
     for i, hook in enumerate((1, 2)):
-        cam = Camera(
-            camera.rate_hz,
-            camera.noise_peak_deg,
-            camera.snr_db,
-            camera.dropouts,
-            camera.dropout_s,
-            camera.seed + 7919 * i,
-        )
+        cam = dataclasses.replace(camera, seed=camera.seed + 7919 * i)  # independent per hook
         ts, y = cam.measure(tr.t[sel], np.degrees(ang[f"{key}_{hook}"][sel]))
         out.append((ts, y))
     return out[0][0], out[0][1], out[1][1]
