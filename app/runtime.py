@@ -69,6 +69,7 @@ class Runtime:
         self.pendant = Pendant(sim_clock=lambda: self.sim_time)
         self.sim_time = 0.0
         self.paused = False
+        self.time_scale = 1.0  # simulated seconds per wall second (scripted runs go faster)
         self.overruns = 0
         self.cpu_share = 0.0  # physics thread CPU / wall time, measured while running
         self.steps = 0
@@ -119,6 +120,27 @@ class Runtime:
             self.pendant.holds.clear()
             self.pendant.reset(source="runtime")
             self._load(self.config, keep_shapers=True)
+
+    def steady(self) -> None:
+        """Put the payload at rest under the present drive positions, as a rigger steadies
+        a load (an undamped crane would swing for ever). Needs the drives at rest."""
+        with self._lock:
+            if not self.at_rest():
+                raise ConflictError("steadying the load needs the drives at rest")
+            dp = self.sim.dp
+            here = self.config.replace(
+                start_x=float(dp[0]),
+                start_y=float(0.5 * (dp[2] + dp[3])),
+                trolley_separation=float(dp[3] - dp[2]),
+                cable_length_1=float(dp[4]),
+                cable_length_2=float(dp[5]),
+            )
+            self.sim = Simulator(here)
+            for name, ch in self.channels.items():
+                ch.servo.position = float(self.sim.dp[DRIVE_INDEX[name]])
+                ch.servo.velocity = 0.0
+            self.pendant._log("runtime", "steady")
+            self._publish()
 
     def at_rest(self) -> bool:
         return all(ch.idle for ch in self.channels.values())
@@ -267,26 +289,42 @@ class Runtime:
         with self._lock:
             self.paused = False
 
+    def set_time_scale(self, scale: float) -> None:
+        """Run the clock `scale` times faster than the wall clock (0.1-16)."""
+        scale = float(scale)
+        if not 0.1 <= scale <= 16:
+            raise ValueError(f"time_scale: must be within 0.1-16, got {scale}")
+        with self._lock:
+            self.time_scale = scale
+
+    @property
+    def running(self) -> bool:
+        """True when the physics thread steps the crane (False: headless, advance())."""
+        return self._thread is not None
+
     def _loop(self) -> None:
-        t0 = time.monotonic()
+        t0 = time.monotonic()  # wall time at which `done` steps would be due
         done = 0
+        scale = self.time_scale
         last_pub = 0.0
         cpu0 = time.thread_time()
+        cpu_t0 = t0
         while self._running:
             now = time.monotonic()
             with self._lock:
-                if self.paused:
-                    t0 = now - done * self.h  # the wall clock does not run while paused
-                due = int((now - t0) * self.rate_hz) - done
-                if due > self.rate_hz * 0.25:  # fell a quarter second behind: skip, count it
+                if self.paused or self.time_scale != scale:
+                    # the wall clock does not run while paused; a new scale starts from now
+                    scale = self.time_scale
+                    t0, done = now, 0
+                due = int((now - t0) * self.rate_hz * scale) - done
+                if due > self.rate_hz * scale * 0.25:  # a quarter second behind: skip it
                     self.overruns += 1
-                    t0 = now - done * self.h
-                    due = 0
+                    t0, done, due = now, 0, 0
                 for _ in range(due):
                     self._tick()
                 done += due
                 if now - last_pub >= 1.0 / SNAPSHOT_HZ:
-                    self.cpu_share = (time.thread_time() - cpu0) / max(now - t0, 1e-9)
+                    self.cpu_share = (time.thread_time() - cpu0) / max(now - cpu_t0, 1e-9)
                     self._publish()
                     last_pub = now
             time.sleep(0.002)
@@ -313,12 +351,23 @@ class Runtime:
     def snapshot_seq(self) -> int:
         return self._snap_seq
 
-    def _make_snapshot(self) -> dict:
-        sim, c = self.sim, self.config
+    def _cable_geometry(self) -> tuple[np.ndarray, ...]:
+        sim, H = self.sim, self.config.suspension_height
         h1, h2 = sim.hooks()
-        H = c.suspension_height
         top1 = np.array([sim.dp[0], sim.dp[2], H])
         top2 = np.array([sim.dp[1], sim.dp[3], H])
+        return h1, h2, top1, top2
+
+    def hook_angles(self) -> tuple[float, float, float, float]:
+        """(phi_1, phi_2, theta_1, theta_2) in radians, now (physics thread or locked)."""
+        h1, h2, top1, top2 = self._cable_geometry()
+        th1, ph1 = cable_angles(h1, top1)
+        th2, ph2 = cable_angles(h2, top2)
+        return float(ph1), float(ph2), float(th1), float(th2)
+
+    def _make_snapshot(self) -> dict:
+        sim = self.sim
+        h1, h2, top1, top2 = self._cable_geometry()
         th1, ph1 = cable_angles(h1, top1)
         th2, ph2 = cable_angles(h2, top2)
         R = quat_to_matrix(sim.y[3:7])
@@ -338,6 +387,7 @@ class Runtime:
             "time": self.sim_time,
             "status": self.fault or sim.status,
             "paused": self.paused,
+            "time_scale": self.time_scale,
             "axes": axes,
             "hooks": {"hook1": h1.tolist(), "hook2": h2.tolist()},
             "trolleys": {"trolley1": top1.tolist(), "trolley2": top2.tolist()},

@@ -37,6 +37,7 @@ def run(args: argparse.Namespace) -> int:
 
     from .api import create_app
     from .runtime import Runtime
+    from .sysid.live import LiveRuns
     from .viser_app import ViserApp
 
     for name in ("api_port", "viser_port"):
@@ -51,9 +52,10 @@ def run(args: argparse.Namespace) -> int:
         print(f"dualhoist: marked {n} trial(s) left running by a stopped server as aborted")
     rt = Runtime(preset(args.preset), rate_hz=args.rate)
     rt.start()
-    vis = ViserApp(rt, store, host=args.host, port=args.viser_port)
+    sysid = LiveRuns(rt)  # one identification slot for the panel and the API
+    vis = ViserApp(rt, store, host=args.host, port=args.viser_port, sysid=sysid)
     viser_url = f"http://{args.host}:{vis.port}"
-    api = create_app(rt, viser_url, store)
+    api = create_app(rt, viser_url, store, sysid)
     api.state.design_panel = vis.design  # GET /api/design/panel reads it
     config = uvicorn.Config(api, host=args.host, port=args.api_port, log_level="warning")
     server = uvicorn.Server(config)

@@ -13,6 +13,8 @@ from .runtime import Runtime
 from .scene import CraneScene
 from .storage import Store
 from .study_panel import StudyPanel
+from .sysid.live import LiveRuns
+from .sysid_panel import IdentifyPanel
 
 SCENE_HZ = 30.0
 PLOT_HZ = 5.0
@@ -20,7 +22,12 @@ PLOT_HZ = 5.0
 
 class ViserApp:
     def __init__(
-        self, rt: Runtime, store: Store, host: str = "127.0.0.1", port: int = 8080
+        self,
+        rt: Runtime,
+        store: Store,
+        host: str = "127.0.0.1",
+        port: int = 8080,
+        sysid: LiveRuns | None = None,
     ) -> None:
         self.rt = rt
         self.server = viser.ViserServer(host=host, port=port, label="dualhoist")
@@ -33,6 +40,9 @@ class ViserApp:
             self.design = DesignPanel(self.server, rt, store)
         with tabs.add_tab("Study", viser.Icon.USERS):
             self.study = StudyPanel(self.server, rt, store, self.scene)
+        with tabs.add_tab("Identify", viser.Icon.RADAR):
+            self.sysid = sysid or LiveRuns(rt)
+            self.identify = IdentifyPanel(self.server, rt, self.sysid)
         self._config = rt.config
         self._running = True
         self.frames = 0

@@ -11,13 +11,17 @@ from fastapi.staticfiles import StaticFiles
 from .. import __version__
 from ..runtime import Runtime
 from ..storage import Store
-from . import crane, design, moves, pendant, shapers, stream, trials
+from ..sysid.live import LiveRuns
+from . import crane, design, identify, moves, pendant, shapers, stream, trials
 
 STATIC = Path(__file__).resolve().parents[2] / "static"
 
 
 def create_app(
-    runtime: Runtime | None = None, viser_url: str | None = None, store: Store | None = None
+    runtime: Runtime | None = None,
+    viser_url: str | None = None,
+    store: Store | None = None,
+    sysid: LiveRuns | None = None,
 ) -> FastAPI:
     """Build the REST app around a runtime and a store (fresh ones by default)."""
     app = FastAPI(
@@ -27,6 +31,7 @@ def create_app(
     )
     app.state.runtime = runtime or Runtime()
     app.state.viser_url = viser_url
+    app.state.sysid = sysid or LiveRuns(app.state.runtime)  # shared with the viser panel
     app.state.store = store or Store("data")
     app.state.store.abort_running()  # trials a killed server left open
 
@@ -48,6 +53,7 @@ def create_app(
         design.router,
         trials.router,
         stream.router,
+        identify.router,
     ):
         app.include_router(r)
     if STATIC.is_dir():

@@ -39,11 +39,7 @@ def fft_peaks(
     rel_height: float = 0.02,
 ) -> list[ModeEstimate]:  # fmt: skip
     """Spectral peaks (Hann window, 16x zero padding, parabolic refinement)."""
-    dt = float(np.median(np.diff(t)))
-    x = (y - y.mean()) * np.hanning(y.size)
-    nfft = 16 * int(2 ** np.ceil(np.log2(y.size)))
-    spec = np.abs(np.fft.rfft(x, nfft))
-    f = np.fft.rfftfreq(nfft, dt)
+    f, spec = _spectrum(t, y)
     band = (f >= f_lo) & (f <= f_hi)
     idx = np.nonzero(band)[0]
     s = spec[idx]
@@ -55,8 +51,26 @@ def fft_peaks(
         a, b, c = np.log(spec[k - 1 : k + 2] + 1e-300)
         shift = 0.5 * (a - c) / (a - 2 * b + c) if (a - 2 * b + c) != 0 else 0.0
         fk = f[k] + shift * (f[1] - f[0])
-        out.append(ModeEstimate(float(fk), None, float(2 * spec[k] / np.sum(np.hanning(y.size)))))
+        out.append(ModeEstimate(float(fk), None, float(spec[k])))
     return out
+
+
+def _spectrum(t: np.ndarray, y: np.ndarray, pad: int = 16) -> tuple[np.ndarray, np.ndarray]:
+    dt = float(np.median(np.diff(t)))
+    w = np.hanning(y.size)
+    nfft = pad * int(2 ** np.ceil(np.log2(y.size)))
+    # scaled so a steady sinusoid of amplitude A peaks at A
+    spec = np.abs(np.fft.rfft((y - y.mean()) * w, nfft)) * 2 / np.sum(w)
+    return np.fft.rfftfreq(nfft, dt), spec
+
+
+def amplitude_spectrum(
+    t: np.ndarray, y: np.ndarray, f_hi: float = 2.0, pad: int = 4
+) -> tuple[np.ndarray, np.ndarray]:
+    """(f, amplitude) up to f_hi of the raw record, as the FFT peak picker sees it."""
+    f, spec = _spectrum(t, y, pad)
+    keep = f <= f_hi
+    return f[keep], spec[keep]
 
 
 def _basis(t: np.ndarray, theta: np.ndarray) -> np.ndarray:

@@ -62,53 +62,54 @@ def half_bcb_record(
     return out[0][0], out[0][1], out[1][1]
 
 
-def _estimate(estimator: str, t: np.ndarray, y: np.ndarray) -> list[ModeEstimate]:
+def estimate(estimator: str, t: np.ndarray, y: np.ndarray) -> list[ModeEstimate]:
+    """Modes of one record with the chosen estimator."""
     if estimator == "fft":
         return fft_peaks(t, y)
     if estimator == "parametric":
         return damped_sinusoids(t, y)
-    raise ValueError(f"--estimator must be fft or parametric, got {estimator!r}")
+    raise ValueError(f"estimator: must be fft or parametric, got {estimator!r}")
 
 
-def identify_frequencies(
-    c: CraneConfig,
-    axis: str = "bridge",
-    camera: Camera | None = None,
-    estimator: str = "parametric",
-    record_s: float = 60.0,
-    max_iterations: int = 4,
-) -> Identification:
-    if axis not in ("bridge", "trolley"):
-        raise ValueError(f"--axis must be bridge or trolley, got {axis!r}")
-    camera = camera or Camera()
-    found: list[ModeEstimate] = []
-    ident = Identification(axis)
-    shaper = None
-    for it in range(max_iterations):
-        t, y1, y2 = half_bcb_record(c, axis, shaper, record_s, camera)
-        peaks = _estimate(estimator, t, y1)
+@dataclass
+class ModeSearch:
+    """Steps 2-5 of the procedure: which peaks are new, and the next run's shaper."""
+
+    found: list[ModeEstimate] = field(default_factory=list)
+
+    def add(self, peaks: list[ModeEstimate]) -> list[ModeEstimate]:
         new = [
             p
             for p in peaks
             if all(
-                abs(p.frequency_hz - f.frequency_hz) > NEW_MODE_TOL * f.frequency_hz for f in found
+                abs(p.frequency_hz - f.frequency_hz) > NEW_MODE_TOL * f.frequency_hz
+                for f in self.found
             )
         ]
-        ident.iterations.append(
-            {
-                "iteration": it + 1,
-                "shaper": None if shaper is None else shaper.to_dict(),
-                "peaks_hz": [p.frequency_hz for p in peaks],
-                "new_hz": [p.frequency_hz for p in new],
-            }
-        )
-        if not new:
-            break
-        found.extend(new)
-        # low-robustness shaper for every mode so far: the next run shows what is left
-        shaper = convolve_all([zv_shaper(f.frequency_hz) for f in found])
-    # both hooks at the identified frequencies (first, unshaped record): amplitudes, shape
-    t, y1, y2 = half_bcb_record(c, axis, None, record_s, camera)
+        self.found.extend(new)
+        return new
+
+    def shaper(self) -> ImpulseSequence | None:
+        """A low-robustness ZV per mode found so far: the next run shows what is left."""
+        if not self.found:
+            return None
+        return convolve_all([zv_shaper(f.frequency_hz) for f in self.found])
+
+
+def iteration_record(it: int, shaper: ImpulseSequence | None, peaks: list, new: list) -> dict:
+    return {
+        "iteration": it,
+        "shaper": None if shaper is None else shaper.to_dict(),
+        "peaks_hz": [p.frequency_hz for p in peaks],
+        "new_hz": [p.frequency_hz for p in new],
+    }
+
+
+def fit_hooks(
+    t: np.ndarray, y1: np.ndarray, y2: np.ndarray, found: list[ModeEstimate]
+) -> list[dict]:
+    """Both hooks fitted at the identified modes together: amplitude per hook and the
+    mode shape (hook 2 : hook 1, signed). Dropouts on either hook are left out."""
     m = dropout_mask(y1) & dropout_mask(y2)
     found = sorted(found, key=lambda e: e.frequency_hz)
     theta = np.array(
@@ -125,9 +126,10 @@ def identify_frequencies(
     for y in (y1, y2):
         coef, *_ = np.linalg.lstsq(A, y[m], rcond=None)
         amps.append(coef[1::2] + 1j * coef[2::2])
+    out = []
     for k, f in enumerate(found):
         a1, a2 = amps[0][k], amps[1][k]
-        ident.modes.append(
+        out.append(
             {
                 "frequency_hz": f.frequency_hz,
                 "frequency_sd_hz": f.frequency_sd_hz,
@@ -136,6 +138,34 @@ def identify_frequencies(
                 "shape": [1.0, float(np.real(a2 / a1))] if abs(a1) > 0 else [0.0, 1.0],
             }
         )
+    return out
+
+
+def identify_frequencies(
+    c: CraneConfig,
+    axis: str = "bridge",
+    camera: Camera | None = None,
+    estimator: str = "parametric",
+    record_s: float = 60.0,
+    max_iterations: int = 4,
+) -> Identification:
+    if axis not in ("bridge", "trolley"):
+        raise ValueError(f"--axis must be bridge or trolley, got {axis!r}")
+    camera = camera or Camera()
+    search = ModeSearch()
+    ident = Identification(axis)
+    first = None
+    for it in range(max_iterations):
+        shaper = search.shaper()
+        t, y1, y2 = half_bcb_record(c, axis, shaper, record_s, camera)
+        first = first or (t, y1, y2)
+        peaks = estimate(estimator, t, y1)
+        new = search.add(peaks)
+        ident.iterations.append(iteration_record(it + 1, shaper, peaks, new))
+        if not new:
+            break
+    # the first (unshaped) record carries every mode: fit both hooks there
+    ident.modes = fit_hooks(*first, search.found) if search.found else []
     return ident
 
 

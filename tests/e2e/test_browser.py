@@ -115,3 +115,38 @@ def test_design_panel_frequency_change_redraws_curve(server, browser):
     assert v_new != v_old
     # the redrawn ZV design now zeroes 0.5 Hz (a grid point of the 0-3 Hz curve)
     assert v_new[f.index(0.5)] < 1e-9
+
+
+def test_identify_panel_runs_on_the_live_crane(server, browser):
+    # last in this file: it moves the shared crane (and brings it back)
+    page = browser.new_page(viewport={"width": 900, "height": 900})
+    page.goto(server["viser"])
+    page.get_by_role("tab", name="Identify").click()
+    record = page.get_by_label("Record (s)")
+    record.fill("15")
+    record.press("Enter")
+    page.get_by_label("Speed").click()  # a Mantine select: open it, pick the option
+    page.get_by_role("option", name="16x").click()
+    x0 = api(server, "/api/state")["axes"]["bridge"]["position"]
+    time.sleep(0.5)  # let the panel's values reach the server
+    page.get_by_role("button", name="Identify").click()
+    deadline = time.time() + 90
+    seen = set()
+    st = api(server, "/api/sysid/run")
+    while time.time() < deadline:
+        st = api(server, "/api/sysid/run")
+        seen.add(st["state"])
+        if st["state"] in ("done", "aborted", "failed"):
+            break
+        time.sleep(0.2)
+    page.get_by_text("Done.").wait_for(timeout=10000)
+    page.screenshot(path=str(ARTIFACTS / "identify_panel.png"))
+    page.close()
+    assert st["state"] == "done", st["message"]
+    assert st["settings"]["record_s"] == 15 and st["settings"]["speed"] == 16
+    assert "recording" in seen  # followed live, not only the end
+    modal = api(server, "/api/modes")
+    f_model = [m["frequency_hz"] for m in modal["modes"]]
+    for m in st["modes"]:  # every identified mode is a model mode (within 1 %)
+        assert min(abs(m["frequency_hz"] - f) / f for f in f_model) < 0.01
+    assert abs(api(server, "/api/state")["axes"]["bridge"]["position"] - x0) < 0.1

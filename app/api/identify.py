@@ -1,0 +1,69 @@
+"""/api/sysid: Input-Shaped System Identification run live on the crane."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, HTTPException, Request
+from pydantic import BaseModel, Field
+
+from ..runtime import ConflictError
+from ..sysid.camera import Camera
+from ..sysid.live import LiveRuns, LiveSettings
+from .deps import field_error
+
+router = APIRouter(tags=["sysid"])
+
+
+class SysidRequest(BaseModel):
+    axis: str = Field("bridge", pattern="^(bridge|trolley)$")
+    estimator: str = Field("parametric", pattern="^(fft|parametric)$")
+    distance_m: float = Field(2.0, ge=0.3, le=8.0, description="reference move, m")
+    record_s: float = Field(40.0, ge=10, le=300, description="measured at rest per run, s")
+    max_iterations: int = Field(4, ge=1, le=8)
+    speed: float = Field(4.0, ge=0.1, le=16, description="simulated s per wall s")
+    snr_db: float | None = Field(None, ge=-20, le=120, description="camera noise, SNR")
+    noise_peak_deg: float | None = Field(None, gt=0, le=45, description="thesis noise scaling")
+    dropouts: int = Field(0, ge=0, le=200)
+    seed: int = Field(0, ge=0)
+
+
+def _runs(request: Request) -> LiveRuns:
+    return request.app.state.sysid
+
+
+@router.post("/api/sysid/run", status_code=202)
+def start_run(body: SysidRequest, request: Request) -> dict:
+    """Start an identification on the live crane (it must be at rest)."""
+    if body.snr_db is not None and body.noise_peak_deg is not None:
+        raise field_error("noise_peak_deg", "give snr_db or noise_peak_deg, not both")
+    cam = Camera(
+        snr_db=body.snr_db, noise_peak_deg=body.noise_peak_deg, dropouts=body.dropouts,
+        seed=body.seed,
+    )  # fmt: skip
+    try:
+        settings = LiveSettings(
+            axis=body.axis, estimator=body.estimator, distance_m=body.distance_m,
+            record_s=body.record_s, max_iterations=body.max_iterations, speed=body.speed,
+            camera=cam,
+        )  # fmt: skip
+        run = _runs(request).start(settings)
+    except ConflictError as exc:
+        raise HTTPException(409, detail=str(exc)) from None
+    except ValueError as exc:
+        field, _, msg = str(exc).partition(": ")
+        known = field in SysidRequest.model_fields
+        raise field_error(field if known else "body", msg if known else str(exc)) from None
+    return run.status()
+
+
+@router.get("/api/sysid/run")
+def run_status(request: Request) -> dict:
+    """The current (or last) run: state, progress, runs so far, modes found."""
+    return _runs(request).status()
+
+
+@router.post("/api/sysid/run/abort")
+def abort_run(request: Request) -> dict:
+    run = _runs(request).current
+    if run is not None:
+        run.abort("aborted over the REST API")
+    return _runs(request).status()

@@ -1,0 +1,345 @@
+"""The identification procedure run live on the crane, through its own drives.
+
+Same steps as `identify_frequencies` (move, measure, find peaks, shape the found modes
+away, repeat until nothing new), but every move is made by the live runtime: the
+pendant holds the axis, the drive channel's shaper is the identification shaper, and
+the camera samples the hook angles the physics thread reports. The workspace is too
+short for a minute of coasting at full speed, so the reference command is a full move
+of `distance_m` (SPEC sec. 5: "a full move whose distance does not cancel the mode"),
+measured at rest after it; successive runs alternate direction, so the crane ends
+where it started. Before each run the load is steadied (put at rest under the drives),
+so a run sees only its own move's residual, as each offline run starts from rest.
+An operator's press, an e-stop or a fault aborts the run, and the axis' own shaper
+and the clock rate are put back in every case.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from shapers import ImpulseSequence
+
+from ..runtime import ConflictError, Runtime
+from .camera import Camera
+from .procedure import Identification, ModeSearch, estimate, fit_hooks, iteration_record
+
+SOURCE = "sysid"
+WAIT_S = 0.005  # poll period while the physics thread runs the clock
+HEADLESS_STEP_S = 0.02  # without a physics thread the run advances the crane itself
+
+
+class IdentificationAbortedError(RuntimeError):
+    pass
+
+
+@dataclass(frozen=True)
+class LiveSettings:
+    axis: str = "bridge"
+    estimator: str = "parametric"
+    distance_m: float = 2.0
+    record_s: float = 40.0
+    max_iterations: int = 4
+    speed: float = 4.0  # simulated seconds per wall second during the run
+    camera: Camera = field(default_factory=Camera)
+
+    def __post_init__(self) -> None:
+        if self.axis not in ("bridge", "trolley"):
+            raise ValueError(f"axis: must be bridge or trolley, got {self.axis!r}")
+        if self.estimator not in ("fft", "parametric"):
+            raise ValueError(f"estimator: must be fft or parametric, got {self.estimator!r}")
+        if not 0.3 <= self.distance_m <= 8.0:
+            raise ValueError("distance_m: must be within 0.3-8 m")
+        if not 10.0 <= self.record_s <= 300.0:
+            raise ValueError("record_s: must be within 10-300 s")
+        if not 1 <= self.max_iterations <= 8:
+            raise ValueError("max_iterations: must be within 1-8")
+        if not 0.1 <= self.speed <= 16:
+            raise ValueError("speed: must be within 0.1-16")
+
+
+def cancelled_hz(distance_m: float, v_max: float, f_hi: float = 3.0) -> list[float]:
+    """Frequencies a full move of this distance leaves no residual at: its coast time
+    T = d / v_max multiplies every mode's residual by 2|sin(pi f T)|."""
+    T = distance_m / v_max
+    return [k / T for k in range(1, int(f_hi * T) + 1)]
+
+
+class LiveIdentification:
+    """One identification run on the live crane. start() runs it in a thread;
+    run() runs it in the caller's (headless: it advances the crane itself)."""
+
+    def __init__(
+        self,
+        rt: Runtime,
+        settings: LiveSettings,
+        on_change: Callable[[LiveIdentification], None] | None = None,
+    ) -> None:
+        self.rt, self.s = rt, settings
+        self.on_change = on_change
+        self.state = "idle"  # idle, moving, recording, estimating, done, aborted, failed
+        self.message = ""
+        self.progress = 0.0
+        self.iteration = 0
+        self.records: list[dict] = []  # per run: t, y1, y2 (camera), peaks, new, shaper
+        self.ident = Identification(settings.axis)
+        self.live_t: list[float] = []  # the record being taken (true angles, rad)
+        self.live_y: list[tuple[float, float]] = []
+        self._abort = ""
+        self._thread: threading.Thread | None = None
+        self._recording = False
+        self._last_notify = 0.0
+
+    # -- control ------------------------------------------------------------------
+    @property
+    def busy(self) -> bool:
+        return self.state in ("moving", "recording", "estimating")
+
+    def start(self) -> None:
+        self._check_ready()
+        self.state = "moving"
+        self._thread = threading.Thread(target=self._run_safe, name="dualhoist-sysid", daemon=True)
+        self._thread.start()
+
+    def run(self) -> Identification:
+        self._check_ready()
+        self.state = "moving"
+        self._run_safe()
+        if self.state != "done":
+            raise IdentificationAbortedError(self.message)
+        return self.ident
+
+    def abort(self, reason: str = "aborted by the user") -> None:
+        if self.busy:
+            self._abort = reason
+
+    def status(self) -> dict:
+        """What a client needs to follow the run (JSON-ready; records stay here)."""
+        s = self.s
+        return {
+            "state": self.state,
+            "message": self.message,
+            "progress": self.progress,
+            "iteration": self.iteration,
+            "settings": {
+                "axis": s.axis,
+                "estimator": s.estimator,
+                "distance_m": s.distance_m,
+                "record_s": s.record_s,
+                "max_iterations": s.max_iterations,
+                "speed": s.speed,
+            },
+            "iterations": list(self.ident.iterations),
+            "modes": list(self.ident.modes),
+        }
+
+    def join(self, timeout: float | None = None) -> None:
+        if self._thread is not None:
+            self._thread.join(timeout)
+
+    # -- the procedure --------------------------------------------------------------
+    def _check_ready(self) -> None:
+        rt = self.rt
+        if rt.fault or rt.pendant.estop:
+            raise ConflictError("the crane is faulted or e-stopped: reset it first")
+        if not rt.at_rest():
+            raise ConflictError("identification needs the crane at rest")
+        self._direction()  # raises if the move does not fit the travel either way
+
+    def _direction(self) -> int:
+        """Toward the side with more room; the move must fit (it comes back next run)."""
+        ch = self._channels()[0]
+        sv = self.rt.servos[ch]
+        room_up, room_down = sv.upper - sv.position, sv.position - sv.lower
+        margin = 0.3  # braking and shaper overshoot, m
+        if max(room_up, room_down) < self.s.distance_m + margin:
+            raise ValueError(
+                f"distance_m: {self.s.distance_m:.2f} m does not fit the free travel "
+                f"({max(room_up, room_down):.2f} m): shorten it or move the crane"
+            )
+        return 1 if room_up >= room_down else -1
+
+    def _channels(self) -> tuple[str, ...]:
+        return ("bridge",) if self.s.axis == "bridge" else ("trolley_1", "trolley_2")
+
+    def _run_safe(self) -> None:
+        rt, s = self.rt, self.s
+        saved = rt.shaper(s.axis)
+        saved_seq = rt.channels[self._channels()[0]].shaper
+        saved_scale = rt.time_scale
+        rt.pendant.listeners.append(self._on_pendant)
+        rt.observers.append(self._observe)
+        try:
+            if rt.running:
+                rt.set_time_scale(s.speed)
+            self._procedure()
+            self.state, self.progress = "done", 1.0
+            self.message = (
+                f"{len(self.ident.modes)} modes in {len(self.ident.iterations)} runs: "
+                + ", ".join(f"{m['frequency_hz']:.4f}" for m in self.ident.modes)
+                + " Hz"
+            )
+        except IdentificationAbortedError as exc:
+            self.state, self.message = "aborted", str(exc)
+        except Exception as exc:  # report, never leave the crane half-configured
+            self.state, self.message = "failed", f"{type(exc).__name__}: {exc}"
+        finally:
+            self._recording = False
+            rt.pendant.release(source=SOURCE)
+            if self._observe in rt.observers:
+                rt.observers.remove(self._observe)
+            if self._on_pendant in rt.pendant.listeners:
+                rt.pendant.listeners.remove(self._on_pendant)
+            self._wait(lambda: rt.at_rest() or bool(rt.fault), may_abort=False, limit_s=60)
+            if rt.at_rest():
+                rt.set_shaper(s.axis, saved_seq, saved["spec"], saved["enabled"])
+            rt.set_time_scale(saved_scale)
+            self._notify(force=True)
+
+    def _procedure(self) -> None:
+        s = self.s
+        search = ModeSearch()
+        direction = self._direction()
+        first = None
+        for it in range(1, s.max_iterations + 1):
+            self.iteration = it
+            shaper = search.shaper()
+            spec = "*".join(f"zv:{f.frequency_hz:.4f}" for f in search.found) or "none"
+            self.progress = (it - 1) / s.max_iterations
+            self._move(direction, shaper, it, f"sysid {spec}")
+            t, y1, y2 = self._record(it)
+            self.state, self.message = "estimating", f"run {it}: estimating ({s.estimator})"
+            self._notify(force=True)
+            peaks = estimate(s.estimator, t, y1)
+            new = search.add(peaks)
+            first = first or (t, y1, y2)
+            self.ident.iterations.append(iteration_record(it, shaper, peaks, new))
+            self.records.append(
+                {"t": t, "y1": y1, "y2": y2, "peaks": peaks, "new": new, "shaper": shaper}
+            )
+            self._notify(force=True)
+            direction = -direction
+            if not new:
+                break
+        self.ident.modes = fit_hooks(*first, search.found) if search.found else []
+
+    def _move(self, direction: int, shaper: ImpulseSequence | None, it: int, spec: str) -> None:
+        rt, s = self.rt, self.s
+        rt.steady()  # every run starts from rest, as offline: the last one's swing is gone
+        rt.set_shaper(s.axis, shaper or ImpulseSequence.impulse(), spec, True)
+        v_max = rt.servos[self._channels()[0]].max_velocity
+        hold_s = s.distance_m / v_max  # rate-limited trapezoid: the distance is v_max * hold
+        self.state = "moving"
+        self.message = f"run {it}: {'+' if direction > 0 else '-'}{s.distance_m:.2f} m, " + (
+            "unshaped" if shaper is None else f"shaped ({shaper.n} impulses)"
+        )
+        self._notify(force=True)
+        t_release = rt.sim_time + hold_s
+        if not rt.pendant.press(s.axis, direction, "both", source=SOURCE):
+            raise IdentificationAbortedError("the pendant refused the move (e-stop latched)")
+        self._wait(lambda: rt.sim_time >= t_release)
+        rt.pendant.release(s.axis, "both", source=SOURCE)
+        self._wait(rt.at_rest)
+
+    def _record(self, it: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        rt, s = self.rt, self.s
+        self.live_t, self.live_y = [], []
+        self.state = "recording"
+        self._recording = True
+        t_end = rt.sim_time + s.record_s
+        t0 = rt.sim_time
+
+        def done() -> bool:
+            self.progress = (it - 1 + min(1.0, (rt.sim_time - t0) / s.record_s)) / s.max_iterations
+            self.message = f"run {it}: recording {rt.sim_time - t0:.0f} / {s.record_s:.0f} s"
+            self._notify()
+            return rt.sim_time >= t_end
+
+        self._wait(done)
+        self._recording = False
+        t = np.array(self.live_t)
+        y = np.degrees(np.array(self.live_y))
+        cam = s.camera
+        out = []
+        for i in range(2):
+            c = dataclasses.replace(cam, seed=cam.seed + 1000 * it + 7919 * i)
+            out.append(c.measure(t, y[:, i]))
+        return out[0][0], out[0][1], out[1][1]
+
+    # -- plumbing -------------------------------------------------------------------
+    def _observe(self, rt: Runtime) -> None:
+        # physics thread, every 20 ms of simulated time: keep it to a few floats
+        if self._recording:
+            ph1, ph2, th1, th2 = rt.hook_angles()
+            self.live_t.append(rt.sim_time)
+            self.live_y.append((ph1, ph2) if self.s.axis == "bridge" else (th1, th2))
+
+    def _on_pendant(self, ev) -> None:
+        if ev.source == SOURCE:
+            return
+        if ev.action in ("press", "step"):
+            self._abort = f"operator took over ({ev.source} pressed {ev.axis})"
+        elif ev.action == "estop":
+            self._abort = "e-stop"
+
+    def _wait(
+        self, until: Callable[[], bool], may_abort: bool = True, limit_s: float = 3600
+    ) -> None:
+        rt = self.rt
+        start = time.monotonic()
+        while not until():
+            if may_abort and self._abort:
+                raise IdentificationAbortedError(self._abort)
+            if may_abort and rt.fault:
+                raise IdentificationAbortedError(f"crane fault: {rt.fault}")
+            if time.monotonic() - start > limit_s:
+                return
+            if rt.running:
+                time.sleep(WAIT_S)
+            else:
+                rt.advance(HEADLESS_STEP_S)
+
+    def _notify(self, force: bool = False) -> None:
+        now = time.monotonic()
+        if self.on_change is not None and (force or now - self._last_notify > 0.2):
+            self._last_notify = now
+            try:
+                self.on_change(self)
+            except Exception as exc:  # a display bug must not stop the procedure
+                print(f"dualhoist sysid display: {exc!r}", flush=True)
+
+
+class LiveRuns:
+    """The crane's one identification slot, shared by the viser panel and the REST API:
+    a run started from either shows in both."""
+
+    def __init__(self, rt: Runtime) -> None:
+        self.rt = rt
+        self.current: LiveIdentification | None = None
+        self.listeners: list[Callable[[LiveIdentification], None]] = []
+        self._lock = threading.Lock()
+
+    def start(self, settings: LiveSettings) -> LiveIdentification:
+        with self._lock:
+            if self.current is not None and self.current.busy:
+                raise ConflictError("an identification run is already going")
+            run = LiveIdentification(self.rt, settings, on_change=self._changed)
+            run.start()
+            self.current = run
+        self._changed(run)
+        return run
+
+    def _changed(self, run: LiveIdentification) -> None:
+        for fn in list(self.listeners):
+            fn(run)
+
+    def status(self) -> dict:
+        run = self.current
+        if run is None:
+            return {"state": "idle", "message": "no run yet", "progress": 0.0}
+        return run.status()

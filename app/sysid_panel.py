@@ -1,0 +1,219 @@
+"""The Identify tab (viser): run Input-Shaped System Identification on the live crane.
+
+The crane in the 3D scene makes every move; the panel shows the record being taken,
+each run's spectrum with the peaks it found, the shaper of the next run, and the
+identified modes next to the modal analysis. One run at a time; an operator's press
+on the pendant aborts it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import viser
+
+from shapers import convolve_all, zv_shaper
+
+from .runtime import ConflictError, Runtime
+from .sysid.camera import Camera
+from .sysid.estimators import amplitude_spectrum
+from .sysid.live import LiveIdentification, LiveRuns, LiveSettings, cancelled_hz
+
+SPEEDS = ("1x", "2x", "4x", "8x", "16x")
+NOISE = ("none", "SNR (dB)", "thesis peak (deg)")
+
+
+class IdentifyPanel:
+    def __init__(self, server: viser.ViserServer, rt: Runtime, runs: LiveRuns) -> None:
+        self.server, self.rt, self.runs = server, rt, runs
+        runs.listeners.append(self._show)
+        gui = server.gui
+        self.axis = gui.add_dropdown("Axis", ("bridge", "trolley"), initial_value="bridge")
+        self.estimator = gui.add_dropdown(
+            "Estimator", ("parametric", "fft"), initial_value="parametric",
+            hint="parametric: damped sinusoids fitted with dropouts masked; fft: peak picking",
+        )  # fmt: skip
+        self.distance = gui.add_number("Move (m)", 2.0, min=0.3, max=8.0, step=0.1)
+        self.record = gui.add_number("Record (s)", 40.0, min=10.0, max=300.0, step=5.0)
+        self.speed = gui.add_dropdown(
+            "Speed", SPEEDS, initial_value="4x", hint="simulated time per wall second"
+        )
+        with gui.add_folder("Camera", expand_by_default=False):
+            self.noise = gui.add_dropdown("Noise", NOISE, initial_value="none")
+            self.level = gui.add_number("Noise level", 20.0, min=0.0, max=80.0, step=0.5)
+            self.dropouts = gui.add_number("Dropouts", 0, min=0, max=100, step=1)
+            self.seed = gui.add_number("Seed", 0, min=0, max=10**6, step=1)
+        self.start = gui.add_button("Identify", icon=viser.Icon.PLAYER_PLAY)
+        self.stop = gui.add_button("Abort", color="red", disabled=True)
+        self.bar = gui.add_progress_bar(0.0)
+        self.status = gui.add_markdown(
+            "Start with the crane at rest; the move goes toward the side with more room "
+            "and the next one comes back."
+        )
+        self.show_run = gui.add_dropdown(
+            "Show run", ("latest",), initial_value="latest", hint="which run's record to plot"
+        )
+        n = 2
+        self.record_plot = gui.add_uplot(
+            data=(np.zeros(n), np.zeros(n), np.zeros(n)),
+            series=({"label": "t (s)"}, {"label": "hook 1 (deg)", "stroke": "#d62728"},
+                    {"label": "hook 2 (deg)", "stroke": "#ff9896"}),
+            title="hook angle record", scales={"x": {"time": False}}, aspect=1.6,
+        )  # fmt: skip
+        self.spectrum_plot = gui.add_uplot(
+            data=(np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)),
+            series=({"label": "f (Hz)"}, {"label": "|Y| (deg)", "stroke": "#1f77b4"},
+                    {"label": "found", "stroke": "#2ca02c", "width": 2},
+                    {"label": "modal analysis", "stroke": "#999999", "dash": [4, 4]}),
+            title="spectrum of the last run", scales={"x": {"time": False}}, aspect=1.6,
+        )  # fmt: skip
+        self.modes_text = gui.add_markdown("")
+        self.runs_text = gui.add_markdown("")
+        self.apply = gui.add_button("Use identified modes as the axis shaper", disabled=True)
+        self._wire()
+
+    # -- controls -------------------------------------------------------------------
+    def settings(self) -> LiveSettings:
+        noise = self.noise.value
+        cam = Camera(
+            snr_db=float(self.level.value) if noise == NOISE[1] else None,
+            noise_peak_deg=float(self.level.value) if noise == NOISE[2] else None,
+            dropouts=int(self.dropouts.value),
+            seed=int(self.seed.value),
+        )
+        return LiveSettings(
+            axis=self.axis.value,
+            estimator=self.estimator.value,
+            distance_m=float(self.distance.value),
+            record_s=float(self.record.value),
+            speed=float(self.speed.value.rstrip("x")),
+            camera=cam,
+        )
+
+    def _wire(self) -> None:
+        @self.start.on_click
+        def _(_: viser.GuiEvent) -> None:
+            self.begin()
+
+        @self.stop.on_click
+        def _(_: viser.GuiEvent) -> None:
+            if self.run is not None:
+                self.run.abort("aborted from the Identify panel")
+
+        @self.apply.on_click
+        def _(_: viser.GuiEvent) -> None:
+            self.apply_shaper()
+
+        @self.show_run.on_update
+        def _(_: viser.GuiEvent) -> None:
+            run = self.run
+            if run is not None and run.records and run.state != "recording":
+                self._show_record(self._picked(run))
+
+    @property
+    def run(self) -> LiveIdentification | None:
+        return self.runs.current
+
+    def begin(self) -> None:
+        try:
+            self.runs.start(self.settings())
+        except (ValueError, ConflictError) as exc:
+            self.status.content = f"**Cannot start:** {exc}"
+
+    def apply_shaper(self) -> None:
+        """Convolved ZV at the identified frequencies (with their damping) on the axis."""
+        run = self.run
+        if run is None or not run.ident.modes:
+            return
+        seq = convolve_all(
+            [zv_shaper(m["frequency_hz"], max(0.0, m["damping_ratio"] or 0.0))
+             for m in run.ident.modes]
+        )  # fmt: skip
+        spec = "*".join(f"zv:{m['frequency_hz']:.4f}" for m in run.ident.modes)
+        try:
+            self.rt.set_shaper(run.s.axis, seq, spec, True)
+        except (ValueError, ConflictError) as exc:
+            self.status.content = f"**Not applied:** {exc}"
+            return
+        self.status.content = f"{run.s.axis} shaper is now `{spec}` (identified)"
+
+    # -- display (called from the identification thread) -------------------------------
+    def _show(self, run: LiveIdentification) -> None:
+        if run.busy:
+            self.start.disabled, self.stop.disabled, self.apply.disabled = True, False, True
+        if run.state == "moving" and not run.records:
+            self.modes_text.content = ""
+        self.bar.value = 100.0 * run.progress
+        head = {"done": "**Done.** ", "aborted": "**Aborted:** ", "failed": "**Failed:** "}
+        self.status.content = head.get(run.state, "") + run.message
+        if run.state == "recording" and len(run.live_t) > 1:
+            t = np.asarray(run.live_t)
+            y = np.degrees(np.asarray(run.live_y))
+            self.record_plot.data = (t - t[0], y[:, 0], y[:, 1])
+        options = ("latest", *[str(i + 1) for i in range(len(run.records))])
+        if tuple(self.show_run.options) != options:
+            self.show_run.options = options
+        if run.records and run.state != "recording":
+            self._show_record(self._picked(run))
+        self.runs_text.content = self._runs_table(run)
+        if not run.busy:
+            self.start.disabled, self.stop.disabled = False, True
+            self.apply.disabled = not run.ident.modes
+            self.modes_text.content = self._modes_table(run)
+
+    def _picked(self, run: LiveIdentification) -> dict:
+        v = self.show_run.value
+        k = len(run.records) if v == "latest" else int(v)
+        return run.records[min(k, len(run.records)) - 1]
+
+    def _show_record(self, rec: dict) -> None:
+        t, y1, y2 = rec["t"], rec["y1"], rec["y2"]
+        self.record_plot.data = (t - t[0], y1, y2)  # the camera's samples, dropouts and all
+        f, a = amplitude_spectrum(t, y1)
+        found = np.zeros_like(f)
+        top = float(a.max()) if a.size else 1.0
+        for p in rec["peaks"]:
+            found[int(np.argmin(np.abs(f - p.frequency_hz)))] = top
+        model = np.zeros_like(f)
+        for m in self.rt.modes:
+            model[int(np.argmin(np.abs(f - m.frequency_hz)))] = 0.5 * top
+        self.spectrum_plot.data = (f, a, found, model)
+
+    def _runs_table(self, run: LiveIdentification) -> str:
+        if not run.ident.iterations:
+            return ""
+        rows = ["| run | shaper | peaks (Hz) | new |", "|---|---|---|---|"]
+        for it in run.ident.iterations:
+            sh = it["shaper"]
+            sh = "none" if sh is None else f"{len(sh['times'])} impulses"
+            peaks = ", ".join(f"{f:.4f}" for f in it["peaks_hz"]) or "-"
+            new = ", ".join(f"{f:.4f}" for f in it["new_hz"]) or "nothing new"
+            rows.append(f"| {it['iteration']} | {sh} | {peaks} | {new} |")
+        v = self.rt.config.limits.max_velocity
+        zeros = ", ".join(f"{f:.3f}" for f in cancelled_hz(run.s.distance_m, v, 1.2))
+        rows.append(f"\nA {run.s.distance_m:.2f} m move leaves no residual at {zeros} Hz.")
+        return "\n".join(rows)
+
+    def _modes_table(self, run: LiveIdentification) -> str:
+        if not run.ident.modes:
+            return "No modes identified." if run.state == "done" else ""
+        model = [m.frequency_hz for m in self.rt.modes]
+        rows = [
+            "| f (Hz) | +/- sd | zeta | amp. hook 1 / 2 (deg) | shape 1 : x | model (Hz) | error |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for m in run.ident.modes:
+            f = m["frequency_hz"]
+            near = min(model, key=lambda g: abs(g - f))
+            sd = m["frequency_sd_hz"]
+            z = m["damping_ratio"]
+            a1, a2 = m["amplitude_deg"]
+            rows.append(
+                f"| {f:.4f} | {'-' if sd is None else f'{sd:.1e}'} | "
+                f"{'-' if z is None else f'{max(z, 0.0):.4f}'} | {a1:.3f} / {a2:.3f} | "
+                f"{m['shape'][1]:+.3f} | {near:.4f} | {100 * (f - near) / near:+.2f} % |"
+            )
+        rows.append(
+            "\nsd is the estimator's; a large swing runs slower than the linear model "
+            "(about theta^2/16 of the frequency)."
+        )
+        return "\n".join(rows)

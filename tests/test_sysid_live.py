@@ -1,0 +1,197 @@
+"""Identification run live on the crane: through the runtime's pendant, drives and
+shapers (headless here: the run advances the runtime itself), and over REST."""
+
+import math
+import time
+import warnings
+
+import numpy as np
+import pytest
+
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore")
+    from fastapi.testclient import TestClient
+
+from app.api import create_app
+from app.runtime import ConflictError, Runtime
+from app.storage import Store
+from app.sysid.camera import Camera
+from app.sysid.live import (
+    IdentificationAbortedError,
+    LiveIdentification,
+    LiveSettings,
+    cancelled_hz,
+)
+from plant import axis_modes
+
+
+def nearest_error(found_hz, ref_hz):
+    return min(abs(f - ref_hz) / ref_hz for f in found_hz)
+
+
+def test_bridge_run_recovers_modal_frequencies_and_puts_everything_back():
+    rt = Runtime()
+    before = rt.shaper("bridge")
+    rt.set_shaper("bridge", None, None, False)  # the operator had shaping off
+    x0 = rt.sim.dp[0]
+    run = LiveIdentification(rt, LiveSettings(axis="bridge", record_s=30.0))
+    ident = run.run()
+    found = [m["frequency_hz"] for m in ident.modes]
+    ref = axis_modes(rt.config, "bridge")
+    assert len(ref) == 3
+    for m in ref:
+        assert nearest_error(found, m.frequency_hz) < 0.01
+    # shapes from the first (unshaped) record vs the modal analysis' phi_2 : phi_1
+    for m in ref:
+        got = min(ident.modes, key=lambda g: abs(g["frequency_hz"] - m.frequency_hz))
+        assert got["shape"][1] == pytest.approx(m.phi[1] / m.phi[0], rel=0.05)
+    assert len(ident.iterations) >= 2 and ident.iterations[-1]["new_hz"] == []
+    assert ident.iterations[1]["shaper"] is not None  # the second run was shaped
+    # every run really moved the crane: moves alternate, so it ends where it began
+    assert len(run.records) == len(ident.iterations)
+    assert rt.sim.dp[0] == pytest.approx(x0, abs=0.05)
+    after = rt.shaper("bridge")
+    assert after["spec"] == before["spec"] and after["enabled"] is False
+    assert after["times"] == pytest.approx(before["times"])
+    assert not any(k[1] == "sysid" for k in rt.pendant.holds)
+
+
+def test_trolley_run_finds_the_pendulum_frequency():
+    rt = Runtime()
+    run = LiveIdentification(rt, LiveSettings(axis="trolley", record_s=25.0, max_iterations=2))
+    ident = run.run()
+    L = rt.config.cable_length_1
+    f_pendulum = math.sqrt(rt.config.gravity / L) / (2 * math.pi)  # hooks swing as one pendulum
+    assert nearest_error([m["frequency_hz"] for m in ident.modes], f_pendulum) < 0.01
+
+
+def test_noisy_camera_with_dropouts_still_within_one_percent():
+    rt = Runtime()
+    cam = Camera(snr_db=20, dropouts=15, seed=3)
+    ident = LiveIdentification(rt, LiveSettings(record_s=40.0, camera=cam)).run()
+    found = [m["frequency_hz"] for m in ident.modes]
+    for m in axis_modes(rt.config, "bridge"):
+        assert nearest_error(found, m.frequency_hz) < 0.01
+
+
+def test_operator_press_aborts_releases_and_restores():
+    rt = Runtime()
+    spec = rt.shaper("bridge")["spec"]
+    pressed = []
+
+    def take_over(run):
+        if run.state == "recording" and not pressed:
+            pressed.append(rt.pendant.press("trolley", 1, source="rest"))
+
+    run = LiveIdentification(rt, LiveSettings(record_s=20.0), on_change=take_over)
+    with pytest.raises(IdentificationAbortedError, match="operator took over"):
+        run.run()
+    assert run.state == "aborted"
+    assert rt.shaper("bridge")["spec"] == spec
+    assert not any(k[1] == "sysid" for k in rt.pendant.holds)
+    assert rt.channels["bridge"].idle
+
+
+def test_refuses_a_moving_or_stopped_crane_and_bad_settings():
+    rt = Runtime()
+    rt.pendant.press("bridge", 1, source="test")
+    rt.advance(0.5)
+    with pytest.raises(ConflictError, match="at rest"):
+        LiveIdentification(rt, LiveSettings()).start()
+    rt.pendant.release(source="test")
+    rt.advance(6.0)  # stop through the bridge shaper (about 3 s long)
+    assert rt.at_rest()
+    rt.pendant.emergency_stop()
+    with pytest.raises(ConflictError, match="e-stop"):
+        LiveIdentification(rt, LiveSettings()).start()
+    rt.pendant.reset()
+    for bad, field in [
+        ({"axis": "hoist"}, "axis"),
+        ({"distance_m": 20.0}, "distance_m"),
+        ({"record_s": 1.0}, "record_s"),
+        ({"speed": 100.0}, "speed"),
+        ({"estimator": "prony"}, "estimator"),
+    ]:
+        with pytest.raises(ValueError, match=field):
+            LiveSettings(**bad)
+    # the move must fit the travel: 7.9 m from x = 2 m of a 10 m runway does not
+    with pytest.raises(ValueError, match="does not fit"):
+        LiveIdentification(rt, LiveSettings(distance_m=7.9)).start()
+
+
+def test_steady_puts_the_load_at_equilibrium_in_place():
+    rt = Runtime()
+    rt.set_shaper("bridge", None, None, False)
+    rt.pendant.press("bridge", 1, source="test")
+    rt.advance(2.0)
+    rt.pendant.release(source="test")
+    swing = []
+    for _ in range(30):
+        rt.advance(0.1)
+        swing.append(abs(rt.hook_angles()[0]))
+    assert rt.at_rest() and max(swing) > math.radians(1.0)  # it swings after the move
+    dp = rt.sim.dp.copy()
+    rt.steady()
+    assert np.allclose(rt.sim.dp, dp)
+    a0 = np.array(rt.hook_angles())
+    rt.advance(5.0)
+    # at rest means at equilibrium: nothing moves in the next 5 s
+    assert np.allclose(rt.hook_angles(), a0, atol=1e-7)
+    assert np.allclose(rt.sim.dp, dp)
+
+
+def test_cancelled_frequencies_are_the_zeros_of_the_move():
+    # coast time T = d / v: the trapezoid's residual carries |2 sin(pi f T)|
+    d, v = 2.0, 0.33
+    for f in cancelled_hz(d, v):
+        assert abs(math.sin(math.pi * f * d / v)) < 1e-9
+
+
+def test_time_scale_runs_the_clock_faster():
+    rt = Runtime()
+    with pytest.raises(ValueError, match="time_scale"):
+        rt.set_time_scale(100)
+    rt.set_time_scale(4.0)
+    rt.start()
+    try:
+        time.sleep(0.3)
+        t0, w0 = rt.sim_time, time.monotonic()
+        time.sleep(1.5)
+        ratio = (rt.sim_time - t0) / (time.monotonic() - w0)
+    finally:
+        rt.stop()
+    assert 2.5 < ratio < 4.5  # 4 simulated s per wall s (loose: a shared CI machine)
+
+
+@pytest.fixture
+def client(tmp_path):
+    rt = Runtime()
+    with TestClient(create_app(rt, store=Store(tmp_path))) as c:
+        c.rt = rt
+        yield c
+
+
+def test_rest_run_reports_modes_and_rejects_bad_fields(client):
+    for body, field in [
+        ({"axis": "hoist"}, "axis"),
+        ({"record_s": 5}, "record_s"),
+        ({"snr_db": 20, "noise_peak_deg": 4}, "noise_peak_deg"),
+        ({"distance_m": 7.9}, "distance_m"),
+    ]:
+        r = client.post("/api/sysid/run", json=body)
+        assert r.status_code == 422, r.text
+        assert r.json()["detail"][0]["loc"][-1] == field
+    assert client.get("/api/sysid/run").json()["state"] == "idle"
+    r = client.post("/api/sysid/run", json={"record_s": 20, "max_iterations": 1})
+    assert r.status_code == 202
+    assert client.post("/api/sysid/run", json={}).status_code == 409  # one run at a time
+    deadline = time.time() + 60
+    while client.get("/api/sysid/run").json()["state"] not in ("done", "aborted", "failed"):
+        assert time.time() < deadline
+        time.sleep(0.1)
+    st = client.get("/api/sysid/run").json()
+    assert st["state"] == "done", st["message"]
+    assert len(st["iterations"]) == 1
+    found = [m["frequency_hz"] for m in st["modes"]]
+    (swing, *_rest) = axis_modes(client.rt.config, "bridge")
+    assert nearest_error(found, swing.frequency_hz) < 0.01
