@@ -20,12 +20,19 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from plant import nominal, run_batch, run_segments, simulate_move  # noqa: E402
+from plant import (  # noqa: E402
+    modes,
+    nominal,
+    run_batch,
+    run_segments,
+    simulate_move,
+    step_amplitudes,
+)
 from plant.modal import displaced_state, modal_basis, modal_coordinates  # noqa: E402
-from shapers import convolve_all, half_bcb_shaper, residual_vibration, zv_shaper  # noqa: E402
+from shapers import convolve_all, zv_shaper  # noqa: E402
 
 from .design import axis_modes  # noqa: E402
-from .sysid.procedure import identify_frequencies  # noqa: E402
+from .sysid.procedure import identify_amplitudes, identify_frequencies  # noqa: E402
 
 
 class Progress:
@@ -232,43 +239,37 @@ def modes_vs_parameters(out: Path, quick: bool) -> dict:
                 )
             cfgs.append((name, mass, float(v), c))
     n_id = 1 if quick else 3  # identification at this many points per sweep (ends and middle)
+    record = 40.0 if quick else 60.0
     bar = Progress("modes vs parameters", len(cfgs))
 
     def one(item):
         name, mass, v, c = item
         ms = axis_modes(c, "bridge")
+        all_hz = [m.frequency_hz for m in modes(c)]
+        per_step = np.degrees(step_amplitudes(c, "bridge"))  # model, rows in all_hz order
+        damped = axis_modes(c.replace(damping=True), "bridge")
         vals = [x for (n2, m2, x, _) in cfgs if n2 == name and m2 == mass]
         picks = [vals[-1]] if n_id == 1 else [vals[0], vals[len(vals) // 2], vals[-1]]
-        ident = (
-            identify_frequencies(c, "bridge", record_s=40.0 if quick else 60.0)
-            if v in picks
-            else None
-        )
+        found = []
+        if v in picks:
+            # the thesis' characterization: frequencies, then SMA runs for amplitudes
+            ident = identify_frequencies(c, "bridge", record_s=record)
+            amps = identify_amplitudes(c, ident, record_s=record) if ident.modes else []
+            found = [(m["frequency_hz"], a["per_impulse_deg"]) for m, a in zip(ident.modes, amps)]
         bar.step()
         rows = []
         for i, m in enumerate(ms):
-            idf = None
-            per_impulse = None
-            if ident is not None and ident.modes:
-                best = min(ident.modes, key=lambda e: abs(e["frequency_hz"] - m.frequency_hz))
-                if abs(best["frequency_hz"] - m.frequency_hz) < 0.05 * m.frequency_hz:
-                    idf = best["frequency_hz"]
-                    per_impulse = [
-                        a / float(residual_vibration(half_bcb_shaper(0.33), idf))
-                        for a in best["amplitude_deg"]
-                    ]
+            f = m.frequency_hz
+            k = int(np.argmin([abs(x - f) for x in all_hz]))
+            d = min(damped, key=lambda e: abs(e.frequency_hz - f))
+            idf, ida = None, [None, None]
+            near = [x for x in found if abs(x[0] - f) < 0.05 * f]
+            if near:
+                idf, ida = min(near, key=lambda x: abs(x[0] - f))
             rows.append(
-                [
-                    name,
-                    mass,
-                    v,
-                    i + 1,
-                    m.frequency_hz,
-                    idf,
-                    None if per_impulse is None else per_impulse[0],
-                    None if per_impulse is None else per_impulse[1],
-                ]
-            )
+                [name, mass, v, i + 1, f, idf, per_step[k, 0], per_step[k, 1], *ida,
+                 d.frequency_hz, d.zeta]
+            )  # fmt: skip
         return rows
 
     rows = [r for rs in run_batch(one, cfgs) for r in rs]
@@ -281,30 +282,52 @@ def modes_vs_parameters(out: Path, quick: bool) -> dict:
             "mode",
             "modal_hz",
             "identified_hz",
-            "hook1_per_impulse_deg",
-            "hook2_per_impulse_deg",
+            "model_hook1_per_impulse_deg",
+            "model_hook2_per_impulse_deg",
+            "identified_hook1_per_impulse_deg",
+            "identified_hook2_per_impulse_deg",
+            "damped_modal_hz",
+            "damped_zeta",
         ],
         rows,
     )
-    fig, axes = plt.subplots(1, 5, figsize=(18, 3.8), constrained_layout=True)
-    for ax, (name, mass, _) in zip(axes, sweeps):
+    fig, axes = plt.subplots(3, 5, figsize=(18, 10), constrained_layout=True, sharex="col")
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for j, (name, mass, _) in enumerate(sweeps):
         sel = [r for r in rows if r[0] == name and r[1] == mass]
         for mode in sorted({r[3] for r in sel}):
             s = [r for r in sel if r[3] == mode]
-            ax.plot([r[2] for r in s], [r[4] for r in s], "-", label=f"mode {mode} (model)")
+            col = colors[(mode - 1) % len(colors)]
+            x = [r[2] for r in s]
+            ax = axes[0, j]
+            ax.plot(x, [r[4] for r in s], "-", color=col, label=f"mode {mode} undamped")
+            ax.plot(x, [r[10] for r in s], ":", color=col, label=f"mode {mode} damped")
             ax.plot([r[2] for r in s if r[5]], [r[5] for r in s if r[5]], "kx")
-        ax.set(xlabel=name, ylabel="frequency (Hz)", title=f"{name}, {mass:g} kg")
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=7)
+            for row, h in ((1, 6), (2, 7)):
+                ax = axes[row, j]
+                ax.plot(x, [r[h] for r in s], "-", color=col, label=f"mode {mode} model")
+                ax.plot([r[2] for r in s if r[h + 2]], [r[h + 2] for r in s if r[h + 2]], "kx")
+        axes[0, j].set(ylabel="frequency (Hz)", title=f"{name}, {mass:g} kg")
+        axes[1, j].set(ylabel="hook 1 per impulse (deg)")
+        axes[2, j].set(ylabel="hook 2 per impulse (deg)", xlabel=name)
+        for ax in axes[:, j]:
+            ax.grid(alpha=0.3)
+    axes[0, 0].legend(fontsize=6)
+    axes[1, 0].legend(fontsize=6, title="x: identified", title_fontsize=6)
     fig.savefig(out / "modes_vs_parameters.png", dpi=100)
     plt.close(fig)
     errs = [abs(r[5] - r[4]) / r[4] for r in rows if r[5]]
-    return {"identified_points": len(errs), "max_identification_error": max(errs) if errs else None}
+    amp_errs = [
+        abs(r[h + 2] - r[h]) / r[h] for r in rows for h in (6, 7) if r[h + 2] and r[h] > 0.05
+    ]
+    return {
+        "identified_points": len(errs),
+        "max_identification_error": max(errs) if errs else None,
+        "max_amplitude_error": max(amp_errs) if amp_errs else None,
+    }
 
 
 def mode_shapes(out: Path) -> list[list]:
-    from plant import modes
-
     rows = [
         [
             i + 1,
@@ -374,14 +397,22 @@ def build_report(out_dir: str | Path, quick: bool = False) -> dict:
             if res["modes"]["max_identification_error"] is None
             else f"{100 * res['modes']['max_identification_error']:.2f} %"
         ),
+        "- per-impulse amplitudes identified with SMA shapers vs the linear model "
+        "(modes over 0.05 deg): largest difference "
+        + (
+            "-"
+            if res["modes"]["max_amplitude_error"] is None
+            else f"{100 * res['modes']['max_amplitude_error']:.1f} %"
+        ),
         "",
         "## Mode shapes (nominal)",
         "",
-        "| mode | f (Hz) | phi_1 | phi_2 | gamma | psi |",
-        "|---|---|---|---|---|---|",
+        "| mode | f (Hz) | phi_1 | phi_2 | theta_1 | gamma | psi |",
+        "|---|---|---|---|---|---|---|",
     ]
     lines += [
-        f"| {r[0]} | {r[1]:.4f} | {r[2]:+.3f} | {r[3]:+.3f} | {r[5]:+.3f} | {r[6]:+.3f} |"
+        f"| {r[0]} | {r[1]:.4f} | {r[2]:+.3f} | {r[3]:+.3f} | {r[4]:+.3f} | {r[5]:+.3f} "
+        f"| {r[6]:+.3f} |"
         for r in shapes
     ]
     (out / "summary.md").write_text("\n".join(lines) + "\n")

@@ -6,7 +6,7 @@ Imports numpy, scipy and numba only; nothing here knows about shapers or the web
 from .batch import run_batch
 from .config import AxisLimits, CraneConfig, nominal, preset, study
 from .equilibrium import Equilibrium, equilibrium
-from .modal import Mode, axis_modes, linearize, modes
+from .modal import Mode, axis_modes, linearize, modes, step_amplitudes
 from .moves import MoveResult, bcb_steps, residuals, simulate_move
 from .sim import AXES, Simulator, Trajectory, energy, rest_state, run_segments
 
@@ -32,5 +32,6 @@ __all__ = [
     "run_batch",
     "run_segments",
     "simulate_move",
+    "step_amplitudes",
     "study",
 ]

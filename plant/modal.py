@@ -205,3 +205,26 @@ def axis_modes(c: CraneConfig, axis: str) -> list[Mode]:
     if axis == "bridge":
         return [m for m in ms if m is not trolley and abs(m.phi[0]) + abs(m.phi[1]) > 0.05]
     raise ValueError(f"axis must be trolley or bridge, got {axis!r}")
+
+
+def step_amplitudes(c: CraneConfig, axis: str, accel: float | None = None) -> np.ndarray:
+    """Hook-angle amplitude (rad) each linear mode swings at after one step of drive
+    acceleration (the thesis' "amplitude per unit impulse"), shape (4 modes, 2 hooks).
+
+    In the drive frame a step a of the bridge (x) or of both trolleys (y) is a steady
+    pseudo-force -m a on the body; with mass-normalized modes v_k the modal equation is
+    eta_k'' + w_k^2 eta_k = -v_k . F, so eta_k swings by |v_k . F| / w_k^2 about its new
+    offset. Hook angle = the angle Jacobian times the mode. Undamped modes.
+    """
+    if axis not in ("bridge", "trolley"):
+        raise ValueError(f"axis must be trolley or bridge, got {axis!r}")
+    a = c.limits.max_accel if accel is None else float(accel)
+    lin = linearize(c)
+    w2, V = eigh(lin.stiffness, lin.mass)
+    vecs = lin.basis @ V
+    F = np.zeros(6)
+    F[0 if axis == "bridge" else 1] = -lin.eq.body.mass * a
+    rows = (0, 1) if axis == "bridge" else (2, 3)  # phi_1, phi_2 or theta_1, theta_2
+    T = lin.angle_jacobian[list(rows)]
+    eta = np.abs(vecs.T @ F) / w2
+    return np.abs(T @ vecs).T * eta[:, None]

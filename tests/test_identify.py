@@ -106,3 +106,14 @@ def test_amplitude_identification_matches_modal_projection():
         hook_amp = np.degrees(np.abs(T @ vecs[:, k]) * eta_amp)
         per_impulse = hook_amp / float(residual_vibration(half_bcb_shaper(ta), freqs[k]))
         np.testing.assert_allclose(a["per_impulse_deg"], per_impulse, rtol=0.05)
+
+
+def test_one_mode_split_into_two_close_lines_counts_once():
+    from app.sysid.estimators import ModeEstimate
+    from app.sysid.procedure import ModeSearch
+
+    s = ModeSearch()
+    new = s.add([ModeEstimate(0.5859, None, 3.0), ModeEstimate(0.5878, None, 0.2),
+                 ModeEstimate(0.2841, None, 5.0)])  # fmt: skip
+    assert [round(e.frequency_hz, 4) for e in new] == [0.2841, 0.5859]  # the larger line wins
+    assert s.add([ModeEstimate(0.2850, None, 1.0)]) == []  # within 3 % of a known mode

@@ -161,3 +161,37 @@ def test_rotation_stays_orthonormal():
     R = quat_to_matrix(tr.quat)
     err = np.abs(np.einsum("nij,nkj->nik", R, R) - np.eye(3)).max()
     assert err < 1e-12
+
+
+def test_step_amplitudes_trolley_closed_form_and_bridge_vs_simulation():
+    from plant import step_amplitudes
+
+    c = nominal()
+    # a trolley pendulum under a step a swings about atan(a/g) by a/g (linear)
+    tr_amp = step_amplitudes(c, "trolley", accel=1.0)
+    k = int(np.argmax(tr_amp[:, 0]))
+    assert tr_amp[k] == pytest.approx([1.0 / G, 1.0 / G], rel=1e-6)
+    # bridge: a small 1/2 BCB (two steps, +a at 0 and -a at ta), fitted at the modal
+    # frequencies; one step's amplitude = fitted amplitude / |1 - e^{i w ta}|
+    a, ta = 0.02, 0.33
+    seg_t = np.array([0.0, ta, ta + 60.0])
+    acc = np.zeros((2, 6))
+    acc[0, :2] = a
+    tr = run_segments(c, seg_t, acc, record_every=2)
+    sel = tr.t > ta
+    t = tr.t[sel] - ta
+    ang = tr.angles(c.suspension_height)
+    freqs = [m.frequency_hz for m in modes(c)]
+    A = np.column_stack(
+        [np.ones_like(t)] + [f(2 * np.pi * fk * t) for fk in freqs for f in (np.cos, np.sin)]
+    )
+    model = step_amplitudes(c, "bridge", accel=a)
+    for h, key in enumerate(("phi_1", "phi_2")):
+        coef, *_ = np.linalg.lstsq(A, ang[key][sel], rcond=None)
+        for k, fk in enumerate(freqs):
+            fitted = np.hypot(coef[1 + 2 * k], coef[2 + 2 * k])
+            if model[k, h] < 1e-3 * model[:, h].max():
+                assert fitted < 1e-3 * model[:, h].max()  # not excited (the trolley mode)
+                continue
+            one_step = fitted / (2 * abs(np.sin(np.pi * fk * ta)))
+            assert one_step == pytest.approx(model[k, h], rel=0.01)

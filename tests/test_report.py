@@ -30,6 +30,15 @@ def test_report_quick_writes_everything(tmp_path):
     assert ident
     for r in ident:
         assert float(r["identified_hz"]) == pytest.approx(float(r["modal_hz"]), rel=0.01)
+    # per-impulse amplitudes from the SMA runs vs the linear model's step response
+    amps = [(r[f"identified_hook{h}_per_impulse_deg"], r[f"model_hook{h}_per_impulse_deg"])
+            for r in ident for h in (1, 2)]  # fmt: skip
+    checked = [(float(i), float(m)) for i, m in amps if i and float(m) > 0.05]
+    assert len(checked) >= 20
+    for got, model in checked:
+        assert got == pytest.approx(model, rel=0.05)
+    # the damped model dissipates: every bridge mode has a positive damping ratio
+    assert all(float(r["damped_zeta"]) > 0 for r in rows)
     f = [float(r["modal_hz"]) for r in rows]
     assert min(abs(x - np.sqrt(9.81 / 1.5) / (2 * np.pi)) for x in f) > 1e-3
     assert "modes vs parameters" in p.stderr  # progress bars

@@ -21,7 +21,7 @@ from plant.moves import BRIDGE, TROLLEY, AxisCommand, segments, shape_steps
 from shapers import ImpulseSequence, convolve_all, zv_shaper
 
 from .camera import Camera, dropout_mask
-from .estimators import ModeEstimate, _basis, damped_sinusoids, fft_peaks
+from .estimators import ModeEstimate, _basis, _fit, damped_sinusoids, fft_peaks
 
 NEW_MODE_TOL = 0.03  # a peak within 3 % of a known mode is that mode again
 
@@ -78,14 +78,16 @@ class ModeSearch:
     found: list[ModeEstimate] = field(default_factory=list)
 
     def add(self, peaks: list[ModeEstimate]) -> list[ModeEstimate]:
-        new = [
-            p
-            for p in peaks
+        """The peaks not within NEW_MODE_TOL of a known mode, or of a larger new peak
+        (a long record can split one mode into two close lines); they join `found`."""
+        new: list[ModeEstimate] = []
+        for p in sorted(peaks, key=lambda e: -e.amplitude):
             if all(
                 abs(p.frequency_hz - f.frequency_hz) > NEW_MODE_TOL * f.frequency_hz
-                for f in self.found
-            )
-        ]
+                for f in self.found + new
+            ):
+                new.append(p)
+        new.sort(key=lambda e: e.frequency_hz)
         self.found.extend(new)
         return new
 
@@ -207,7 +209,13 @@ def identify_amplitudes(
         msk = dropout_mask(y1) & dropout_mask(y2)
         z = m["damping_ratio"] or 0.0
         theta = np.array([2 * np.pi * fk * np.sqrt(1 - z * z), 2 * np.pi * fk * z])
-        A = _basis(t[msk] - t[0], theta)
+        tv = t[msk] - t[0]
+        # the amplified mode swings larger than in the first run, and a large swing runs
+        # slower (a wide payload's roll: 0.8 % at 4 m, 70 kg), so a fit held at f_k
+        # loses amplitude to phase drift: refit the frequency on the stronger hook
+        strong = max((y1, y2), key=lambda y: float(np.var(y[msk])))
+        theta = _fit(tv, strong[msk], theta).x
+        A = _basis(tv, theta)
         amps = []
         for y in (y1, y2):
             coef, *_ = np.linalg.lstsq(A, y[msk], rcond=None)
@@ -215,6 +223,7 @@ def identify_amplitudes(
         out.append(
             {
                 "frequency_hz": fk,
+                "sma_run_hz": float(np.hypot(*theta) / (2 * np.pi)),
                 "sma_impulses": sma.n,
                 "total_shaper_factor": factor,
                 "residual_deg": amps,
