@@ -320,7 +320,16 @@ def modes_vs_parameters(out: Path, quick: bool) -> dict:
     amp_errs = [
         abs(r[h + 2] - r[h]) / r[h] for r in rows for h in (6, 7) if r[h + 2] and r[h] > 0.05
     ]
+    table = [
+        f"| {r[0]} | {r[1]:g} | {r[2]:.3g} | {r[3]} | {r[4]:.4f} | {r[5]:.4f} | "
+        f"{100 * (r[5] - r[4]) / r[4]:+.2f} % | {r[6]:.3f} / {r[7]:.3f} | "
+        + ("-" if r[8] is None else f"{r[8]:.3f} / {r[9]:.3f}")
+        + " |"
+        for r in rows
+        if r[5]
+    ]
     return {
+        "table": table,
         "identified_points": len(errs),
         "max_identification_error": max(errs) if errs else None,
         "max_amplitude_error": max(amp_errs) if amp_errs else None,
@@ -404,6 +413,11 @@ def build_report(out_dir: str | Path, quick: bool = False) -> dict:
             if res["modes"]["max_amplitude_error"] is None
             else f"{100 * res['modes']['max_amplitude_error']:.1f} %"
         ),
+        "",
+        "| parameter | kg | value | mode | model Hz | identified Hz | error | per impulse, "
+        "model (deg, hook 1 / 2) | identified |",
+        "|---|---|---|---|---|---|---|---|---|",
+        *res["modes"]["table"],
         "",
         "## Mode shapes (nominal)",
         "",

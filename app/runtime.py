@@ -83,6 +83,7 @@ class Runtime:
         self._snap_seq = 0
         self.history: deque = deque(maxlen=int(HISTORY_S * SNAPSHOT_HZ))
         self.specs: dict[str, str] = {}
+        self._seqs: dict[str, ImpulseSequence] = {}
         self.shaping: dict[str, bool] = {"bridge": True, "trolley": True, "hoist": True}
         self._load(config or nominal(), keep_shapers=False)
 
@@ -99,8 +100,9 @@ class Runtime:
         self.channels = {n: AxisChannel(n, self.servos[n], self.h) for n in CHANNELS}
         if not keep_shapers:
             self.specs = default_shaper_specs(c)
-        for axis, spec in self.specs.items():
-            seq = parse_spec(spec)
+            self._seqs = {axis: parse_spec(spec) for axis, spec in self.specs.items()}
+        # the sequences themselves are kept: a spec may be a label ("custom") only
+        for axis, seq in self._seqs.items():
             for ch in SHAPER_AXES[axis]:
                 self.channels[ch].set_shaper(seq, self.shaping[axis])
         self.fault = ""
@@ -169,6 +171,7 @@ class Runtime:
                 if abs(seq.gain - 1.0) > 1e-9:
                     raise ValueError("a shaper for a live axis must have amplitudes summing to 1")
                 self.specs[axis] = spec or "custom"
+                self._seqs[axis] = seq
             if enabled is not None:
                 self.shaping[axis] = bool(enabled)
             cur = seq or self.channels[SHAPER_AXES[axis][0]].shaper

@@ -134,6 +134,19 @@ def test_fault_stops_and_is_reported_not_raised():
     assert rt.snapshot()["status"] == "ok"
 
 
+def test_custom_shaper_survives_reset():
+    from shapers import ImpulseSequence
+
+    rt = Runtime()
+    seq = ImpulseSequence([0.0, 0.7, 1.9], [0.25, 0.5, 0.25])
+    rt.set_shaper("bridge", seq, None, True)  # no spec: labelled "custom"
+    rt.reset()
+    sh = rt.shaper("bridge")
+    assert sh["spec"] == "custom"
+    assert sh["times"] == pytest.approx([0.0, 0.7, 1.9])
+    assert sh["amplitudes"] == pytest.approx([0.25, 0.5, 0.25])
+
+
 def test_config_changes_only_at_rest():
     rt = Runtime()
     rt.pendant.press("bridge", +1, source="test")

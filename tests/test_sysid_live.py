@@ -92,6 +92,26 @@ def test_operator_press_aborts_releases_and_restores():
     assert rt.channels["bridge"].idle
 
 
+@pytest.mark.parametrize("action", ["reset", "config"])
+def test_reset_or_new_configuration_mid_run_aborts(action):
+    rt = Runtime()
+    done = []
+
+    def interfere(run):
+        if run.state == "recording" and not done:
+            done.append(1)
+            if action == "reset":
+                rt.reset()
+            else:
+                rt.set_config(rt.config.replace(payload_mass=20.0))  # at rest: allowed
+
+    run = LiveIdentification(rt, LiveSettings(record_s=20.0), on_change=interfere)
+    with pytest.raises(IdentificationAbortedError, match="reset|configuration"):
+        run.run()
+    assert run.records == []  # nothing measured on a crane that changed under it
+    assert not rt.shaper("bridge")["spec"].startswith("sysid")  # its own shaper is back
+
+
 def test_refuses_a_moving_or_stopped_crane_and_bad_settings():
     rt = Runtime()
     rt.pendant.press("bridge", 1, source="test")

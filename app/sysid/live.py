@@ -94,6 +94,7 @@ class LiveIdentification:
         self._thread: threading.Thread | None = None
         self._recording = False
         self._last_notify = 0.0
+        self._config = rt.config  # a configuration swap mid-run invalidates the records
 
     # -- control ------------------------------------------------------------------
     @property
@@ -196,7 +197,9 @@ class LiveIdentification:
             if self._on_pendant in rt.pendant.listeners:
                 rt.pendant.listeners.remove(self._on_pendant)
             self._wait(lambda: rt.at_rest() or bool(rt.fault), may_abort=False, limit_s=60)
-            if rt.at_rest():
+            if rt.config is not self._config:
+                pass  # a new configuration brought its own default shapers
+            elif rt.at_rest():
                 rt.set_shaper(s.axis, saved_seq, saved["spec"], saved["enabled"])
             rt.set_time_scale(saved_scale)
             self._notify(force=True)
@@ -286,6 +289,8 @@ class LiveIdentification:
             self._abort = f"operator took over ({ev.source} pressed {ev.axis})"
         elif ev.action == "estop":
             self._abort = "e-stop"
+        elif ev.action == "reset" and self.busy:
+            self._abort = "the crane was reset"
 
     def _wait(
         self, until: Callable[[], bool], may_abort: bool = True, limit_s: float = 3600
@@ -297,6 +302,8 @@ class LiveIdentification:
                 raise IdentificationAbortedError(self._abort)
             if may_abort and rt.fault:
                 raise IdentificationAbortedError(f"crane fault: {rt.fault}")
+            if may_abort and rt.config is not self._config:
+                raise IdentificationAbortedError("the crane's configuration was changed")
             if time.monotonic() - start > limit_s:
                 return
             if rt.running:
