@@ -59,3 +59,47 @@ def test_bench_sysid_estimators():
         ["estimator", "all 3 < 1 %", "0.38 Hz", "0.45 Hz", "0.79 Hz", "time/record"],
         rows,
     )
+
+
+def test_bench_live_identification():
+    """The Identify tab's procedure on the live runtime (physics thread running) at each
+    speed: wall time of a whole bridge identification (40 s records), the simulated
+    seconds per wall second it really got, physics-thread CPU share and overruns."""
+    from app.runtime import Runtime
+    from app.sysid.live import LiveIdentification, LiveSettings
+
+    rows = []
+    for speed in (4.0, 8.0, 16.0):
+        rt = Runtime()
+        rt.start()
+        try:
+            run = LiveIdentification(rt, LiveSettings(record_s=40.0, speed=speed))
+            w0, s0 = time.perf_counter(), rt.sim_time
+            run.start()
+            run.join()
+            wall = time.perf_counter() - w0
+            got = (rt.sim_time - s0) / wall
+            cpu = rt.cpu_share
+        finally:
+            rt.stop()
+        rows.append(
+            [
+                f"{speed:g}x",
+                run.state,
+                len(run.records),
+                f"{wall:.1f} s",
+                f"{got:.1f}",
+                f"{100 * cpu:.0f} %",
+                rt.overruns,
+                ", ".join(f"{m['frequency_hz']:.4f}" for m in run.ident.modes),
+            ]
+        )
+    t0 = time.perf_counter()
+    rt = Runtime()
+    LiveIdentification(rt, LiveSettings(record_s=40.0)).run()
+    rows.append(["headless", "done", "-", f"{time.perf_counter() - t0:.1f} s", "-", "-", "-", ""])
+    table(
+        "live identification, bridge, 2 m moves, 40 s records",
+        ["speed", "state", "runs", "wall", "sim s / wall s", "physics CPU", "overruns", "Hz"],
+        rows,
+    )
