@@ -188,6 +188,27 @@ class Runtime:
             )
             return self.shaper(axis)
 
+    def set_shaper_when_idle(
+        self, axis: str, seq: ImpulseSequence, spec: str, enabled: bool
+    ) -> bool:
+        """set_shaper now if the axis is idle (True), else as soon as it stops (someone
+        may still be driving it); a configuration swap before then cancels it."""
+        config = self.config
+
+        def when_idle(rt: Runtime) -> None:
+            if rt.config is not config:
+                rt.observers.remove(when_idle)
+            elif all(rt.channels[ch].idle for ch in SHAPER_AXES[axis]):
+                rt.observers.remove(when_idle)
+                rt.set_shaper(axis, seq, spec, enabled)
+
+        with self._lock:
+            if all(self.channels[ch].idle for ch in SHAPER_AXES[axis]):
+                self.set_shaper(axis, seq, spec, enabled)
+                return True
+            self.observers.append(when_idle)
+            return False
+
     # -- stepping ---------------------------------------------------------------------
     def _tick(self) -> None:
         held, steps = self.pendant.commands()

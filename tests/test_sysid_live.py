@@ -92,6 +92,28 @@ def test_operator_press_aborts_releases_and_restores():
     assert rt.channels["bridge"].idle
 
 
+def test_operator_driving_the_same_axis_gets_the_shaper_back_when_it_stops():
+    rt = Runtime()
+    spec = rt.shaper("bridge")["spec"]
+    pressed = []
+
+    def take_over(rt):  # physics thread: grab the bridge once it is under way
+        if not pressed and rt.channels["bridge"].servo.velocity > 0.2:
+            pressed.append(rt.pendant.press("bridge", 1, source="rest"))
+
+    rt.observers.append(take_over)
+    run = LiveIdentification(rt, LiveSettings(record_s=20.0))
+    with pytest.raises(IdentificationAbortedError, match="operator took over"):
+        run.run()
+    rt.advance(1.0)
+    assert not rt.channels["bridge"].idle  # the operator still holds the bridge
+    assert rt.shaper("bridge")["spec"].startswith("sysid")  # cannot change while moving
+    rt.pendant.release(source="rest")
+    rt.advance(6.0)
+    assert rt.channels["bridge"].idle
+    assert rt.shaper("bridge")["spec"] == spec  # put back as soon as it stopped
+
+
 @pytest.mark.parametrize("action", ["reset", "config"])
 def test_reset_or_new_configuration_mid_run_aborts(action):
     rt = Runtime()

@@ -196,12 +196,9 @@ class LiveIdentification:
                 rt.observers.remove(self._observe)
             if self._on_pendant in rt.pendant.listeners:
                 rt.pendant.listeners.remove(self._on_pendant)
-            self._wait(lambda: rt.at_rest() or bool(rt.fault), may_abort=False, limit_s=60)
-            if rt.config is not self._config:
-                pass  # a new configuration brought its own default shapers
-            elif rt.at_rest():
-                rt.set_shaper(s.axis, saved_seq, saved["spec"], saved["enabled"])
-            rt.set_time_scale(saved_scale)
+            rt.set_time_scale(saved_scale)  # first: an operator who took over drives at 1x
+            if rt.config is self._config:  # (a new configuration brought its own shapers)
+                rt.set_shaper_when_idle(s.axis, saved_seq, saved["spec"], saved["enabled"])
             self._notify(force=True)
 
     def _procedure(self) -> None:
