@@ -180,10 +180,9 @@ class LiveIdentification:
                 rt.set_time_scale(s.speed)
             self._procedure()
             self.state, self.progress = "done", 1.0
-            self.message = (
-                f"{len(self.ident.modes)} modes in {len(self.ident.iterations)} runs: "
-                + ", ".join(f"{m['frequency_hz']:.4f}" for m in self.ident.modes)
-                + " Hz"
+            found = ", ".join(f"{m['frequency_hz']:.4f}" for m in self.ident.modes)
+            self.message = f"{len(self.ident.modes)} modes in {len(self.ident.iterations)} " + (
+                f"runs: {found} Hz" if found else "runs: no mode stood out of the record"
             )
         except IdentificationAbortedError as exc:
             self.state, self.message = "aborted", str(exc)
