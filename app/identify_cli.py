@@ -10,8 +10,11 @@ EPILOG = """examples:
   dualhoist identify --json
   dualhoist identify --axis bridge --noise-snr 20 --dropouts 15 --seed 3
   dualhoist identify --estimator fft --set payload_mass=70
-The crane's own drives excite it (a 1/2 BCB), the camera measures the hook angles, and
-found modes are shaped away on the next run until nothing new appears."""
+  dualhoist identify --move 2 --amplitudes
+The crane's own drives excite it (a 1/2 BCB, or a full move with --move), the camera
+measures the hook angles, and found modes are shaped away on the next run until nothing
+new appears. Offline the runway has no end: a 60 s coast at 0.33 m/s is 20 m of travel,
+twice the workspace; --move keeps the crane inside it, as the live Identify tab must."""
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -33,6 +36,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--estimator", default="parametric", choices=["fft", "parametric"])
     p.add_argument("--record", type=float, default=60.0, help="seconds measured per run")
     p.add_argument(
+        "--move",
+        type=float,
+        metavar="M",
+        help="reference: a full move of M metres, measured at rest after it (what the live"
+        " Identify tab does) instead of the 1/2 BCB measured while coasting",
+    )
+    p.add_argument(
         "--amplitudes",
         action="store_true",
         help="also identify per-impulse amplitudes with SMA shapers (one run per mode)",
@@ -53,6 +63,8 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError("give --noise-snr or --noise-peak, not both")
     if args.dropouts < 0 or args.record <= 5:
         raise ValueError("--dropouts must be >= 0 and --record > 5 s")
+    if args.move is not None and not 0.05 <= args.move <= 20:
+        raise ValueError("--move must be within 0.05-20 m")
     cfg = config_from_args(args)
     cam = Camera(
         snr_db=args.noise_snr,
@@ -61,7 +73,7 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
     )
     t0 = time.perf_counter()
-    ident = identify_frequencies(cfg, args.axis, cam, args.estimator, args.record)
+    ident = identify_frequencies(cfg, args.axis, cam, args.estimator, args.record, move_m=args.move)
     if args.amplitudes:
         from .sysid.procedure import identify_amplitudes
 

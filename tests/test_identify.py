@@ -117,3 +117,22 @@ def test_one_mode_split_into_two_close_lines_counts_once():
                  ModeEstimate(0.2841, None, 5.0)])  # fmt: skip
     assert [round(e.frequency_hz, 4) for e in new] == [0.2841, 0.5859]  # the larger line wins
     assert s.add([ModeEstimate(0.2850, None, 1.0)]) == []  # within 3 % of a known mode
+
+
+def test_full_move_reference_in_the_linear_regime_matches_the_step_response():
+    # at 5 % of the thesis acceleration (same t_a) the crane is linear: every mode's
+    # per-impulse amplitude through the full-move reference and its 4-impulse total
+    # shaper must equal the linear model's step response, scaled by the acceleration
+    import numpy as np
+
+    from app.sysid.procedure import identify_amplitudes
+    from plant import step_amplitudes
+
+    c = nominal().replace(max_accel=0.05, max_velocity=0.0165)
+    ident = identify_frequencies(c, "bridge", move_m=0.1)
+    check(ident, c)
+    model = np.degrees(step_amplitudes(c, "bridge"))
+    freqs = [m.frequency_hz for m in modes(c)]
+    for a in identify_amplitudes(c, ident):
+        k = int(np.argmin([abs(f - a["frequency_hz"]) for f in freqs]))
+        np.testing.assert_allclose(a["per_impulse_deg"], model[k], rtol=0.01)

@@ -18,7 +18,7 @@ import numpy as np
 
 from plant import CraneConfig, run_segments
 from plant.moves import BRIDGE, TROLLEY, AxisCommand, segments, shape_steps
-from shapers import ImpulseSequence, convolve_all, zv_shaper
+from shapers import ImpulseSequence, convolve_all, half_bcb_shaper, trapezoid_shaper, zv_shaper
 
 from .camera import Camera, dropout_mask
 from .estimators import ModeEstimate, _basis, _fit, damped_sinusoids, fft_peaks
@@ -31,18 +31,40 @@ class Identification:
     axis: str
     modes: list[dict] = field(default_factory=list)
     iterations: list[dict] = field(default_factory=list)
+    move_m: float | None = None  # the reference: None = the 1/2 BCB, else a full move
 
     def to_dict(self) -> dict:
-        return {"axis": self.axis, "modes": self.modes, "iterations": self.iterations}
+        return {
+            "axis": self.axis,
+            "reference": "half_bcb" if self.move_m is None else f"move {self.move_m:g} m",
+            "modes": self.modes,
+            "iterations": self.iterations,
+        }
 
 
-def half_bcb_record(
-    c: CraneConfig, axis: str, shaper: ImpulseSequence | None, record_s: float, camera: Camera
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(t, hook-1 angle, hook-2 angle) in degrees, measured while coasting after a 1/2 BCB."""
+def reference(c: CraneConfig, move_m: float | None = None) -> ImpulseSequence:
+    """The reference command as acceleration impulses (units of max_accel): the 1/2 BCB
+    (accelerate for t_a, then coast), or a full BCB move of move_m metres."""
     lim = c.limits
-    ta = lim.max_velocity / lim.max_accel
-    steps = (np.array([0.0, ta]), lim.max_accel * np.array([1.0, -1.0]))
+    if move_m is None:
+        return half_bcb_shaper(lim.max_velocity / lim.max_accel)
+    if not 0.05 <= move_m <= 20:
+        raise ValueError(f"move_m: must be within 0.05-20 m, got {move_m}")
+    return trapezoid_shaper(move_m, lim.max_accel, lim.max_velocity)
+
+
+def reference_record(
+    c: CraneConfig,
+    axis: str,
+    shaper: ImpulseSequence | None,
+    record_s: float,
+    camera: Camera,
+    move_m: float | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(t, hook-1 angle, hook-2 angle) in degrees after the shaped reference command:
+    while coasting after a 1/2 BCB, or at rest after a full move of move_m."""
+    ref = reference(c, move_m)
+    steps = (ref.times, c.limits.max_accel * ref.amplitudes)
     sh = None if shaper is None else (shaper.times, shaper.amplitudes)
     t_steps, jumps = shape_steps(*steps, sh)
     cmd = AxisCommand(BRIDGE if axis == "bridge" else TROLLEY, t_steps, jumps)
@@ -150,16 +172,18 @@ def identify_frequencies(
     estimator: str = "parametric",
     record_s: float = 60.0,
     max_iterations: int = 4,
+    move_m: float | None = None,
 ) -> Identification:
+    """Frequencies (and shapes) by repeated shaped runs; move_m None = the 1/2 BCB."""
     if axis not in ("bridge", "trolley"):
         raise ValueError(f"--axis must be bridge or trolley, got {axis!r}")
     camera = camera or Camera()
     search = ModeSearch()
-    ident = Identification(axis)
+    ident = Identification(axis, move_m=move_m)
     first = None
     for it in range(max_iterations):
         shaper = search.shaper()
-        t, y1, y2 = half_bcb_record(c, axis, shaper, record_s, camera)
+        t, y1, y2 = reference_record(c, axis, shaper, record_s, camera, move_m)
         first = first or (t, y1, y2)
         peaks = estimate(estimator, t, y1)
         new = search.add(peaks)
@@ -180,32 +204,31 @@ def identify_amplitudes(
     """Per-impulse amplitude of each identified mode on each hook (thesis ch. 3).
 
     For mode k an SMA shaper suppresses every other identified mode and amplifies k;
-    the reference command is the 1/2 BCB (the crane's mode periods exceed t_a), so the
-    total shaper is the 1/2 BCB convolved with it. The residual amplitude on each hook,
+    the reference command is the identification's own (the 1/2 BCB, as the crane's
+    mode periods exceed t_a, or a full move), and the total shaper is the reference
+    convolved with the SMA. The residual amplitude on each hook,
     fitted at f_k, divided by the total shaper factor V(total, f_k), is the amplitude of
     mode k per unit impulse. The acceleration stays the same in every run.
     """
-    from shapers import Mode, half_bcb_shaper, residual_vibration, sma_design
+    from shapers import Mode, residual_vibration, sma_design
     from shapers.sma import sma_initial_guess
 
     camera = camera or Camera()
-    lim = c.limits
-    ta = lim.max_velocity / lim.max_accel
     found = ident.modes
     out = []
     for k, m in enumerate(found):
         fk = m["frequency_hz"]
         others = [Mode(o["frequency_hz"]) for j, o in enumerate(found) if j != k]
         if others:
-            # V_a0 of the thesis' initial guess, capped at 100 %: identification needs the
-            # mode to show, not a record amplification (a high-frequency V_a0 can be ~10)
+            # bound V_a >= V_a0 of the thesis' initial guess, capped at 100 %: the mode must
+            # show, not be amplified for a record (a high-frequency V_a0 can be ~10)
             va0 = float(residual_vibration(sma_initial_guess(others, Mode(fk)), fk))
             sma = sma_design(others, Mode(fk, 0.0, min(va0, 1.0))).shaper
         else:
             sma = ImpulseSequence.impulse()
-        total = half_bcb_shaper(ta).convolve(sma)
+        total = reference(c, ident.move_m).convolve(sma)
         factor = float(residual_vibration(total, fk))
-        t, y1, y2 = half_bcb_record(c, ident.axis, sma, record_s, camera)
+        t, y1, y2 = reference_record(c, ident.axis, sma, record_s, camera, ident.move_m)
         msk = dropout_mask(y1) & dropout_mask(y2)
         z = m["damping_ratio"] or 0.0
         theta = np.array([2 * np.pi * fk * np.sqrt(1 - z * z), 2 * np.pi * fk * z])
