@@ -49,13 +49,22 @@ class AxisChannel:
 
     @property
     def idle(self) -> bool:
-        """At rest with nothing queued (safe to swap shapers or configuration)."""
+        """At rest with nothing queued (safe to swap shapers or configuration): the
+        shaper's history must be spent too, or a later impulse would still move it."""
         return (
             not self.profile
             and self.limited == 0.0
             and self.servo.velocity == 0.0
             and abs(self.shaped) < 1e-12
+            and (self._filter.quiet or not self.shaping)
         )
+
+    def set_shaping(self, enabled: bool) -> None:
+        """Switch the shaper in or out. Switched in at rest, its stale history (kept so a
+        switch mid-move is smooth) would move the axis by itself: it is cleared."""
+        if enabled and not self.shaping and self.limited == 0.0 and self.servo.velocity == 0.0:
+            self._filter.reset()
+        self.shaping = enabled
 
     def queue_move(self, distance: float) -> None:
         self.profile.extend(

@@ -76,6 +76,8 @@ class Runtime:
         self.fault = ""
         # called from the physics thread every OBSERVE_S of simulated time (trials)
         self.observers: list[Callable[[Runtime], None]] = []
+        # (t, bridge, trolley 1 acceleration) per step while a list (the drives as executed)
+        self.accel_log: list[tuple[float, float, float]] | None = None
         self._observe_every = max(1, int(round(OBSERVE_S * self.rate_hz)))
         self._thread: threading.Thread | None = None
         self._running = False
@@ -179,7 +181,7 @@ class Runtime:
                 if seq is not None:
                     self.channels[ch].set_shaper(cur, self.shaping[axis])
                 else:
-                    self.channels[ch].shaping = self.shaping[axis]
+                    self.channels[ch].set_shaping(self.shaping[axis])
             self.pendant._log(
                 "runtime",
                 "shaper",
@@ -233,6 +235,8 @@ class Runtime:
             acc[DRIVE_INDEX[name]] = a
         acc[1] = acc[0]  # one rigid bridge: both ends move together
         self._guard_separation(acc)
+        if self.accel_log is not None:
+            self.accel_log.append((self.sim_time, acc[0], acc[2]))
         status = self.sim.step(acc, self.h)
         for name, ch in self.channels.items():
             i = DRIVE_INDEX[name]

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import viser
 
+from plant import step_amplitudes
 from shapers import convolve_all, zv_shaper
 
 from .runtime import ConflictError, Runtime
@@ -36,6 +37,9 @@ class IdentifyPanel:
         self.record = gui.add_number("Record (s)", 40.0, min=10.0, max=300.0, step=5.0)
         self.speed = gui.add_dropdown(
             "Speed", SPEEDS, initial_value="4x", hint="simulated time per wall second"
+        )
+        self.amplitudes = gui.add_checkbox(
+            "Amplitudes", False, hint="then one SMA-shaped run per mode: per-impulse amplitudes"
         )
         with gui.add_folder("Camera", expand_by_default=False):
             self.noise = gui.add_dropdown("Noise", NOISE, initial_value="none")
@@ -86,6 +90,7 @@ class IdentifyPanel:
             distance_m=float(self.distance.value),
             record_s=float(self.record.value),
             speed=float(self.speed.value.rstrip("x")),
+            amplitudes=bool(self.amplitudes.value),
             camera=cam,
         )
 
@@ -197,23 +202,35 @@ class IdentifyPanel:
         if not run.ident.modes:
             return "No modes identified." if run.state == "done" else ""
         model = [m.frequency_hz for m in self.rt.modes]
-        rows = [
-            "| f (Hz) | +/- sd | zeta | amp. hook 1 / 2 (deg) | shape 1 : x | model (Hz) | error |",
-            "|---|---|---|---|---|---|---|",
-        ]
+        per_step = np.degrees(step_amplitudes(self.rt.config, run.s.axis))
+        amps = any("per_impulse_deg" in m for m in run.ident.modes)
+        head = "| f (Hz) | +/- sd | zeta | amp. hook 1 / 2 (deg) | shape 1 : x | model Hz | error |"
+        rows = [head + (" per impulse / model (deg) |" if amps else ""),
+                "|---|---|---|---|---|---|---|" + ("---|" if amps else "")]  # fmt: skip
         for m in run.ident.modes:
             f = m["frequency_hz"]
-            near = min(model, key=lambda g: abs(g - f))
+            k = min(range(len(model)), key=lambda i: abs(model[i] - f))
+            near = model[k]
             sd = m["frequency_sd_hz"]
             z = m["damping_ratio"]
             a1, a2 = m["amplitude_deg"]
-            rows.append(
+            row = (
                 f"| {f:.4f} | {'-' if sd is None else f'{sd:.1e}'} | "
                 f"{'-' if z is None else f'{max(z, 0.0):.4f}'} | {a1:.3f} / {a2:.3f} | "
                 f"{m['shape'][1]:+.3f} | {near:.4f} | {100 * (f - near) / near:+.2f} % |"
             )
+            if amps:
+                p = m.get("per_impulse_deg")
+                row += (
+                    " - |"
+                    if p is None
+                    else f" {p[0]:.3f} / {p[1]:.3f} vs {per_step[k, 0]:.3f} / "
+                    f"{per_step[k, 1]:.3f} |"
+                )
+            rows.append(row)
         rows.append(
             "\nsd is the estimator's; a large swing runs slower than the linear model "
-            "(about theta^2/16 of the frequency)."
+            "(about theta^2/16 of the frequency). Per impulse: one max-acceleration step's "
+            "swing, measured with SMA runs, beside the linear model's."
         )
         return "\n".join(rows)

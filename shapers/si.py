@@ -85,6 +85,8 @@ def _lp(duration: float, samples: np.ndarray) -> np.ndarray | None:
         b_eq=[1.0],
         bounds=bounds,
         method="highs-ds",
+        # the rows are dense and none is redundant: presolve only costs time (50 -> 17 ms)
+        options={"presolve": False},
     )
     return res.x if res.status == 0 else None
 

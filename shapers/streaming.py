@@ -31,11 +31,21 @@ class StreamingShaper:
         self._size = int(whole.max()) + 2
         self._buf = [0.0] * self._size
         self._k = 0
+        self._last_nonzero = -self._size  # index of the newest non-zero sample
 
     def reset(self) -> None:
         """Forget the history (as if every earlier sample were 0)."""
         self._buf = [0.0] * self._size
         self._k = 0
+        self._last_nonzero = -self._size
+
+    @property
+    def quiet(self) -> bool:
+        """True when no buffered sample can still produce output (all history is 0).
+
+        The output alone cannot tell: a +1/-1 shaper's output is 0 between its pulses
+        while later impulses have yet to act."""
+        return self._k - self._last_nonzero >= self._size
 
     def step(self, u: float) -> float:
         """Push one command sample, return the shaped sample."""
@@ -45,6 +55,8 @@ class StreamingShaper:
         size = self._size
         buf = self._buf
         buf[k % size] = u
+        if u != 0.0:
+            self._last_nonzero = k
         out = 0.0
         for m, w0, w1 in self._taps:
             i = k - m

@@ -134,6 +134,43 @@ def test_fault_stops_and_is_reported_not_raised():
     assert rt.snapshot()["status"] == "ok"
 
 
+def test_at_rest_waits_for_a_negative_impulse_shaper_to_finish():
+    # a +1/-1/+1 shaper's output is 0 between its pulses after a release, with the last
+    # impulse still to come: "at rest" then would let a config swap happen mid-move
+    from shapers import ImpulseSequence
+
+    rt = Runtime()
+    rt.set_shaper("bridge", ImpulseSequence([0.0, 1.5, 3.0], [1.0, -1.0, 1.0]), None, True)
+    rt.pendant.press("bridge", +1, source="test")
+    rt.advance(0.2)  # a short jog: the three pulses do not overlap, silence between them
+    rt.pendant.release(source="test")
+    rested_at = None
+    for _ in range(400):
+        rt.advance(0.01)
+        x = rt.sim.dp[0]
+        if rested_at is None and rt.at_rest():
+            rested_at = x
+        if rested_at is not None:
+            assert rt.at_rest() and x == rested_at  # nothing moves once it says so
+    assert rested_at is not None
+
+
+def test_switching_shaping_on_at_rest_never_moves_the_crane():
+    # the shaper keeps its input history while off (a switch mid-move stays smooth);
+    # switched on at rest, that stale history must not replay as motion
+    rt = Runtime()
+    rt.set_shaper("bridge", None, None, False)
+    rt.pendant.press("bridge", +1, source="test")
+    rt.advance(2.0)
+    rt.pendant.release(source="test")
+    rt.advance(0.5)
+    assert rt.at_rest()
+    x = rt.sim.dp[0]
+    rt.set_shaper("bridge", None, None, True)
+    rt.advance(4.0)
+    assert rt.sim.dp[0] == x
+
+
 def test_custom_shaper_survives_reset():
     from shapers import ImpulseSequence
 

@@ -136,3 +136,18 @@ def test_total_shaper_factor_is_product():
     assert total_shaper_factor(tr, zv, f) == pytest.approx(
         float(residual_vibration(tr, f) * residual_vibration(zv, f)), abs=1e-12
     )
+
+
+def test_streaming_shaper_quiet_only_when_history_is_spent():
+    # a +1/-1/+1 shaper's output is 0 between pulses while the last impulse is still due
+    from shapers import ImpulseSequence, StreamingShaper
+
+    s = StreamingShaper(ImpulseSequence([0.0, 0.5, 1.0], [1.0, -1.0, 1.0]), 0.01)
+    assert s.quiet
+    outs = [s.step(1.0) for _ in range(10)] + [s.step(0.0) for _ in range(60)]
+    assert outs[-1] == 0.0 and not s.quiet  # silent now, yet the t = 1 s impulse is pending
+    rest = [s.step(0.0) for _ in range(60)]
+    assert max(rest) == pytest.approx(1.0)  # it came: the unit step's 3rd copy
+    for _ in range(110):
+        s.step(0.0)
+    assert s.quiet

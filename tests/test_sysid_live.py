@@ -237,3 +237,21 @@ def test_rest_run_reports_modes_and_rejects_bad_fields(client):
     found = [m["frequency_hz"] for m in st["modes"]]
     (swing, *_rest) = axis_modes(client.rt.config, "bridge")
     assert nearest_error(found, swing.frequency_hz) < 0.01
+
+
+def test_live_amplitudes_match_the_linear_step_response():
+    # at 5 % of the thesis acceleration (same t_a) the crane is linear: the SMA runs made
+    # through the live channel, divided by the executed motion's total shaper factor,
+    # must give the linear model's swing per acceleration step
+    from plant import modes, nominal, step_amplitudes
+
+    c = nominal().replace(max_accel=0.05, max_velocity=0.0165)
+    rt = Runtime(c)
+    run = LiveIdentification(rt, LiveSettings(record_s=30.0, distance_m=0.3, amplitudes=True))
+    ident = run.run()
+    assert len(run.records) == len(ident.iterations) + len(ident.modes)
+    model = np.degrees(step_amplitudes(c, "bridge"))
+    freqs = [m.frequency_hz for m in modes(c)]
+    for m in ident.modes:
+        k = int(np.argmin([abs(f - m["frequency_hz"]) for f in freqs]))
+        np.testing.assert_allclose(m["per_impulse_deg"], model[k], rtol=0.01)

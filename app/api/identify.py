@@ -20,6 +20,7 @@ class SysidRequest(BaseModel):
     record_s: float = Field(40.0, ge=10, le=300, description="measured at rest per run, s")
     max_iterations: int = Field(4, ge=1, le=8)
     speed: float = Field(4.0, ge=0.1, le=16, description="simulated s per wall s")
+    amplitudes: bool = Field(False, description="then one SMA run per mode: per-impulse amps")
     snr_db: float | None = Field(None, ge=-20, le=120, description="camera noise, SNR")
     noise_peak_deg: float | None = Field(None, gt=0, le=45, description="thesis noise scaling")
     dropouts: int = Field(0, ge=0, le=200)
@@ -43,7 +44,7 @@ def start_run(body: SysidRequest, request: Request) -> dict:
         settings = LiveSettings(
             axis=body.axis, estimator=body.estimator, distance_m=body.distance_m,
             record_s=body.record_s, max_iterations=body.max_iterations, speed=body.speed,
-            camera=cam,
+            amplitudes=body.amplitudes, camera=cam,
         )  # fmt: skip
         run = _runs(request).start(settings)
     except ConflictError as exc:

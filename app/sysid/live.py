@@ -27,7 +27,16 @@ from shapers import ImpulseSequence
 
 from ..runtime import ConflictError, Runtime
 from .camera import Camera
-from .procedure import Identification, ModeSearch, estimate, fit_hooks, iteration_record
+from .procedure import (
+    Identification,
+    ModeSearch,
+    amplified_response,
+    amplifier,
+    amplitude_result,
+    estimate,
+    fit_hooks,
+    iteration_record,
+)
 
 SOURCE = "sysid"
 WAIT_S = 0.005  # poll period while the physics thread runs the clock
@@ -46,6 +55,7 @@ class LiveSettings:
     record_s: float = 40.0
     max_iterations: int = 4
     speed: float = 4.0  # simulated seconds per wall second during the run
+    amplitudes: bool = False  # then one SMA-shaped run per mode: per-impulse amplitudes
     camera: Camera = field(default_factory=Camera)
 
     def __post_init__(self) -> None:
@@ -61,6 +71,16 @@ class LiveSettings:
             raise ValueError("max_iterations: must be within 1-8")
         if not 0.1 <= self.speed <= 16:
             raise ValueError("speed: must be within 0.1-16")
+
+
+def executed(log: np.ndarray, axis: str, a_max: float) -> ImpulseSequence:
+    """The drive's acceleration steps as logged, as impulses in units of a_max: for the
+    kinematic drive (acceleration held over each step) this is the total shaper."""
+    a = log[:, 1 if axis == "bridge" else 2] / a_max
+    da = np.diff(np.concatenate([[0.0], a, [0.0]]))
+    t = np.concatenate([log[:, 0], [log[-1, 0] + (log[1, 0] - log[0, 0])]])
+    keep = np.abs(da) > 1e-12
+    return ImpulseSequence(t[keep] - t[keep][0], da[keep])
 
 
 def cancelled_hz(distance_m: float, v_max: float, f_hi: float = 3.0) -> list[float]:
@@ -95,6 +115,8 @@ class LiveIdentification:
         self._recording = False
         self._last_notify = 0.0
         self._config = rt.config  # a configuration swap mid-run invalidates the records
+        # runs expected, for the progress bar: frequency runs (at most), one per mode
+        self._planned = settings.max_iterations + (3 if settings.amplitudes else 0)
 
     # -- control ------------------------------------------------------------------
     @property
@@ -134,6 +156,7 @@ class LiveIdentification:
                 "record_s": s.record_s,
                 "max_iterations": s.max_iterations,
                 "speed": s.speed,
+                "amplitudes": s.amplitudes,
             },
             "iterations": list(self.ident.iterations),
             "modes": list(self.ident.modes),
@@ -179,6 +202,7 @@ class LiveIdentification:
             if rt.running:
                 rt.set_time_scale(s.speed)
             self._procedure()
+            self._return(saved_seq)
             self.state, self.progress = "done", 1.0
             found = ", ".join(f"{m['frequency_hz']:.4f}" for m in self.ident.modes)
             self.message = f"{len(self.ident.modes)} modes in {len(self.ident.iterations)} " + (
@@ -204,12 +228,13 @@ class LiveIdentification:
         s = self.s
         search = ModeSearch()
         direction = self._direction()
+        self._start_pos = self.rt.servos[self._channels()[0]].position
         first = None
         for it in range(1, s.max_iterations + 1):
             self.iteration = it
             shaper = search.shaper()
             spec = "*".join(f"zv:{f.frequency_hz:.4f}" for f in search.found) or "none"
-            self.progress = (it - 1) / s.max_iterations
+            self.progress = (it - 1) / self._planned
             self._move(direction, shaper, it, f"sysid {spec}")
             t, y1, y2 = self._record(it)
             self.state, self.message = "estimating", f"run {it}: estimating ({s.estimator})"
@@ -226,24 +251,79 @@ class LiveIdentification:
             if not new:
                 break
         self.ident.modes = fit_hooks(*first, search.found) if search.found else []
+        if s.amplitudes and self.ident.modes:
+            self._amplitudes(direction, len(self.ident.iterations))
 
-    def _move(self, direction: int, shaper: ImpulseSequence | None, it: int, spec: str) -> None:
+    def _return(self, shaper: ImpulseSequence) -> None:
+        """An odd number of runs leaves the crane a move away: bring it back with the
+        axis' own shaper, as an operator would."""
+        rt, s = self.rt, self.s
+        off = self._start_pos - rt.servos[self._channels()[0]].position
+        if abs(off) < 0.05:
+            return
+        rt.set_shaper(s.axis, shaper, "sysid return", True)
+        self.state, self.message = "moving", f"returning {abs(off):.2f} m to the start"
+        self._notify(force=True)
+        self._hold(1 if off > 0 else -1, abs(off))
+
+    def _hold(self, direction: int, distance: float) -> float:
+        """Hold the axis for distance / v_max (the rate-limited trapezoid then covers the
+        distance), release, wait for rest; returns how long the hold really lasted."""
+        rt, s = self.rt, self.s
+        t_release = rt.sim_time + distance / rt.servos[self._channels()[0]].max_velocity
+        if not rt.pendant.press(s.axis, direction, "both", source=SOURCE):
+            raise IdentificationAbortedError("the pendant refused the move (e-stop latched)")
+        t_press = rt.sim_time
+        self._wait(lambda: rt.sim_time >= t_release)
+        rt.pendant.release(s.axis, "both", source=SOURCE)
+        held = rt.sim_time - t_press
+        self._wait(rt.at_rest)
+        return held
+
+    def _amplitudes(self, direction: int, runs: int) -> None:
+        """Amplitude identification: one SMA-shaped move per mode (see identify_amplitudes).
+        The total shaper factor comes from the drive motion as executed, logged every
+        step (the hold is whatever the clock allowed, the ramps are the channel's), not
+        from the nominal reference x SMA."""
+        rt, modes = self.rt, self.ident.modes
+        lim = rt.config.limits
+        self._planned = runs + len(modes)
+        for k, m in enumerate(modes):
+            it = runs + k + 1
+            self.iteration = it
+            self.state = "estimating"
+            self.message = f"run {it}: designing the SMA shaper for {m['frequency_hz']:.4f} Hz"
+            self._notify(force=True)
+            sma = amplifier(modes, k)
+            rt.accel_log = []
+            try:
+                self._move(direction, sma, it, f"sysid sma:{m['frequency_hz']:.4f}")
+                log = np.array(rt.accel_log)
+            finally:
+                rt.accel_log = None
+            t, y1, y2 = self._record(it)
+            res = amplitude_result(m, sma, executed(log, self.s.axis, lim.max_accel),
+                                   *amplified_response(t, y1, y2, m))  # fmt: skip
+            m["per_impulse_deg"] = res["per_impulse_deg"]
+            m["total_shaper_factor"] = res["total_shaper_factor"]
+            self.records.append(
+                {"t": t, "y1": y1, "y2": y2, "peaks": [], "new": [], "shaper": sma,
+                 "amplified_hz": m["frequency_hz"]}
+            )  # fmt: skip
+            self._notify(force=True)
+            direction = -direction
+
+    def _move(self, direction: int, shaper: ImpulseSequence | None, it: int, spec: str) -> float:
+        """One reference move through the pendant; returns how long the hold lasted."""
         rt, s = self.rt, self.s
         rt.steady()  # every run starts from rest, as offline: the last one's swing is gone
         rt.set_shaper(s.axis, shaper or ImpulseSequence.impulse(), spec, True)
-        v_max = rt.servos[self._channels()[0]].max_velocity
-        hold_s = s.distance_m / v_max  # rate-limited trapezoid: the distance is v_max * hold
         self.state = "moving"
         self.message = f"run {it}: {'+' if direction > 0 else '-'}{s.distance_m:.2f} m, " + (
             "unshaped" if shaper is None else f"shaped ({shaper.n} impulses)"
         )
         self._notify(force=True)
-        t_release = rt.sim_time + hold_s
-        if not rt.pendant.press(s.axis, direction, "both", source=SOURCE):
-            raise IdentificationAbortedError("the pendant refused the move (e-stop latched)")
-        self._wait(lambda: rt.sim_time >= t_release)
-        rt.pendant.release(s.axis, "both", source=SOURCE)
-        self._wait(rt.at_rest)
+        return self._hold(direction, s.distance_m)
 
     def _record(self, it: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         rt, s = self.rt, self.s
@@ -254,7 +334,8 @@ class LiveIdentification:
         t0 = rt.sim_time
 
         def done() -> bool:
-            self.progress = (it - 1 + min(1.0, (rt.sim_time - t0) / s.record_s)) / s.max_iterations
+            frac = min(1.0, (rt.sim_time - t0) / s.record_s)
+            self.progress = min(1.0, (it - 1 + frac) / self._planned)
             self.message = f"run {it}: recording {rt.sim_time - t0:.0f} / {s.record_s:.0f} s"
             self._notify()
             return rt.sim_time >= t_end

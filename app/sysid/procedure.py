@@ -195,6 +195,62 @@ def identify_frequencies(
     return ident
 
 
+def amplifier(found: list[dict], k: int) -> ImpulseSequence:
+    """SMA shaper suppressing every identified mode but k, amplifying k."""
+    from shapers import Mode, residual_vibration, sma_design
+    from shapers.sma import sma_initial_guess
+
+    fk = found[k]["frequency_hz"]
+    others = [Mode(o["frequency_hz"]) for j, o in enumerate(found) if j != k]
+    if not others:
+        return ImpulseSequence.impulse()
+    # bound V_a >= V_a0 of the thesis' initial guess, capped at 100 %: the mode must
+    # show, not be amplified for a record (a high-frequency V_a0 can be ~10)
+    va0 = float(residual_vibration(sma_initial_guess(others, Mode(fk)), fk))
+    return sma_design(others, Mode(fk, 0.0, min(va0, 1.0))).shaper
+
+
+def amplified_response(
+    t: np.ndarray, y1: np.ndarray, y2: np.ndarray, mode: dict
+) -> tuple[list[float], float]:
+    """([hook 1, hook 2] amplitude at the record's start, the record's own frequency).
+
+    The amplified mode swings larger than in the first run, and a large swing runs
+    slower (a wide payload's roll: 0.8 % at 4 m, 70 kg), so a fit held at f_k loses
+    amplitude to phase drift: the frequency is refitted on the stronger hook.
+    """
+    msk = dropout_mask(y1) & dropout_mask(y2)
+    fk, z = mode["frequency_hz"], mode["damping_ratio"] or 0.0
+    theta = np.array([2 * np.pi * fk * np.sqrt(1 - z * z), 2 * np.pi * fk * z])
+    tv = t[msk] - t[0]
+    strong = max((y1, y2), key=lambda y: float(np.var(y[msk])))
+    theta = _fit(tv, strong[msk], theta).x
+    A = _basis(tv, theta)
+    amps = []
+    for y in (y1, y2):
+        coef, *_ = np.linalg.lstsq(A, y[msk], rcond=None)
+        amps.append(float(np.hypot(coef[1], coef[2])))
+    return amps, float(np.hypot(*theta) / (2 * np.pi))
+
+
+def amplitude_result(
+    mode: dict, sma: ImpulseSequence, total: ImpulseSequence, amps: list[float], f_run: float
+) -> dict:
+    """Per unit impulse = residual / V(total, f_k), the total shaper factor (the
+    reference x SMA, in units of one max_accel step)."""
+    from shapers import residual_vibration
+
+    factor = float(residual_vibration(total, mode["frequency_hz"]))
+    return {
+        "frequency_hz": mode["frequency_hz"],
+        "sma_run_hz": f_run,
+        "sma_impulses": sma.n,
+        "total_shaper_factor": factor,
+        "residual_deg": amps,
+        "per_impulse_deg": [a / factor for a in amps],
+    }
+
+
 def identify_amplitudes(
     c: CraneConfig,
     ident: Identification,
@@ -206,51 +262,16 @@ def identify_amplitudes(
     For mode k an SMA shaper suppresses every other identified mode and amplifies k;
     the reference command is the identification's own (the 1/2 BCB, as the crane's
     mode periods exceed t_a, or a full move), and the total shaper is the reference
-    convolved with the SMA. The residual amplitude on each hook,
-    fitted at f_k, divided by the total shaper factor V(total, f_k), is the amplitude of
-    mode k per unit impulse. The acceleration stays the same in every run.
+    convolved with the SMA. The residual amplitude on each hook divided by the total
+    shaper factor V(total, f_k) is the amplitude of mode k per unit impulse. The
+    acceleration stays the same in every run.
     """
-    from shapers import Mode, residual_vibration, sma_design
-    from shapers.sma import sma_initial_guess
-
     camera = camera or Camera()
-    found = ident.modes
+    ref = reference(c, ident.move_m)
     out = []
-    for k, m in enumerate(found):
-        fk = m["frequency_hz"]
-        others = [Mode(o["frequency_hz"]) for j, o in enumerate(found) if j != k]
-        if others:
-            # bound V_a >= V_a0 of the thesis' initial guess, capped at 100 %: the mode must
-            # show, not be amplified for a record (a high-frequency V_a0 can be ~10)
-            va0 = float(residual_vibration(sma_initial_guess(others, Mode(fk)), fk))
-            sma = sma_design(others, Mode(fk, 0.0, min(va0, 1.0))).shaper
-        else:
-            sma = ImpulseSequence.impulse()
-        total = reference(c, ident.move_m).convolve(sma)
-        factor = float(residual_vibration(total, fk))
+    for k, m in enumerate(ident.modes):
+        sma = amplifier(ident.modes, k)
         t, y1, y2 = reference_record(c, ident.axis, sma, record_s, camera, ident.move_m)
-        msk = dropout_mask(y1) & dropout_mask(y2)
-        z = m["damping_ratio"] or 0.0
-        theta = np.array([2 * np.pi * fk * np.sqrt(1 - z * z), 2 * np.pi * fk * z])
-        tv = t[msk] - t[0]
-        # the amplified mode swings larger than in the first run, and a large swing runs
-        # slower (a wide payload's roll: 0.8 % at 4 m, 70 kg), so a fit held at f_k
-        # loses amplitude to phase drift: refit the frequency on the stronger hook
-        strong = max((y1, y2), key=lambda y: float(np.var(y[msk])))
-        theta = _fit(tv, strong[msk], theta).x
-        A = _basis(tv, theta)
-        amps = []
-        for y in (y1, y2):
-            coef, *_ = np.linalg.lstsq(A, y[msk], rcond=None)
-            amps.append(float(np.hypot(coef[1], coef[2])))
-        out.append(
-            {
-                "frequency_hz": fk,
-                "sma_run_hz": float(np.hypot(*theta) / (2 * np.pi)),
-                "sma_impulses": sma.n,
-                "total_shaper_factor": factor,
-                "residual_deg": amps,
-                "per_impulse_deg": [a / factor for a in amps],
-            }
-        )
+        total = ref.convolve(sma)
+        out.append(amplitude_result(m, sma, total, *amplified_response(t, y1, y2, m)))
     return out

@@ -127,10 +127,11 @@ def test_identify_panel_runs_on_the_live_crane(server, browser):
     record.press("Enter")
     page.get_by_label("Speed").click()  # a Mantine select: open it, pick the option
     page.get_by_role("option", name="16x").click()
+    page.get_by_label("Amplitudes").check()
     x0 = api(server, "/api/state")["axes"]["bridge"]["position"]
     time.sleep(0.5)  # let the panel's values reach the server
     page.get_by_role("button", name="Identify").click()
-    deadline = time.time() + 90
+    deadline = time.time() + 150
     seen = set()
     st = api(server, "/api/sysid/run")
     while time.time() < deadline:
@@ -140,10 +141,13 @@ def test_identify_panel_runs_on_the_live_crane(server, browser):
             break
         time.sleep(0.2)
     page.get_by_text("Done.").wait_for(timeout=10000)
+    page.get_by_text("per impulse / model").wait_for(timeout=10000)  # the amplitude column
     page.screenshot(path=str(ARTIFACTS / "identify_panel.png"))
     page.close()
     assert st["state"] == "done", st["message"]
     assert st["settings"]["record_s"] == 15 and st["settings"]["speed"] == 16
+    assert st["settings"]["amplitudes"] is True
+    assert all(len(m["per_impulse_deg"]) == 2 for m in st["modes"])  # the SMA runs happened
     assert "recording" in seen  # followed live, not only the end
     modal = api(server, "/api/modes")
     f_model = [m["frequency_hz"] for m in modal["modes"]]
