@@ -77,32 +77,72 @@ def _vib(t: np.ndarray, m: Mode) -> float:
     return float(np.hypot(*_cs_grad(t, m)[0]))
 
 
+class _AllModes:
+    """(C, S) and their gap gradients for every constrained mode at once, cached for
+    the last gaps: SLSQP asks for each constraint's value and Jacobian at the same
+    point, and one vectorized pass over all modes beats one call per mode and kind."""
+
+    def __init__(self, modes: list[Mode]) -> None:
+        w = TWO_PI * np.array([m.freq_hz for m in modes])
+        z = np.array([m.zeta for m in modes])
+        self.zw = (z * w)[:, None]
+        self.wd = (w * np.sqrt(1 - z**2))[:, None]
+        self._key: bytes | None = None
+
+    def at(self, g: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(C, S) per mode, and d(C, S)/d(gaps) per mode (modes x gaps)."""
+        key = g.tobytes()
+        if key != self._key:
+            t = _times(g)
+            a = (-1.0) ** np.arange(t.size)
+            e = a * np.exp(self.zw * (t - t[-1]))
+            co, si = e * np.cos(self.wd * t), e * np.sin(self.wd * t)
+            c, s = co.sum(axis=1), si.sum(axis=1)
+            dc = self.zw * co - self.wd * si
+            ds = self.zw * si + self.wd * co
+            dc[:, -1] -= self.zw[:, 0] * c  # t_n scales every term through exp(-zeta w t_n)
+            ds[:, -1] -= self.zw[:, 0] * s
+            self._val = (c, s, _gap_grad(dc), _gap_grad(ds))
+            self._key = key
+        return self._val
+
+
 def _solve(
     n: int, gaps0: np.ndarray, suppress: list[Mode], amp: Mode, va: float, gap_max: float
 ) -> np.ndarray:
+    ev = _AllModes([*suppress, amp])
+    zero = np.array([m.bound == 0 for m in suppress] + [False])
+    bounded = np.array([m.bound != 0 for m in suppress] + [False])
+    b2 = np.array([(m.bound or 0.0) ** 2 for m in suppress] + [0.0])[bounded]
     cons = []
-    for m in suppress:
-        if m.bound == 0:
-            cons.append(
-                {
-                    "type": "eq",
-                    "fun": lambda g, m=m: _cs_grad(_times(g), m)[0],
-                    "jac": lambda g, m=m: _gap_grad(_cs_grad(_times(g), m)[1]),
-                }
-            )
-        else:
-            cons.append(
-                {
-                    "type": "ineq",
-                    "fun": lambda g, m=m: m.bound**2 - np.sum(_cs_grad(_times(g), m)[0] ** 2),
-                    "jac": lambda g, m=m: -_v2_grad(g, m),
-                }
-            )
-    cons.append(
+    if zero.any():  # zero vibration: C = S = 0 exactly
+        cons.append(
+            {
+                "type": "eq",
+                "fun": lambda g: np.concatenate([ev.at(g)[0][zero], ev.at(g)[1][zero]]),
+                "jac": lambda g: np.vstack([ev.at(g)[2][zero], ev.at(g)[3][zero]]),
+            }
+        )
+
+    def v2_jac(g: np.ndarray, sel: np.ndarray) -> np.ndarray:
+        c, s, dc, ds = ev.at(g)
+        return 2 * (c[sel, None] * dc[sel] + s[sel, None] * ds[sel])
+
+    if bounded.any():  # V_j^2 <= bound^2
+        cons.append(
+            {
+                "type": "ineq",
+                "fun": lambda g: b2 - ev.at(g)[0][bounded] ** 2 - ev.at(g)[1][bounded] ** 2,
+                "jac": lambda g: -v2_jac(g, bounded),
+            }
+        )
+    last = np.zeros(zero.size, bool)
+    last[-1] = True
+    cons.append(  # V_a^2 >= va^2
         {
             "type": "ineq",
-            "fun": lambda g: np.sum(_cs_grad(_times(g), amp)[0] ** 2) - va**2,
-            "jac": lambda g: _v2_grad(g, amp),
+            "fun": lambda g: ev.at(g)[0][last] ** 2 + ev.at(g)[1][last] ** 2 - va**2,
+            "jac": lambda g: v2_jac(g, last),
         }
     )
     res = minimize(
@@ -115,11 +155,6 @@ def _solve(
         options={"maxiter": 80, "ftol": 1e-12},
     )
     return _times(res.x)
-
-
-def _v2_grad(g: np.ndarray, m: Mode) -> np.ndarray:
-    cs, grad = _cs_grad(_times(g), m)
-    return _gap_grad(2 * (cs[0] * grad[0] + cs[1] * grad[1]))
 
 
 def _meets(t: np.ndarray, suppress: list[Mode], amp: Mode, va: float) -> bool:

@@ -99,9 +99,9 @@ def test_infeasible_designs_say_why(client):
         json={"type": "si", "vtol": 0.0001, "insensitivity": 0.8, "modes": [{"frequency_hz": 0.4}]},
     )
     assert r.status_code == 422 and "infeasible" in r.json()["detail"][0]["msg"]
-    r = client.post(
-        "/api/design", json={"type": "sma", "va": 8.9, "modes": bridge_modes(amplify=1)}
-    )
+    # provably infeasible: the same frequency both suppressed (V = 0) and amplified
+    same = [{"frequency_hz": 0.4538, "role": r} for r in ("suppress", "amplify")]
+    r = client.post("/api/design", json={"type": "sma", "va": 0.5, "modes": same})
     assert r.status_code == 422 and "SMA" in r.json()["detail"][0]["msg"]
     r = client.post("/api/design", json={"type": "sma", "modes": bridge_modes()})  # none amplified
     assert r.status_code == 422 and "amplif" in r.json()["detail"][0]["msg"]

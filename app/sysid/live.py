@@ -6,9 +6,11 @@ pendant holds the axis, the drive channel's shaper is the identification shaper,
 the camera samples the hook angles the physics thread reports. The workspace is too
 short for a minute of coasting at full speed, so the reference command is a full move
 of `distance_m` (SPEC sec. 5: "a full move whose distance does not cancel the mode"),
-measured at rest after it; successive runs alternate direction, so the crane ends
-where it started. Before each run the load is steadied (put at rest under the drives),
-so a run sees only its own move's residual, as each offline run starts from rest.
+measured at rest after it; successive runs alternate direction, and an odd count ends
+with a move back, so the crane ends where it started. Before each run the load is
+steadied (put at rest under the drives), so a run sees only its own move's residual,
+as each offline run starts from rest. With `amplitudes`, one SMA-shaped run per mode
+follows (see `_amplitudes`).
 An operator's press, an e-stop or a fault aborts the run, and the axis' own shaper
 and the clock rate are put back in every case.
 """
