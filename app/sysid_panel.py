@@ -150,9 +150,10 @@ class IdentifyPanel:
         self.bar.value = 100.0 * run.progress
         head = {"done": "**Done.** ", "aborted": "**Aborted:** ", "failed": "**Failed:** "}
         self.status.content = head.get(run.state, "") + run.message
-        if run.state == "recording" and len(run.live_t) > 1:
-            t = np.asarray(run.live_t)
-            y = np.degrees(np.asarray(run.live_y))
+        n = min(len(run.live_t), len(run.live_y))  # the physics thread appends meanwhile
+        if run.state == "recording" and n > 1:
+            t = np.asarray(run.live_t[:n])
+            y = np.degrees(np.asarray(run.live_y[:n]))
             self.record_plot.data = (t - t[0], y[:, 0], y[:, 1])
         options = ("latest", *[str(i + 1) for i in range(len(run.records))])
         if tuple(self.show_run.options) != options:
@@ -193,6 +194,12 @@ class IdentifyPanel:
             peaks = ", ".join(f"{f:.4f}" for f in it["peaks_hz"]) or "-"
             new = ", ".join(f"{f:.4f}" for f in it["new_hz"]) or "nothing new"
             rows.append(f"| {it['iteration']} | {sh} | {peaks} | {new} |")
+        first_amp = len(run.ident.iterations) + 1
+        for i, rec in enumerate(r for r in run.records if "amplified_hz" in r):
+            rows.append(
+                f"| {first_amp + i} | SMA, {rec['shaper'].n} impulses | amplifies "
+                f"{rec['amplified_hz']:.4f} | (amplitude run) |"
+            )
         v = self.rt.config.limits.max_velocity
         zeros = ", ".join(f"{f:.3f}" for f in cancelled_hz(run.s.distance_m, v, 1.2))
         rows.append(f"\nA {run.s.distance_m:.2f} m move leaves no residual at {zeros} Hz.")

@@ -1,0 +1,58 @@
+"""The Identify tab's actions on a real (headless) viser server and runtime."""
+
+import time
+
+import pytest
+import viser
+
+from app.runtime import Runtime
+from app.sysid.live import LiveRuns
+from app.sysid_panel import IdentifyPanel
+from plant import axis_modes
+
+
+@pytest.fixture
+def panel():
+    server = viser.ViserServer(port=0, verbose=False)
+    rt = Runtime()  # not started: the run advances the crane itself
+    p = IdentifyPanel(server, rt, LiveRuns(rt))
+    yield p
+    server.stop()
+
+
+def wait_done(p: IdentifyPanel, timeout: float = 120) -> None:
+    deadline = time.time() + timeout
+    while p.run is not None and p.run.busy:
+        assert time.time() < deadline
+        time.sleep(0.05)
+    p.run.join()
+
+
+def test_bad_settings_say_why_and_start_nothing(panel):
+    panel.distance.value = 7.9  # from x = 2 m on a 10 m runway: does not fit
+    panel.begin()
+    assert panel.run is None
+    assert "Cannot start" in panel.status.content and "does not fit" in panel.status.content
+
+
+def test_run_fills_tables_and_applies_identified_shaper(panel):
+    panel.record.value = 20.0
+    panel.begin()
+    assert panel.start.disabled  # one run at a time
+    wait_done(panel)
+    rt = panel.rt
+    assert panel.run.state == "done", panel.run.message
+    assert not panel.start.disabled and not panel.apply.disabled
+    assert panel.status.content.startswith("**Done.**")
+    # every bridge mode of the modal analysis is in the table, within 1 %
+    for m in axis_modes(rt.config, "bridge"):
+        got = [x["frequency_hz"] for x in panel.run.ident.modes]
+        assert min(abs(g - m.frequency_hz) / m.frequency_hz for g in got) < 0.01
+        assert f"{m.frequency_hz:.4f}" in panel.modes_text.content  # the model column
+    assert tuple(panel.show_run.options) == (
+        "latest", *[str(i + 1) for i in range(len(panel.run.records))]
+    )  # fmt: skip
+    panel.apply_shaper()
+    sh = rt.shaper("bridge")
+    assert sh["spec"] == "*".join(f"zv:{m['frequency_hz']:.4f}" for m in panel.run.ident.modes)
+    assert len(sh["times"]) == 2 ** len(panel.run.ident.modes)  # convolved ZVs
