@@ -160,8 +160,9 @@ class LiveIdentification:
                 "speed": s.speed,
                 "amplitudes": s.amplitudes,
             },
-            "iterations": list(self.ident.iterations),
-            "modes": list(self.ident.modes),
+            # copies: the run's thread adds amplitudes to these dicts while clients read
+            "iterations": [dict(i) for i in self.ident.iterations],
+            "modes": [dict(m) for m in self.ident.modes],
         }
 
     def join(self, timeout: float | None = None) -> None:
