@@ -50,12 +50,12 @@ class AxisChannel:
     @property
     def idle(self) -> bool:
         """At rest with nothing queued (safe to swap shapers or configuration): the
-        shaper's history must be spent too, or a later impulse would still move it."""
+        shaper's history must be spent too, or a later impulse would still move it.
+        (Spent history means a zero shaped command; unshaped, it is `limited`.)"""
         return (
             not self.profile
             and self.limited == 0.0
             and self.servo.velocity == 0.0
-            and abs(self.shaped) < 1e-12
             and (self._filter.quiet or not self.shaping)
         )
 

@@ -182,11 +182,17 @@ def test_steady_puts_the_load_at_equilibrium_in_place():
     assert np.allclose(rt.sim.dp, dp)
 
 
-def test_cancelled_frequencies_are_the_zeros_of_the_move():
-    # coast time T = d / v: the trapezoid's residual carries |2 sin(pi f T)|
-    d, v = 2.0, 0.33
-    for f in cancelled_hz(d, v):
-        assert abs(math.sin(math.pi * f * d / v)) < 1e-9
+def test_listed_cancelled_frequency_really_leaves_no_residual():
+    # a trolley pendulum tuned to the 2nd frequency a 2 m move is said to cancel:
+    # the simulated move leaves (almost) no swing, a 1.5 m move leaves plenty
+    from plant import nominal, simulate_move
+
+    c0 = nominal()
+    f = cancelled_hz(2.0, c0.limits.max_velocity)[1]
+    L = c0.gravity / (2 * math.pi * f) ** 2  # pendulum length with that frequency
+    c = c0.replace(cable_length_1=L, cable_length_2=L)
+    hook = lambda d: simulate_move(c, trolley=d, duration=30).residual_pp_m["hook1"]["total"]  # noqa: E731
+    assert hook(2.0) < 1e-2 * hook(1.5)  # 1.8e-3 measured: the swing is not quite linear
 
 
 def test_time_scale_runs_the_clock_faster():
@@ -223,7 +229,8 @@ def test_rest_run_reports_modes_and_rejects_bad_fields(client):
         r = client.post("/api/sysid/run", json=body)
         assert r.status_code == 422, r.text
         assert r.json()["detail"][0]["loc"][-1] == field
-    assert client.get("/api/sysid/run").json()["state"] == "idle"
+    idle = client.get("/api/sysid/run").json()
+    assert idle["state"] == "idle" and idle["modes"] == [] and idle["iterations"] == []
     r = client.post("/api/sysid/run", json={"record_s": 20, "max_iterations": 1})
     assert r.status_code == 202
     assert client.post("/api/sysid/run", json={}).status_code == 409  # one run at a time

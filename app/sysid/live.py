@@ -269,19 +269,16 @@ class LiveIdentification:
         self._notify(force=True)
         self._hold(1 if off > 0 else -1, abs(off))
 
-    def _hold(self, direction: int, distance: float) -> float:
+    def _hold(self, direction: int, distance: float) -> None:
         """Hold the axis for distance / v_max (the rate-limited trapezoid then covers the
-        distance), release, wait for rest; returns how long the hold really lasted."""
+        distance), release, and wait for rest."""
         rt, s = self.rt, self.s
         t_release = rt.sim_time + distance / rt.servos[self._channels()[0]].max_velocity
         if not rt.pendant.press(s.axis, direction, "both", source=SOURCE):
             raise IdentificationAbortedError("the pendant refused the move (e-stop latched)")
-        t_press = rt.sim_time
         self._wait(lambda: rt.sim_time >= t_release)
         rt.pendant.release(s.axis, "both", source=SOURCE)
-        held = rt.sim_time - t_press
         self._wait(rt.at_rest)
-        return held
 
     def _amplitudes(self, direction: int, runs: int) -> None:
         """Amplitude identification: one SMA-shaped move per mode (see identify_amplitudes).
@@ -316,8 +313,8 @@ class LiveIdentification:
             self._notify(force=True)
             direction = -direction
 
-    def _move(self, direction: int, shaper: ImpulseSequence | None, it: int, spec: str) -> float:
-        """One reference move through the pendant; returns how long the hold lasted."""
+    def _move(self, direction: int, shaper: ImpulseSequence | None, it: int, spec: str) -> None:
+        """One reference move through the pendant, with `shaper` on the axis."""
         rt, s = self.rt, self.s
         rt.steady()  # every run starts from rest, as offline: the last one's swing is gone
         rt.set_shaper(s.axis, shaper or ImpulseSequence.impulse(), spec, True)
@@ -326,7 +323,7 @@ class LiveIdentification:
             "unshaped" if shaper is None else f"shaped ({shaper.n} impulses)"
         )
         self._notify(force=True)
-        return self._hold(direction, s.distance_m)
+        self._hold(direction, s.distance_m)
 
     def _record(self, it: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         rt, s = self.rt, self.s
@@ -427,6 +424,7 @@ class LiveRuns:
 
     def status(self) -> dict:
         run = self.current
-        if run is None:
-            return {"state": "idle", "message": "no run yet", "progress": 0.0}
+        if run is None:  # same keys as a run's status, so clients need no special case
+            return {"state": "idle", "message": "no run yet", "progress": 0.0, "iteration": 0,
+                    "settings": None, "iterations": [], "modes": []}  # fmt: skip
         return run.status()
