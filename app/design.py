@@ -12,32 +12,36 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from pydantic import BaseModel, Field
+from pydantic import BaseModel, Field, create_model
 
 from plant import CraneConfig
 from plant import axis_modes as plant_axis_modes
 from shapers import (
     SHAPER_TYPES,
-    FrequencyRange,
     ImpulseSequence,
-    Mode,
-    convolve_all,
+    TargetMode,
     insensitivity,
     residual_vibration,
-    si_shaper,
-    sma_design,
+    si_ranges,
+    to_spec,
     total_shaper,
     trapezoid_shaper,
 )
+from shapers.sma import sma_initial_guess
 
-DESIGN_TYPES = [n for n, t in SHAPER_TYPES.items() if t.family != "move"]
+DESIGN_TYPES = list(SHAPER_TYPES)
 
 
 class ModeSpec(BaseModel):
+    """A design target at the edge (REST, panel): shapers.TargetMode plus an include flag."""
+
     frequency_hz: float = Field(gt=0, le=50)
-    zeta: float = Field(0.0, ge=0, lt=1)
+    damping_ratio: float = Field(0.0, ge=0, lt=1)
     include: bool = True
     role: str = Field("suppress", pattern="^(suppress|amplify)$")
+
+    def target(self) -> TargetMode:
+        return TargetMode(self.frequency_hz, self.damping_ratio, self.role)
 
 
 class MoveSpec(BaseModel):
@@ -46,27 +50,39 @@ class MoveSpec(BaseModel):
     v_max: float = Field(0.33, gt=0, le=5)
 
 
-class DesignRequest(BaseModel):
+def _param_fields() -> dict:
+    """One request field per parameter of any table row, with the row's bounds."""
+    fields: dict = {}
+    for st in SHAPER_TYPES.values():
+        for p in st.params:
+            if p.name in fields:
+                continue
+            lo = {"gt": p.low} if p.low_open else {"ge": p.low}
+            default = p.default
+            kind = float if default is not None else float | None
+            fields[p.name] = (kind, Field(default, le=p.high, description=p.about, **lo))
+    return fields
+
+
+class _DesignBase(BaseModel):
     type: str = Field(pattern="^(" + "|".join(DESIGN_TYPES) + ")$")
     modes: list[ModeSpec] = Field(min_length=1, max_length=8)
-    vtol: float = Field(0.05, gt=0, lt=0.5, description="EI / SI tolerable vibration")
-    insensitivity: float = Field(
-        0.1, gt=0, lt=0.9, description="SI: keep V <= vtol within +/- this fraction of each mode"
-    )
     ranges: list[tuple[float, float, float]] | None = Field(
-        None, description="SI: explicit (f_low, f_high, zeta) ranges instead of +/- insensitivity"
+        None,
+        max_length=8,
+        description="SI: explicit (f_low, f_high, damping_ratio) bands instead of the modes",
     )
-    va: float | None = Field(None, gt=0, le=9, description="SMA: V_a bound (default V_a0)")
-    vj: float = Field(0.0, ge=0, lt=1, description="SMA: V bound on suppressed modes")
-    ka: float = Field(1.0, gt=0, le=5, description="SMA: raise V_a by this factor")
     f_max: float = Field(3.0, gt=0, le=50)
     points: int = Field(601, ge=11, le=5000)
     move: MoveSpec | None = None
 
 
+DesignRequest = create_model("DesignRequest", __base__=_DesignBase, **_param_fields())
+
+
 @dataclass
 class DesignResult:
-    request: DesignRequest
+    request: BaseModel
     shaper: ImpulseSequence
     spec: str | None
     extra: dict
@@ -85,7 +101,7 @@ class DesignResult:
 
 
 def metrics(
-    seq: ImpulseSequence, req: DesignRequest, plant_modes: list[tuple[float, float]] | None = None
+    seq: ImpulseSequence, req: BaseModel, plant_modes: list[tuple[float, float]] | None = None
 ) -> dict:
     """Curve and figures of merit of a sequence (for a design or a given sequence)."""
     used = [m for m in req.modes if m.include] or req.modes
@@ -99,20 +115,20 @@ def metrics(
         "v_at_modes": [
             {
                 "frequency_hz": m.frequency_hz,
-                "zeta": m.zeta,
-                "v": float(residual_vibration(seq, m.frequency_hz, m.zeta)),
+                "damping_ratio": m.damping_ratio,
+                "v": float(residual_vibration(seq, m.frequency_hz, m.damping_ratio)),
             }
             for m in req.modes
         ],
     }
     if plant_modes:
         out["v_at_plant_modes"] = [
-            {"frequency_hz": fm, "zeta": z, "v": float(residual_vibration(seq, fm, z))}
+            {"frequency_hz": fm, "damping_ratio": z, "v": float(residual_vibration(seq, fm, z))}
             for fm, z in plant_modes
         ]
     if seq.gain > 0:
         m0 = min(used, key=lambda m: m.frequency_hz)
-        lo, hi, width = insensitivity(seq, m0.frequency_hz, m0.zeta, 0.05)
+        lo, hi, width = insensitivity(seq, m0.frequency_hz, m0.damping_ratio, 0.05)
         out["insensitivity_5pct"] = {
             "f_low": None if np.isnan(lo) else lo,
             "f_high": None if np.isnan(hi) else hi,
@@ -125,79 +141,62 @@ def metrics(
         out["total_shaper_factor"] = [
             {
                 "frequency_hz": m.frequency_hz,
-                "v": float(residual_vibration(tot, m.frequency_hz, m.zeta)),
+                "v": float(residual_vibration(tot, m.frequency_hz, m.damping_ratio)),
             }
             for m in used
         ]
     return out
 
 
-def _num(x: float) -> str:
-    return f"{x:.6g}"
+def request_targets(req: BaseModel) -> list[TargetMode]:
+    """The request's included modes (or its explicit SI bands) as design targets."""
+    if req.ranges:
+        return [
+            TargetMode(0.5 * (lo + hi), z, "suppress", None, (lo, hi)) for lo, hi, z in req.ranges
+        ]
+    roles = SHAPER_TYPES[req.type].roles  # other types ignore a role set for SMA
+    return [
+        TargetMode(m.frequency_hz, m.damping_ratio, m.role if roles else "suppress")
+        for m in req.modes
+        if m.include
+    ]
 
 
-def design(req: DesignRequest) -> DesignResult:
+def request_params(req: BaseModel) -> dict:
+    """The parameters the request's table row takes."""
+    return {p.name: getattr(req, p.name) for p in SHAPER_TYPES[req.type].params}
+
+
+def design(req: BaseModel) -> DesignResult:
     """Build the shaper a request describes. ValueError (with the reason) if impossible."""
-    used = [m for m in req.modes if m.include]
-    if not used:
+    targets = request_targets(req)
+    if not targets:
         raise ValueError("modes: include at least one mode")
     st = SHAPER_TYPES[req.type]
+    params = request_params(req)
+    seq = st.design(targets, params)
     extra: dict = {}
-    if st.family == "single":
-        seq = convolve_all([st.build(m.frequency_hz, m.zeta) for m in used])
-        spec = "*".join(f"{req.type}:{_num(m.frequency_hz)}:{_num(m.zeta)}" for m in used)
-    elif st.family == "ei":
-        seq = convolve_all([st.build(m.frequency_hz, m.zeta, req.vtol) for m in used])
-        spec = "*".join(
-            f"{req.type}:{_num(m.frequency_hz)}:{_num(req.vtol)}:{_num(m.zeta)}" for m in used
-        )
-    elif st.family == "si":
-        if req.ranges:
-            ranges = [FrequencyRange(lo, hi, z, req.vtol) for lo, hi, z in req.ranges]
-        else:
-            k = req.insensitivity
-            ranges = [
-                FrequencyRange(m.frequency_hz * (1 - k), m.frequency_hz * (1 + k), m.zeta, req.vtol)
-                for m in used
-            ]
-        seq = si_shaper(ranges)
-        spec = (
-            "si:"
-            + ",".join(f"{_num(r.f_low)}-{_num(r.f_high)}@{_num(r.zeta)}" for r in ranges)
-            + f":{_num(req.vtol)}"
-        )
-        extra["ranges"] = [[r.f_low, r.f_high, r.zeta] for r in ranges]
-    else:
-        amp = [m for m in used if m.role == "amplify"]
-        sup = [m for m in used if m.role == "suppress"]
-        if len(amp) != 1:
-            raise ValueError(
-                "modes: SMA amplifies exactly one mode (set one mode's role to amplify)"
-            )
-        if not sup:
-            raise ValueError("modes: SMA needs at least one mode to suppress")
-        res = sma_design(
-            [Mode(m.frequency_hz, m.zeta, req.vj) for m in sup],
-            Mode(amp[0].frequency_hz, amp[0].zeta, req.va),
-            req.ka,
-        )
-        seq = res.shaper
-        spec = None  # per-mode damping does not fit the compact form; impulses are kept
+    if st.roles:  # SMA reports its initial guess and the V_a it aimed for
+        amp = next(m for m in targets if m.role == "amplify")
+        guess = sma_initial_guess([m for m in targets if m.role == "suppress"], amp)
+        va0 = float(residual_vibration(guess, amp.frequency_hz, amp.damping_ratio))
         extra.update(
-            va_initial=res.va_initial,
-            va_target=res.va_target,
-            initial_guess={
-                "n_impulses": res.initial_guess.n,
-                "duration_s": res.initial_guess.duration,
-            },
+            va_initial=va0,
+            va_target=params["ka"] * (va0 if params["va"] is None else params["va"]),
+            initial_guess={"n_impulses": guess.n, "duration_s": guess.duration},
         )
-    return DesignResult(req, seq, spec, extra)
+    if st.bands:
+        extra["ranges"] = [
+            [r.f_low, r.f_high, r.zeta]
+            for r in si_ranges(targets, params["vtol"], params["insensitivity"])
+        ]
+    return DesignResult(req, seq, to_spec(req.type, targets, params), extra)
 
 
-def axis_modes(c: CraneConfig, axis: str) -> list[ModeSpec]:
+def design_modes(c: CraneConfig, axis: str) -> list[ModeSpec]:
     """The plant's modes an axis excites (plant.axis_modes), as design-request modes."""
     ms = plant_axis_modes(c, axis)
-    return [ModeSpec(frequency_hz=m.frequency_hz, zeta=m.damping_ratio) for m in ms]
+    return [ModeSpec(frequency_hz=m.frequency_hz, damping_ratio=m.damping_ratio) for m in ms]
 
 
 def robustness(
@@ -214,14 +213,14 @@ def robustness(
             else {"cable_length_1": v, "cable_length_2": v}
         )
         cfg = c.replace(**changes)
-        ms = axis_modes(cfg, axis)
+        ms = plant_axis_modes(cfg, axis)
         rows.append(
             {
                 "value": v,
                 "modes": [
                     {
                         "frequency_hz": m.frequency_hz,
-                        "v": float(residual_vibration(seq, m.frequency_hz, m.zeta)),
+                        "v": float(residual_vibration(seq, m.frequency_hz, m.damping_ratio)),
                     }
                     for m in ms
                 ],

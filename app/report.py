@@ -20,7 +20,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from app.sysid.procedure import identify_amplitudes, identify_frequencies  # noqa: E402
 from plant import (  # noqa: E402
+    axis_modes,
     modes,
     nominal,
     run_batch,
@@ -30,9 +32,6 @@ from plant import (  # noqa: E402
 )
 from plant.modal import displaced_state, modal_basis, modal_coordinates  # noqa: E402
 from shapers import convolve_all, zv_shaper  # noqa: E402
-
-from .design import axis_modes  # noqa: E402
-from .sysid.procedure import identify_amplitudes, identify_frequencies  # noqa: E402
 
 
 class Progress:
@@ -60,7 +59,7 @@ def _write_csv(path: Path, header: list[str], rows: list[list]) -> None:
 
 def _shaper(c, axis: str):
     ms = axis_modes(c, axis)
-    seq = convolve_all([zv_shaper(m.frequency_hz, m.zeta) for m in ms])
+    seq = convolve_all([zv_shaper(m.frequency_hz, m.damping_ratio) for m in ms])
     return seq.times, seq.amplitudes
 
 
@@ -268,7 +267,7 @@ def modes_vs_parameters(out: Path, quick: bool) -> dict:
                 idf, ida = min(near, key=lambda x: abs(x[0] - f))
             rows.append(
                 [name, mass, v, i + 1, f, idf, per_step[k, 0], per_step[k, 1], *ida,
-                 d.frequency_hz, d.zeta]
+                 d.frequency_hz, d.damping_ratio]
             )  # fmt: skip
         return rows
 

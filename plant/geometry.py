@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 
@@ -57,3 +59,58 @@ def payload_angles(R: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     del cb, sb
     psi = np.arctan2(r0[..., 2], r0[..., 0])
     return beta, gamma, psi
+
+
+@dataclass(frozen=True)
+class Pose:
+    """Where everything is, at one instant or over a trajectory (leading axes broadcast).
+
+    hooks and tops (cable ends at the hooks and at the trolleys), com and R (the rigid
+    body), marks (the floor points below both payload ends, where the laser pointers
+    land: x, y), and the angles the user sees (rad).
+    """
+
+    hooks: tuple[np.ndarray, np.ndarray]
+    tops: tuple[np.ndarray, np.ndarray]
+    com: np.ndarray
+    R: np.ndarray
+    ends: tuple[np.ndarray, np.ndarray]
+    angles: dict[str, np.ndarray]
+
+    @property
+    def marks(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.ends[0][..., :2], self.ends[1][..., :2]
+
+
+def crane_pose(
+    com: np.ndarray,
+    quat: np.ndarray,
+    drive_pos: np.ndarray,
+    body: object,
+    suspension_height: float,
+) -> Pose:
+    """The one geometry of the crane: from the body state (com, quaternion), the drive
+    positions (AXES order: bridge 1, bridge 2, trolley 1, trolley 2, hoist 1, hoist 2)
+    and the rigid body's body-frame points (plant.body.RigidBody)."""
+    com = np.asarray(com, float)
+    R = quat_to_matrix(quat)
+    dp = np.asarray(drive_pos, float)
+
+    def world(p: np.ndarray) -> np.ndarray:
+        return com + np.einsum("...ij,j->...i", R, p)
+
+    h1, h2 = world(body.hook_1), world(body.hook_2)
+    z = np.full(dp.shape[:-1], float(suspension_height))
+    t1 = np.stack([dp[..., 0], dp[..., 2], z], -1)
+    t2 = np.stack([dp[..., 1], dp[..., 3], z], -1)
+    angles = seen_angles((h1, h2), (t1, t2), R)
+    return Pose((h1, h2), (t1, t2), com, R, (world(body.end_1), world(body.end_2)), angles)
+
+
+def seen_angles(hooks: tuple, tops: tuple, R: np.ndarray) -> dict[str, np.ndarray]:
+    """theta_1, theta_2, phi_1, phi_2 (cables) and beta, gamma, psi (payload), rad."""
+    th1, ph1 = cable_angles(hooks[0], tops[0])
+    th2, ph2 = cable_angles(hooks[1], tops[1])
+    beta, gamma, psi = payload_angles(R)
+    return {"theta_1": th1, "theta_2": th2, "phi_1": ph1, "phi_2": ph2,
+            "beta": beta, "gamma": gamma, "psi": psi}  # fmt: skip

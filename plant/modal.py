@@ -16,7 +16,9 @@ from scipy.linalg import eig, eigh, null_space
 
 from .config import CraneConfig
 from .equilibrium import Equilibrium, equilibrium
-from .geometry import cable_angles, payload_angles
+from .geometry import crane_pose, matrix_to_quat
+
+ANGLE_ORDER = ("phi_1", "phi_2", "theta_1", "theta_2", "beta", "gamma", "psi")
 
 ANGLE_NAMES = ("phi_1", "phi_2", "theta_1", "theta_2", "beta", "gamma", "psi")
 
@@ -63,14 +65,10 @@ def _angles_at(x: np.ndarray, eq: Equilibrium, c: CraneConfig) -> np.ndarray:
     from scipy.spatial.transform import Rotation
 
     R = Rotation.from_rotvec(x[3:]).as_matrix() @ eq.rotation
-    com = eq.com + x[:3]
-    b = eq.body
-    H = c.suspension_height
     y1, y2 = eq.trolley_y
-    th1, ph1 = cable_angles(com + R @ b.hook_1, np.array([eq.bridge_x, y1, H]))
-    th2, ph2 = cable_angles(com + R @ b.hook_2, np.array([eq.bridge_x, y2, H]))
-    beta, gamma, psi = payload_angles(R)
-    return np.array([ph1, ph2, th1, th2, beta, gamma, psi], float)
+    dp = np.array([eq.bridge_x, eq.bridge_x, y1, y2, c.cable_length_1, c.cable_length_2])
+    a = crane_pose(eq.com + x[:3], matrix_to_quat(R), dp, eq.body, c.suspension_height).angles
+    return np.array([a[k] for k in ANGLE_ORDER], float)
 
 
 def linearize(c: CraneConfig, eq: Equilibrium | None = None) -> Linearization:

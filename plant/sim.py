@@ -8,9 +8,16 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import kernel as K  # noqa: N812
+from .body import rigid_body
 from .config import CraneConfig
 from .equilibrium import Equilibrium, equilibrium
-from .geometry import cable_angles, matrix_to_quat, payload_angles, quat_to_matrix
+from .geometry import (
+    Pose,
+    crane_pose,
+    matrix_to_quat,
+    quat_to_matrix,
+    seen_angles,
+)
 
 AXES = ("bridge_1", "bridge_2", "trolley_1", "trolley_2", "hoist_1", "hoist_2")
 STATUS_NAMES = {K.STATUS_OK: "ok", K.STATUS_SLACK: "slack_cable", K.STATUS_FAULT: "numerical_fault"}
@@ -64,28 +71,17 @@ class Trajectory:
     constraint_drift_m: float  # largest cable-length error before projection
     steps: int
 
-    @property
-    def tops(self) -> tuple[np.ndarray, np.ndarray]:
-        z = np.full(self.t.size, np.nan)
-        return (
-            np.column_stack([self.drive_pos[:, 0], self.drive_pos[:, 2], z]),
-            np.column_stack([self.drive_pos[:, 1], self.drive_pos[:, 3], z]),
-        )
+    def pose(self, c: CraneConfig) -> Pose:
+        """Hooks, cable tops, laser marks and angles over time (see geometry.crane_pose)."""
+        return crane_pose(self.com, self.quat, self.drive_pos, rigid_body(c), c.suspension_height)
 
     def angles(self, suspension_height: float) -> dict[str, np.ndarray]:
         """theta_1, theta_2, phi_1, phi_2, beta, gamma, psi over time, rad."""
-        out = {}
-        for i, hook in ((1, self.hook_1), (2, self.hook_2)):
-            top = np.column_stack(
-                [
-                    self.drive_pos[:, i - 1],
-                    self.drive_pos[:, 1 + i],
-                    np.full(self.t.size, suspension_height),
-                ]
-            )
-            out[f"theta_{i}"], out[f"phi_{i}"] = cable_angles(hook, top)
-        out["beta"], out["gamma"], out["psi"] = payload_angles(quat_to_matrix(self.quat))
-        return out
+        z = np.full(self.t.size, suspension_height)
+        tops = tuple(
+            np.column_stack([self.drive_pos[:, i], self.drive_pos[:, 2 + i], z]) for i in (0, 1)
+        )
+        return seen_angles((self.hook_1, self.hook_2), tops, quat_to_matrix(self.quat))
 
 
 def run_segments(
@@ -193,6 +189,12 @@ class Simulator:
     @property
     def tensions(self) -> np.ndarray:
         return self.lam * self.dp[4:6]
+
+    def pose(self) -> Pose:
+        """Hooks, cable tops, laser marks and angles now (see geometry.crane_pose)."""
+        return crane_pose(
+            self.y[0:3], self.y[3:7], self.dp, self.eq.body, self.config.suspension_height
+        )
 
     def hooks(self) -> tuple[np.ndarray, np.ndarray]:
         hp = K.hook_positions(self.y, self.params)

@@ -12,11 +12,23 @@ from .closed_form import (
     zvd_shaper,
     zvdd_shaper,
 )
-from .registry import SHAPER_TYPES, parse_spec
+from .registry import (
+    SHAPER_TYPES,
+    Param,
+    ShaperType,
+    describe,
+    design_shaper,
+    parse_design,
+    parse_spec,
+    shaper_type,
+    si_ranges,
+    to_spec,
+)
 from .sequence import ImpulseSequence
 from .si import FrequencyRange, si_shaper
-from .sma import Mode, sma_design, sma_shaper
+from .sma import sma_design, sma_shaper
 from .streaming import StreamingShaper
+from .target import TargetMode
 from .trapezoid import (
     bcb_timing,
     half_bcb_shaper,
@@ -30,21 +42,29 @@ __all__ = [
     "SHAPER_TYPES",
     "FrequencyRange",
     "ImpulseSequence",
-    "Mode",
+    "Param",
+    "ShaperType",
+    "TargetMode",
     "StreamingShaper",
     "bcb_timing",
     "convolve_all",
+    "describe",
+    "design_shaper",
     "ei2_shaper",
     "ei3_shaper",
     "ei_shaper",
     "half_bcb_shaper",
     "insensitivity",
+    "parse_design",
     "parse_spec",
     "residual_vibration",
     "sensitivity_curve",
+    "shaper_type",
+    "si_ranges",
     "si_shaper",
     "sma_design",
     "sma_shaper",
+    "to_spec",
     "total_shaper",
     "total_shaper_factor",
     "trapezoid_shaper",

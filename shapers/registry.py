@@ -1,24 +1,33 @@
-"""The shaper table: one row per type. The CLI, the REST schema and the panel read it.
+"""The shaper table: one row per type, the one place that knows the types.
 
-Also parses the compact spec strings accepted wherever a shaper is asked for:
-  zv:0.41            ZV at 0.41 Hz           zv:0.41:0.05    with zeta = 0.05
-  ei:0.4:0.05        EI at 0.4 Hz, V_tol 5 % (ei:F[:VTOL[:ZETA]])
-  zv:0.38*zv:0.79    convolved multi-mode
-  si:0.34-0.42@0.065,0.75-0.83@0.03:0.05   SI ranges LO-HI[@ZETA], then V_tol
-  sma:0.45@0.65:0.38,0.79                  SMA: amplify F[@VA], suppress F[@VJ],...
-  trapezoid:1.2:1.0:0.33                   BCB of 1.2 m at 1 m/s^2, 0.33 m/s
-  @design.json                             times and amplitudes from a file
-Named keys work too: zv:0.41:zeta=0.05, sma:0.45:0.38,0.79:ka=1.2
+Every row gives a label, a parameter schema, its spec grammar and a uniform
+`design(modes, params) -> ImpulseSequence`. The CLI, REST, the design panel,
+studies and the live runtime iterate this table; none of them dispatch on a name.
+Spec strings are for the edges only (display, storage, CLI, REST):
+
+  TYPE:MODES[:KEY=VALUE...]     MODES = MODE[,MODE...]   MODE = HZ[@ZETA]
+  zv:0.41                       ZV at 0.41 Hz
+  zv:0.41@0.05                  with damping ratio 0.05
+  zv:0.3842,0.4538,0.7959       one ZV per mode, convolved
+  ei:0.4:vtol=0.05              EI, V_tol 5 %
+  si:0.3842@0.065,0.7959@0.03:vtol=0.05:insensitivity=0.1
+  si:0.34-0.42@0.065            SI over an explicit band LO-HI[@ZETA]
+  sma:+0.4538,0.3842,0.7959:va=0.65   SMA: '+' marks the amplified mode
+  zv:0.38*zv:0.79               '*' convolves factors
+  trapezoid:distance=1.2:accel=1:v_max=0.33   a BCB move (no modes)
+
+`to_spec(type, modes, params)` writes the canonical form; parsing it gives the
+same type, modes and parameters back.
 """
 
 from __future__ import annotations
 
-import json
-from collections.abc import Callable
+import math
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from pathlib import Path
 
 from .closed_form import (
+    convolve_all,
     ei2_shaper,
     ei3_shaper,
     ei_shaper,
@@ -30,157 +39,325 @@ from .closed_form import (
 )
 from .sequence import ImpulseSequence
 from .si import FrequencyRange, si_shaper
-from .sma import Mode, sma_shaper
+from .sma import MAX_IMPULSES, sma_shaper
+from .target import TargetMode
 from .trapezoid import trapezoid_shaper
+
+
+@dataclass(frozen=True)
+class Param:
+    """One design parameter: name, default (None: not set), bounds, units for display."""
+
+    name: str
+    default: float | None
+    low: float
+    high: float
+    about: str
+    percent: bool = False  # a fraction shown in % in the UI
+    low_open: bool = True  # low is excluded (a value must exceed it)
+
+    def check(self, value: float | None) -> float | None:
+        if value is None:
+            if self.default is None:
+                return None
+            value = self.default
+        try:
+            value = float(value)
+        except (TypeError, ValueError):
+            raise ValueError(f"{self.name}: must be a number, got {value!r}") from None
+        below = value <= self.low if self.low_open else value < self.low
+        if not math.isfinite(value) or below or value > self.high:
+            low = f"{'(' if self.low_open else '['}{self.low:g}"
+            raise ValueError(f"{self.name}: must be in {low}, {self.high:g}], got {value!r}")
+        return value
+
+
+VTOL = Param("vtol", 0.05, 0.0, 0.5, "tolerable vibration V_tol", percent=True)
+INSENSITIVITY = Param(
+    "insensitivity", 0.1, 0.0, 0.9, "SI: keep V <= V_tol within +/- this of each mode", True
+)
+VA = Param(
+    "va", None, 0.0, float(MAX_IMPULSES), "SMA: V_a bound (default V_a0 of the initial guess)", True
+)
+VJ = Param("vj", 0.0, 0.0, 0.99, "SMA: V bound on the suppressed modes", True, low_open=False)
+KA = Param("ka", 1.0, 0.0, 5.0, "SMA: raise V_a by this factor")
 
 
 @dataclass(frozen=True)
 class ShaperType:
     name: str
     label: str
-    family: str  # "single" (one mode), "ei" (one mode + V_tol), "si", "sma", "move"
-    build: Callable[..., ImpulseSequence]
     about: str
+    params: tuple[Param, ...]
+    build: Callable[[Sequence[TargetMode], Mapping[str, float | None]], ImpulseSequence]
+    roles: bool = False  # modes carry suppress/amplify roles (SMA)
+    bands: bool = False  # modes may carry explicit bands (SI)
+
+    def checked_params(self, params: Mapping[str, object] | None) -> dict[str, float | None]:
+        """The row's parameters with defaults filled in; ValueError names a bad one."""
+        params = dict(params or {})
+        names = {p.name for p in self.params}
+        extra = sorted(set(params) - names)
+        if extra:
+            takes = ", ".join(sorted(names)) or "no parameters"
+            raise ValueError(f"{extra[0]}: {self.name} takes {takes}")
+        return {p.name: p.check(params.get(p.name)) for p in self.params}
+
+    def design(
+        self, modes: Sequence[TargetMode], params: Mapping[str, object] | None = None
+    ) -> ImpulseSequence:
+        """The shaper for these modes and parameters (ValueError with the reason)."""
+        if not modes:
+            raise ValueError("modes: give at least one mode")
+        if not self.roles and any(m.role == "amplify" for m in modes):
+            raise ValueError(f"modes: only SMA amplifies a mode, not {self.label}")
+        if not self.bands and any(m.band_hz for m in modes):
+            raise ValueError(f"modes: only SI takes frequency bands, not {self.label}")
+        return self.build(list(modes), self.checked_params(params))
+
+    @property
+    def grammar(self) -> str:
+        mode = "[+]HZ[@ZETA]" if self.roles else ("HZ|LO-HI[@ZETA]" if self.bands else "HZ[@ZETA]")
+        keys = "".join(f"[:{p.name}=V]" for p in self.params)
+        return f"{self.name}:{mode}[,...]{keys}"
+
+
+def _each(single: Callable[..., ImpulseSequence]):
+    """A one-mode closed form convolved over every mode (one factor per mode)."""
+
+    def build(modes: Sequence[TargetMode], _: Mapping) -> ImpulseSequence:
+        return convolve_all([single(m.frequency_hz, m.damping_ratio) for m in modes])
+
+    return build
+
+
+def _each_vtol(single: Callable[..., ImpulseSequence]):
+    def build(modes: Sequence[TargetMode], p: Mapping) -> ImpulseSequence:
+        return convolve_all([single(m.frequency_hz, m.damping_ratio, p["vtol"]) for m in modes])
+
+    return build
+
+
+def si_ranges(modes: Sequence[TargetMode], vtol: float, insensitivity: float):
+    """Each mode's SI range: its band, or +/- insensitivity around its frequency."""
+    out = []
+    for m in modes:
+        lo, hi = m.band_hz or (
+            m.frequency_hz * (1 - insensitivity),
+            m.frequency_hz * (1 + insensitivity),
+        )
+        out.append(FrequencyRange(lo, hi, m.damping_ratio, vtol))
+    return out
+
+
+def _si(modes: Sequence[TargetMode], p: Mapping) -> ImpulseSequence:
+    return si_shaper(si_ranges(modes, p["vtol"], p["insensitivity"]))
+
+
+def _sma(modes: Sequence[TargetMode], p: Mapping) -> ImpulseSequence:
+    amp = [m for m in modes if m.role == "amplify"]
+    sup = [m for m in modes if m.role == "suppress"]
+    if len(amp) != 1:
+        raise ValueError("modes: SMA amplifies exactly one mode (mark it with role amplify)")
+    if not sup:
+        raise ValueError("modes: SMA needs at least one mode to suppress")
+    a = amp[0] if amp[0].bound is not None or p["va"] is None else _bounded(amp[0], p["va"])
+    sup = [m if m.bound is not None else _bounded(m, p["vj"]) for m in sup]
+    return sma_shaper(sup, a, p["ka"])
+
+
+def _bounded(m: TargetMode, bound: float) -> TargetMode:
+    return TargetMode(m.frequency_hz, m.damping_ratio, m.role, bound, m.band_hz)
 
 
 SHAPER_TYPES: dict[str, ShaperType] = {
     t.name: t
     for t in [
-        ShaperType("zv", "ZV", "single", zv_shaper, "zero vibration, 0.5 period"),
-        ShaperType("zvd", "ZVD", "single", zvd_shaper, "ZV + zero derivative, 1 period"),
-        ShaperType("zvdd", "ZVDD", "single", zvdd_shaper, "second derivative too, 1.5 periods"),
-        ShaperType("ei", "EI", "ei", ei_shaper, "extra insensitive, V(f) = V_tol, 1 period"),
-        ShaperType("ei2", "2-hump EI", "ei", ei2_shaper, "two humps of V_tol, 1.5 periods"),
-        ShaperType("ei3", "3-hump EI", "ei", ei3_shaper, "three humps of V_tol, 2 periods"),
-        ShaperType("umzv", "UM-ZV", "single", umzv_shaper, "unity magnitude +1-1+1, 1/3 period"),
-        ShaperType("ummv", "UM-MV", "single", ummv_shaper, "unity magnitude, amplifies f (300 %)"),
-        ShaperType("si", "SI", "si", si_shaper, "V <= V_tol over frequency ranges"),
-        ShaperType("sma", "SMA", "sma", sma_shaper, "suppress modes, amplify one"),
-        ShaperType("trapezoid", "Trapezoid", "move", trapezoid_shaper, "a BCB move"),
+        ShaperType("zv", "ZV", "zero vibration, 0.5 period", (), _each(zv_shaper)),
+        ShaperType("zvd", "ZVD", "ZV + zero derivative, 1 period", (), _each(zvd_shaper)),
+        ShaperType("zvdd", "ZVDD", "second derivative too, 1.5 periods", (), _each(zvdd_shaper)),
+        ShaperType(
+            "ei", "EI", "extra insensitive, V(f) = V_tol, 1 period", (VTOL,), _each_vtol(ei_shaper)
+        ),  # fmt: skip
+        ShaperType(
+            "ei2", "2-hump EI", "two humps of V_tol, 1.5 periods", (VTOL,), _each_vtol(ei2_shaper)
+        ),  # fmt: skip
+        ShaperType(
+            "ei3", "3-hump EI", "three humps of V_tol, 2 periods", (VTOL,), _each_vtol(ei3_shaper)
+        ),  # fmt: skip
+        ShaperType("umzv", "UM-ZV", "unity magnitude +1-1+1, 1/3 period", (), _each(umzv_shaper)),
+        ShaperType(
+            "ummv", "UM-MV", "unity magnitude, amplifies f (300 %)", (), _each(ummv_shaper)
+        ),  # fmt: skip
+        ShaperType(
+            "si",
+            "SI",
+            "V <= V_tol over a band around each mode",
+            (VTOL, INSENSITIVITY),
+            _si,
+            bands=True,
+        ),  # fmt: skip
+        ShaperType("sma", "SMA", "suppress modes, amplify one", (VA, VJ, KA), _sma, roles=True),
     ]
 }
 
+# A BCB move as a sequence: not an input shaper (its amplitudes sum to 0), so not a row.
+MOVE_PARAMS = (
+    Param("distance", None, 0.0, 100.0, "move distance, m"),
+    Param("accel", 1.0, 0.0, 100.0, "acceleration, m/s^2"),
+    Param("v_max", 0.33, 0.0, 100.0, "maximum velocity, m/s"),
+)
 
+
+def shaper_type(name: str) -> ShaperType:
+    key = name.strip().lower() if isinstance(name, str) else name
+    if key not in SHAPER_TYPES:
+        raise ValueError(
+            f"type: unknown shaper type {name!r}; choose from {', '.join(SHAPER_TYPES)}"
+        )
+    return SHAPER_TYPES[key]
+
+
+def design_shaper(
+    name: str, modes: Sequence[TargetMode], params: Mapping[str, object] | None = None
+) -> ImpulseSequence:
+    """Table row `name` designed for modes with params (the uniform entry point)."""
+    return shaper_type(name).design(modes, params)
+
+
+# -- spec strings (the edges) -----------------------------------------------------------
 def _num(text: str, what: str) -> float:
     try:
         value = float(text)
     except ValueError:
         raise ValueError(f"{what} must be a number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise ValueError(f"{what} must be finite, got {text!r}")
     return value
 
 
-def _split_args(parts: list[str]) -> tuple[list[str], dict[str, str]]:
-    pos, keys = [], {}
-    for p in parts:
-        if "=" in p:
-            k, v = p.split("=", 1)
-            keys[k.strip().lower()] = v.strip()
-        elif keys:
-            raise ValueError(f"positional argument {p!r} after a key=value one")
-        else:
-            pos.append(p.strip())
-    return pos, keys
+def _fmt(x: float) -> str:
+    return repr(float(x)) if float(x) != int(x) else str(int(x))
 
 
-def _pick(pos: list[str], keys: dict[str, str], names: list[str], defaults: dict) -> dict:
-    if len(pos) > len(names):
-        raise ValueError(f"too many arguments: expected at most {', '.join(names)}")
-    out = dict(defaults)
-    for name, value in zip(names, pos, strict=False):
-        out[name] = value
-    for k, v in keys.items():
-        if k not in names:
-            raise ValueError(f"unknown key {k!r}; this type takes {', '.join(names)}")
-        out[k] = v
-    return out
+def _parse_mode(item: str, st: ShaperType) -> TargetMode:
+    item = item.strip()
+    role = "suppress"
+    if item.startswith("+"):
+        if not st.roles:
+            raise ValueError(f"'+' (amplify) is for SMA only, got {item!r}")
+        role, item = "amplify", item[1:]
+    f, _, z = item.partition("@")
+    zeta = _num(z, "damping ratio") if z else 0.0
+    lo, sep, hi = f.partition("-")
+    if sep and lo:
+        if not st.bands:
+            raise ValueError(f"a band LO-HI is for SI only, got {item!r}")
+        band = (_num(lo, "band low"), _num(hi, "band high"))
+        return TargetMode(0.5 * (band[0] + band[1]), zeta, role, None, band)
+    return TargetMode(_num(f, "mode frequency"), zeta, role)
 
 
-def parse_ranges(text: str, zeta: float, v_tol: float) -> list[FrequencyRange]:
-    """'0.34-0.42@0.065,0.75-0.83' -> FrequencyRange list."""
-    out = []
-    for item in text.split(","):
-        rng, _, z = item.partition("@")
-        lo, sep, hi = rng.partition("-")
+def parse_design(text: str) -> tuple[ShaperType, list[TargetMode], dict[str, float | None]]:
+    """One spec factor -> (row, modes, checked params)."""
+    name, _, rest = text.strip().partition(":")
+    st = shaper_type(name)
+    modes: list[TargetMode] = []
+    params: dict[str, object] = {}
+    for part in rest.split(":") if rest else []:
+        if "=" in part:
+            k, v = part.split("=", 1)
+            params[k.strip().lower()] = _num(v.strip(), k.strip())
+        elif modes:
+            raise ValueError(f"{st.name}: give the modes once, then KEY=VALUE; got {part!r}")
+        elif part.strip():
+            modes = [_parse_mode(item, st) for item in part.split(",")]
+    if not modes:
+        raise ValueError(f"{st.name} needs modes: {st.grammar}")
+    return st, modes, st.checked_params(params)
+
+
+def to_spec(
+    name: str, modes: Sequence[TargetMode], params: Mapping[str, object] | None = None
+) -> str:
+    """The canonical spec of a design; parse_design() gives it back."""
+    st = shaper_type(name)
+    checked = st.checked_params(params)
+    items = []
+    for m in modes:
+        if m.bound is not None:
+            raise ValueError("a per-mode bound has no spec form; set va / vj instead")
+        head = "+" if m.role == "amplify" else ""
+        f = f"{_fmt(m.band_hz[0])}-{_fmt(m.band_hz[1])}" if m.band_hz else _fmt(m.frequency_hz)
+        z = f"@{_fmt(m.damping_ratio)}" if m.damping_ratio else ""
+        items.append(head + f + z)
+    keys = [
+        f"{p.name}={_fmt(checked[p.name])}"
+        for p in st.params
+        if checked[p.name] is not None and checked[p.name] != p.default
+    ]
+    return ":".join([st.name, ",".join(items), *keys])
+
+
+def _parse_move(rest: str) -> ImpulseSequence:
+    vals: dict[str, float] = {}
+    for part in rest.split(":") if rest else []:
+        k, sep, v = part.partition("=")
         if not sep:
-            raise ValueError(f"an SI range is LO-HI[@ZETA], got {item!r}")
-        out.append(
-            FrequencyRange(
-                _num(lo, "range low"),
-                _num(hi, "range high"),
-                _num(z, "range zeta") if z else zeta,
-                v_tol,
-            )
-        )
-    return out
+            raise ValueError("trapezoid takes KEY=VALUE only: trapezoid:distance=1.2[:accel=1]")
+        vals[k.strip().lower()] = _num(v, k.strip())
+    names = {p.name: p for p in MOVE_PARAMS}
+    for k in vals:
+        if k not in names:
+            raise ValueError(f"{k}: trapezoid takes {', '.join(names)}")
+    if "distance" not in vals:
+        raise ValueError("trapezoid needs distance: trapezoid:distance=M[:accel=A][:v_max=V]")
+    got = {p.name: p.check(vals.get(p.name)) for p in MOVE_PARAMS}
+    return trapezoid_shaper(got["distance"], got["accel"], got["v_max"])
 
 
-def parse_modes(text: str, zeta: float) -> list[Mode]:
-    """'0.38,0.79@0.05' -> Mode list (F[@BOUND])."""
-    out = []
-    for item in text.split(","):
-        f, _, b = item.partition("@")
-        out.append(Mode(_num(f, "mode frequency"), zeta, _num(b, "mode bound") if b else None))
-    return out
-
-
-def parse_factor(text: str) -> ImpulseSequence:
-    text = text.strip()
-    if text.startswith("@"):
-        path = Path(text[1:])
-        try:
-            data = json.loads(path.read_text())
-        except OSError as exc:
-            raise ValueError(f"cannot read shaper file {path}: {exc.strerror}") from None
-        except json.JSONDecodeError as exc:
-            raise ValueError(f"shaper file {path} is not JSON: {exc.msg}") from None
-        return ImpulseSequence.from_dict(data)
-    name, _, rest = text.partition(":")
-    name = name.strip().lower()
-    if name not in SHAPER_TYPES:
-        raise ValueError(f"unknown shaper type {name!r}; choose from {', '.join(SHAPER_TYPES)}")
-    st = SHAPER_TYPES[name]
-    pos, keys = _split_args(rest.split(":") if rest else [])
-    if st.family == "single":
-        a = _pick(pos, keys, ["freq", "zeta"], {"zeta": "0"})
-        if "freq" not in a:
-            raise ValueError(f"{name} needs a frequency: {name}:HZ")
-        return st.build(_num(a["freq"], "freq"), _num(a["zeta"], "zeta"))
-    if st.family == "ei":
-        a = _pick(pos, keys, ["freq", "vtol", "zeta"], {"vtol": "0.05", "zeta": "0"})
-        if "freq" not in a:
-            raise ValueError(f"{name} needs a frequency: {name}:HZ[:VTOL[:ZETA]]")
-        return st.build(_num(a["freq"], "freq"), _num(a["zeta"], "zeta"), _num(a["vtol"], "vtol"))
-    if st.family == "si":
-        a = _pick(pos, keys, ["ranges", "vtol", "zeta"], {"vtol": "0.05", "zeta": "0"})
-        if "ranges" not in a:
-            raise ValueError("si needs ranges: si:LO-HI[@ZETA][,LO-HI...][:VTOL]")
-        return si_shaper(
-            parse_ranges(a["ranges"], _num(a["zeta"], "zeta"), _num(a["vtol"], "vtol"))
-        )
-    if st.family == "sma":
-        a = _pick(pos, keys, ["amplify", "suppress", "zeta", "ka"], {"zeta": "0", "ka": "1"})
-        if "amplify" not in a or "suppress" not in a:
-            raise ValueError("sma needs sma:AMP_HZ[@VA]:SUP_HZ[@VJ][,SUP_HZ...]")
-        z = _num(a["zeta"], "zeta")
-        amp = parse_modes(a["amplify"], z)
-        if len(amp) != 1:
-            raise ValueError("sma amplifies exactly one mode")
-        return sma_shaper(parse_modes(a["suppress"], z), amp[0], _num(a["ka"], "ka"))
-    a = _pick(pos, keys, ["distance", "accel", "vmax"], {"accel": "1.0", "vmax": "0.33"})
-    if "distance" not in a:
-        raise ValueError("trapezoid needs trapezoid:DISTANCE[:ACCEL[:VMAX]]")
-    return trapezoid_shaper(
-        _num(a["distance"], "distance"), _num(a["accel"], "accel"), _num(a["vmax"], "vmax")
-    )
+MAX_SPEC_CHARS = 4000
 
 
 def parse_spec(spec: str) -> ImpulseSequence:
     """A spec string (see module doc) -> ImpulseSequence; '*' convolves factors."""
     if not isinstance(spec, str) or not spec.strip():
         raise ValueError("a shaper spec must be a non-empty string, e.g. 'zv:0.41'")
+    if len(spec) > MAX_SPEC_CHARS:
+        raise ValueError(f"a shaper spec is at most {MAX_SPEC_CHARS} characters")
     if spec.strip().lower() in ("none", "off", "impulse"):
         return ImpulseSequence.impulse()
     out = ImpulseSequence.impulse()
     for factor in spec.split("*"):
-        out = out.convolve(parse_factor(factor))
+        name, _, rest = factor.strip().partition(":")
+        if name.strip().lower() == "trapezoid":
+            out = out.convolve(_parse_move(rest))
+        else:
+            st, modes, params = parse_design(factor)
+            out = out.convolve(st.design(modes, params))
     return out
+
+
+def describe(
+    name: str, modes: Sequence[TargetMode], params: Mapping[str, object] | None = None
+) -> str:
+    """A short human label: 'ZV 0.3842, 0.4538 Hz', 'SI 0.38 Hz@0.065 +/-10 %, V_tol 5 %'."""
+    st = shaper_type(name)
+    checked = st.checked_params(params)
+
+    def one(m: TargetMode) -> str:
+        f = f"{m.band_hz[0]:.4g}-{m.band_hz[1]:.4g}" if m.band_hz else f"{m.frequency_hz:.4f}"
+        return (
+            ("+" if m.role == "amplify" else "")
+            + f
+            + (f"@{m.damping_ratio:.3g}" if m.damping_ratio else "")
+        )
+
+    keys = [
+        f"{p.name} {100 * v:.3g} %" if p.percent else f"{p.name} {v:g}"
+        for p in st.params
+        if (v := checked[p.name]) is not None
+    ]
+    return f"{st.label} {', '.join(one(m) for m in modes)} Hz" + (
+        f" ({', '.join(keys)})" if keys else ""
+    )

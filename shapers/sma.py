@@ -9,31 +9,21 @@ impulse gaps for fewer impulses and a shorter duration.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.optimize import minimize
 
 from .closed_form import convolve_all, ummv_shaper, umzv_shaper
 from .sequence import ImpulseSequence
-from .vibration import TWO_PI, check_mode, residual_vibration
+from .target import TargetMode
+from .vibration import TWO_PI, residual_vibration
 
-MIN_GAP_S = 1e-3  # keeps neighbouring +1/-1 impulses from cancelling
+# No two impulses closer than this: a drive cannot resolve a +1/-1 pair 1 ms apart,
+# and such a pair only cancels itself (issue 17).
+MIN_GAP_S = 0.01
 FEAS_TOL = 1e-6
-
-
-@dataclass(frozen=True)
-class Mode:
-    """A mode to constrain: natural frequency (Hz), damping, bound on V."""
-
-    freq_hz: float
-    zeta: float = 0.0
-    bound: float | None = None
-
-    def __post_init__(self) -> None:
-        check_mode(self.freq_hz, self.zeta)
-        if self.bound is not None and (not np.isfinite(self.bound) or self.bound < 0):
-            raise ValueError(f"a mode's V bound must be >= 0, got {self.bound!r}")
+MAX_IMPULSES = 15  # the search bound: every odd count up to this is tried
 
 
 @dataclass(frozen=True)
@@ -44,17 +34,17 @@ class SmaResult:
     va_target: float
 
 
-def sma_initial_guess(suppress: list[Mode], amplify: Mode) -> ImpulseSequence:
+def sma_initial_guess(suppress: list[TargetMode], amplify: TargetMode) -> ImpulseSequence:
     """UM-ZV for each suppressed mode convolved with UM-MV for the amplified one."""
-    parts = [umzv_shaper(m.freq_hz, m.zeta) for m in suppress]
-    parts.append(ummv_shaper(amplify.freq_hz, amplify.zeta))
+    parts = [umzv_shaper(m.frequency_hz, m.damping_ratio) for m in suppress]
+    parts.append(ummv_shaper(amplify.frequency_hz, amplify.damping_ratio))
     return convolve_all(parts)
 
 
-def _cs_grad(t: np.ndarray, m: Mode) -> tuple[np.ndarray, np.ndarray]:
+def _cs_grad(t: np.ndarray, m: TargetMode) -> tuple[np.ndarray, np.ndarray]:
     """(C, S) scaled by exp(-zeta w t_n), and their 2 x n gradient in the times."""
-    w = TWO_PI * m.freq_hz
-    zw, wd = m.zeta * w, w * np.sqrt(1 - m.zeta**2)
+    w = TWO_PI * m.frequency_hz
+    zw, wd = m.damping_ratio * w, w * np.sqrt(1 - m.damping_ratio**2)
     a = (-1.0) ** np.arange(t.size)
     e = a * np.exp(zw * (t - t[-1]))
     co, si = e * np.cos(wd * t), e * np.sin(wd * t)
@@ -73,7 +63,7 @@ def _times(g: np.ndarray) -> np.ndarray:
     return np.concatenate([[0.0], np.cumsum(g)])
 
 
-def _vib(t: np.ndarray, m: Mode) -> float:
+def _vib(t: np.ndarray, m: TargetMode) -> float:
     return float(np.hypot(*_cs_grad(t, m)[0]))
 
 
@@ -82,9 +72,9 @@ class _AllModes:
     the last gaps: SLSQP asks for each constraint's value and Jacobian at the same
     point, and one vectorized pass over all modes beats one call per mode and kind."""
 
-    def __init__(self, modes: list[Mode]) -> None:
-        w = TWO_PI * np.array([m.freq_hz for m in modes])
-        z = np.array([m.zeta for m in modes])
+    def __init__(self, modes: list[TargetMode]) -> None:
+        w = TWO_PI * np.array([m.frequency_hz for m in modes])
+        z = np.array([m.damping_ratio for m in modes])
         self.zw = (z * w)[:, None]
         self.wd = (w * np.sqrt(1 - z**2))[:, None]
         self._key: bytes | None = None
@@ -107,13 +97,23 @@ class _AllModes:
         return self._val
 
 
-def _solve(
-    n: int, gaps0: np.ndarray, suppress: list[Mode], amp: Mode, va: float, gap_max: float
-) -> np.ndarray:
+def _constraints(suppress: list[TargetMode], amp: TargetMode, va: float | None):
+    """SLSQP constraints on the gaps: suppressed bounds, and V_a^2 >= va^2 unless None."""
     ev = _AllModes([*suppress, amp])
     zero = np.array([m.bound == 0 for m in suppress] + [False])
     bounded = np.array([m.bound != 0 for m in suppress] + [False])
     b2 = np.array([(m.bound or 0.0) ** 2 for m in suppress] + [0.0])[bounded]
+    last = np.zeros(zero.size, bool)
+    last[-1] = True
+
+    def v2(g: np.ndarray, sel: np.ndarray) -> np.ndarray:
+        c, s, _, _ = ev.at(g)
+        return c[sel] ** 2 + s[sel] ** 2
+
+    def v2_jac(g: np.ndarray, sel: np.ndarray) -> np.ndarray:
+        c, s, dc, ds = ev.at(g)
+        return 2 * (c[sel, None] * dc[sel] + s[sel, None] * ds[sel])
+
     cons = []
     if zero.any():  # zero vibration: C = S = 0 exactly
         cons.append(
@@ -123,33 +123,35 @@ def _solve(
                 "jac": lambda g: np.vstack([ev.at(g)[2][zero], ev.at(g)[3][zero]]),
             }
         )
-
-    def v2_jac(g: np.ndarray, sel: np.ndarray) -> np.ndarray:
-        c, s, dc, ds = ev.at(g)
-        return 2 * (c[sel, None] * dc[sel] + s[sel, None] * ds[sel])
-
     if bounded.any():  # V_j^2 <= bound^2
         cons.append(
             {
                 "type": "ineq",
-                "fun": lambda g: b2 - ev.at(g)[0][bounded] ** 2 - ev.at(g)[1][bounded] ** 2,
+                "fun": lambda g: b2 - v2(g, bounded),
                 "jac": lambda g: -v2_jac(g, bounded),
             }
         )
-    last = np.zeros(zero.size, bool)
-    last[-1] = True
-    cons.append(  # V_a^2 >= va^2
-        {
-            "type": "ineq",
-            "fun": lambda g: ev.at(g)[0][last] ** 2 + ev.at(g)[1][last] ** 2 - va**2,
-            "jac": lambda g: v2_jac(g, last),
-        }
-    )
+    if va is not None:  # V_a^2 >= va^2
+        cons.append(
+            {
+                "type": "ineq",
+                "fun": lambda g: v2(g, last) - va**2,
+                "jac": lambda g: v2_jac(g, last),
+            }
+        )
+    return cons, (lambda g: float(v2(g, last)[0])), (lambda g: v2_jac(g, last)[0])
+
+
+def _solve(
+    gaps0: np.ndarray, suppress: list[TargetMode], amp: TargetMode, va: float, gap_max: float
+) -> np.ndarray:
+    """Shortest times from one start: minimize t_n under every bound."""
+    cons, _, _ = _constraints(suppress, amp, va)
     res = minimize(
         lambda g: float(np.sum(g)),
         gaps0,
         jac=lambda g: np.ones_like(g),
-        bounds=[(MIN_GAP_S, gap_max)] * (n - 1),
+        bounds=[(MIN_GAP_S, max(gap_max, 2 * float(gaps0.max())))] * gaps0.size,
         constraints=cons,
         method="SLSQP",
         options={"maxiter": 80, "ftol": 1e-12},
@@ -157,63 +159,160 @@ def _solve(
     return _times(res.x)
 
 
-def _meets(t: np.ndarray, suppress: list[Mode], amp: Mode, va: float) -> bool:
-    if np.any(np.diff(t) < MIN_GAP_S * 0.999):
+def _strongest(
+    gaps0: np.ndarray, suppress: list[TargetMode], amp: TargetMode, gap_max: float
+) -> np.ndarray:
+    """Times from one start that maximize V_a under the suppressed bounds."""
+    cons, va2, va2_jac = _constraints(suppress, amp, None)
+    res = minimize(
+        lambda g: -va2(g),
+        gaps0,
+        jac=lambda g: -va2_jac(g),
+        bounds=[(MIN_GAP_S, max(gap_max, 2 * float(gaps0.max())))] * gaps0.size,
+        constraints=cons,
+        method="SLSQP",
+        options={"maxiter": 200, "ftol": 1e-12},
+    )
+    return _times(res.x)
+
+
+def _meets(t: np.ndarray, suppress: list[TargetMode], amp: TargetMode, va: float) -> bool:
+    if np.any(np.diff(t) < MIN_GAP_S * (1 - 1e-9)):
         return False
     if any(_vib(t, m) > (m.bound or 0.0) + FEAS_TOL for m in suppress):
         return False
     return _vib(t, amp) >= va - FEAS_TOL
 
 
+def _meets_suppressed(t: np.ndarray, suppress: list[TargetMode]) -> bool:
+    return bool(np.all(np.diff(t) >= MIN_GAP_S * (1 - 1e-9))) and all(
+        _vib(t, m) <= (m.bound or 0.0) + FEAS_TOL for m in suppress
+    )
+
+
+def _pruned(
+    t: np.ndarray, suppress: list[TargetMode], amp: TargetMode, va: float, gap_max: float
+) -> np.ndarray:
+    """Drop +1/-1 pairs squeezed to the minimum gap (they nearly cancel: a dipole that
+    only pads the count) while the rest, re-solved, still meets every bound."""
+    while t.size > 3:
+        gaps = np.diff(t)
+        i = int(np.argmin(gaps))
+        if gaps[i] > MIN_GAP_S * 1.01:
+            return t
+        rest = np.delete(t, [i, i + 1]) if i > 0 else np.delete(t, [1, 2])
+        g = np.maximum(np.diff(rest - rest[0]), MIN_GAP_S)
+        again = _solve(g, suppress, amp, va, gap_max)
+        if not _meets(again, suppress, amp, va):
+            return t
+        t = again
+    return t
+
+
+def _choose(found: list[np.ndarray]) -> np.ndarray | None:
+    """Fewest impulses first; more only for 1 % less duration. A pair left at the
+    minimum gap (a dipole a shorter count does without) counts only if nothing else does."""
+    clean = [t for t in found if np.diff(t).min() > MIN_GAP_S * 1.01] or found
+    best = None
+    for t in sorted(clean, key=lambda t: (t.size, t[-1])):
+        if best is None or t[-1] < 0.99 * best[-1]:
+            best = t
+    return best
+
+
+def _starts(n: int, d0: float, random_starts: int, half_period: float) -> list[np.ndarray]:
+    """Start gaps for n impulses; seeded by n alone, so every V_a sees the same starts.
+    Besides even and random spreads: gaps of half the amplified mode's period, where
+    alternating impulses add in phase there (V = n), with odd multiples mixed in."""
+    rng = np.random.default_rng(12345 + n)
+    starts = [np.full(n - 1, f * d0 / (n - 1)) for f in (0.3, 0.45, 0.6, 0.8, 1.0)]
+    starts.append(np.full(n - 1, half_period))
+    for _ in range(2):
+        starts.append(half_period * rng.choice([1.0, 1.0, 3.0], n - 1))
+    starts += [rng.uniform(0.2, 1.2, n - 1) * d0 / (n - 1) for _ in range(random_starts)]
+    return [np.maximum(g, MIN_GAP_S) for g in starts]
+
+
 def sma_design(
-    suppress: list[Mode],
-    amplify: Mode,
+    suppress: list[TargetMode],
+    amplify: TargetMode,
     k_a: float = 1.0,
-    max_impulses: int | None = None,
+    max_impulses: int = MAX_IMPULSES,
     random_starts: int = 6,
 ) -> SmaResult:
-    """Shortest unity-magnitude shaper meeting every bound (see module doc).
+    """Shortest unity-magnitude shaper of at most max_impulses meeting every bound.
 
     amplify.bound is V_a; when None it is V_a0, the initial guess's V at the mode.
-    The target is k_a times that. Raises ValueError when nothing meets it.
+    The target is k_a times that. Every odd impulse count from the fewest the
+    constraints allow up to max_impulses is searched, fewest first; more impulses
+    are kept only if they shorten the shaper by 1 %. When no start reaches the
+    target, the strongest amplification the bound allows is sought: a target under it
+    is met by that design (so feasibility is monotone in V_a), one above it raises
+    ValueError naming the largest V_a reachable.
     """
     if not suppress:
         raise ValueError("SMA needs at least one mode to suppress")
     if not np.isfinite(k_a) or k_a <= 0:
         raise ValueError(f"k_a must be positive, got {k_a!r}")
-    suppress = [Mode(m.freq_hz, m.zeta, 0.0 if m.bound is None else m.bound) for m in suppress]
+    if max_impulses < 3 or max_impulses > 41:
+        raise ValueError(f"max_impulses must be within 3-41, got {max_impulses!r}")
+    suppress = [replace(m, bound=0.0 if m.bound is None else m.bound) for m in suppress]
     guess = sma_initial_guess(suppress, amplify)
-    va0 = float(residual_vibration(guess, amplify.freq_hz, amplify.zeta))
+    va0 = float(residual_vibration(guess, amplify.frequency_hz, amplify.damping_ratio))
     va = k_a * (va0 if amplify.bound is None else amplify.bound)
-    n_min = 2 * len(suppress) + 1  # each zero-vibration mode costs two equations
-    # n unit impulses in phase give at most V = n: start where V_a is reachable
-    n_min = max(n_min, int(np.ceil(va)) | 1)
-    if max_impulses is None:
-        max_impulses = n_min + 4
-    if n_min > max_impulses:
-        raise ValueError(f"V_a = {va:.3g} is beyond what {max_impulses} unit impulses can reach")
-    d0 = guess.duration
-    rng = np.random.default_rng(12345)  # fixed seed: same inputs, same design
-    best: np.ndarray | None = None
-    for n in range(n_min, max_impulses + 1, 2):
-        starts = [np.full(n - 1, f * d0 / (n - 1)) for f in (0.3, 0.45, 0.6, 0.8, 1.0)]
-        starts += [rng.uniform(0.2, 1.2, n - 1) * d0 / (n - 1) for _ in range(random_starts)]
-        for g0 in starts:
-            t = _solve(n, g0, suppress, amplify, va, d0)
-            # more impulses must buy at least 1 % of duration to be worth their complexity
-            if _meets(t, suppress, amplify, va) and (best is None or t[-1] < 0.99 * best[-1]):
-                best = t
-    if best is None:
+    if va <= FEAS_TOL:
         raise ValueError(
-            f"SMA infeasible: no unity-magnitude shaper of up to {max_impulses} impulses "
-            f"amplifies {amplify.freq_hz:g} Hz to V >= {va:.3f} while meeting the "
-            f"suppressed-mode bounds; lower V_a (V_a0 of the initial guess is {va0:.3f}) "
-            "or relax V_j"
+            f"SMA infeasible: V_a = {va:.3g} at {amplify.frequency_hz:g} Hz is no amplification "
+            "(the suppressed modes already cancel it); give V_a > 0"
         )
+    n_zero = sum(m.bound == 0 for m in suppress)
+    # each zero-vibration mode costs two equations; n unit impulses reach at most V = n
+    n_min = max(2 * n_zero + 1, int(np.ceil(va - FEAS_TOL)) | 1, 3)
+    top = max_impulses if max_impulses % 2 else max_impulses - 1
+    d0 = guess.duration
+    half = 0.5 / (amplify.frequency_hz * np.sqrt(1 - amplify.damping_ratio**2))
+    found: list[np.ndarray] = []
+    for n in range(n_min, top + 1, 2):
+        for g0 in _starts(n, d0, random_starts, half):
+            t = _solve(g0, suppress, amplify, va, d0)
+            if _meets(t, suppress, amplify, va):
+                found.append(_pruned(t, suppress, amplify, va, d0))
+    best = _choose(found)
+    if best is None:
+        reach, strongest = _strongest_design(suppress, amplify, d0, top, random_starts)
+        if strongest is None or reach < va - FEAS_TOL:
+            raise ValueError(
+                f"SMA infeasible: no unity-magnitude shaper of up to {top} impulses "
+                f"amplifies {amplify.frequency_hz:g} Hz to V >= {va:.3f} while meeting the "
+                f"suppressed-mode bounds; the largest V_a reachable is {reach:.3f} "
+                f"(V_a0 of the initial guess is {va0:.3f}); lower V_a or relax V_j"
+            )
+        best = strongest
+        shorter = _solve(np.diff(best), suppress, amplify, va, d0)
+        if _meets(shorter, suppress, amplify, va) and shorter[-1] < best[-1]:
+            best = shorter
     amps = (-1.0) ** np.arange(best.size)
     return SmaResult(ImpulseSequence(best, amps), guess, va0, va)
 
 
-def sma_shaper(suppress: list[Mode], amplify: Mode, k_a: float = 1.0) -> ImpulseSequence:
+def _strongest_design(
+    suppress: list[TargetMode], amplify: TargetMode, d0: float, top: int, random_starts: int
+) -> tuple[float, np.ndarray | None]:
+    """(largest V_a found, its times) over every odd count up to top."""
+    n_zero = sum(m.bound == 0 for m in suppress)
+    half = 0.5 / (amplify.frequency_hz * np.sqrt(1 - amplify.damping_ratio**2))
+    reach, best = 0.0, None
+    for n in range(max(2 * n_zero + 1, 3), top + 1, 2):
+        for g0 in _starts(n, d0, random_starts, half):
+            t = _strongest(g0, suppress, amplify, d0)
+            v = _vib(t, amplify)
+            if _meets_suppressed(t, suppress) and v > reach:
+                reach, best = v, t
+    return reach, best
+
+
+def sma_shaper(
+    suppress: list[TargetMode], amplify: TargetMode, k_a: float = 1.0
+) -> ImpulseSequence:
     """The SMA shaper alone (see sma_design)."""
     return sma_design(suppress, amplify, k_a).shaper

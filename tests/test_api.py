@@ -10,7 +10,7 @@ with warnings.catch_warnings():
     from fastapi.testclient import TestClient
 
 from app.api import create_app
-from app.runtime import Runtime
+from app.live.runtime import Runtime
 from app.storage import Store
 
 

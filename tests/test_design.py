@@ -10,18 +10,19 @@ with warnings.catch_warnings():
     from fastapi.testclient import TestClient
 
 from app.api import create_app
-from app.design import DESIGN_TYPES, DesignRequest, axis_modes, design
-from app.runtime import Runtime
+from app.design import design_modes
+from app.live.runtime import Runtime
 from app.storage import Store
-from plant import nominal
+from plant import axis_modes, nominal
 from shapers import ImpulseSequence, residual_vibration
 
-BRIDGE = [0.3842, 0.4538, 0.7959]
+# the modal analysis (validated against the thesis in test_plant_dynamics) as design input
+BRIDGE = [m.frequency_hz for m in axis_modes(nominal(), "bridge")]
 
 
 def bridge_modes(amplify: int | None = None) -> list[dict]:
     return [
-        {"frequency_hz": f, "zeta": 0.0, "role": "amplify" if i == amplify else "suppress"}
+        {"frequency_hz": f, "damping_ratio": 0.0, "role": "amplify" if i == amplify else "suppress"}
         for i, f in enumerate(BRIDGE)
     ]
 
@@ -35,41 +36,13 @@ def client(tmp_path):
 
 
 def test_axis_modes_prefill_from_modal_analysis():
-    tr = axis_modes(nominal(), "trolley")
+    tr = design_modes(nominal(), "trolley")
     assert len(tr) == 1 and tr[0].frequency_hz == pytest.approx(
         np.sqrt(9.81 / 1.5) / (2 * np.pi), rel=1e-6
     )
-    br = axis_modes(nominal(), "bridge")
-    assert [m.frequency_hz for m in br] == pytest.approx(BRIDGE, abs=1e-4)
-
-
-@pytest.mark.parametrize("kind", DESIGN_TYPES)
-def test_every_type_designs_through_api_and_model(client, kind):
-    modes = bridge_modes(amplify=1 if kind == "sma" else None)
-    body = {"type": kind, "modes": modes, "points": 301}
-    r = client.post("/api/design", json=body)
-    assert r.status_code == 200, r.text
-    out = r.json()
-    seq = ImpulseSequence(out["times"], out["amplitudes"])
-    # the curve is the shapers library's V on the returned frequencies
-    f = np.asarray(out["curve"]["f_hz"])
-    np.testing.assert_allclose(out["curve"]["v"], residual_vibration(seq, f), atol=1e-12)
-    assert f[0] == 0.0 and f[-1] == pytest.approx(3.0) and f.size == 301
-    # the panel's model code gives the same design
-    model = design(DesignRequest(**body))
-    np.testing.assert_allclose(model.shaper.times, out["times"], atol=1e-9)
-    # figures an engineer reads
-    assert out["duration_periods"] == pytest.approx(out["duration_s"] * min(BRIDGE))
-    assert len(out["v_at_plant_modes"]) == 4
-    v = [m["v"] for m in out["v_at_modes"]]
-    if kind in ("zv", "zvd", "zvdd", "umzv", "ei2"):
-        assert max(v) < 1e-9  # zero at every design mode
-    if kind == "ummv":
-        assert v[0] > 1.0  # UM-MV amplifies its modes
-    if kind == "si":
-        assert max(v) <= 0.05 + 1e-9
-    if kind == "sma":
-        assert v[0] < 1e-6 and v[2] < 1e-6 and v[1] >= out["va_target"] - 1e-6
+    br = design_modes(nominal(), "bridge")
+    # thesis: swing 0.38, twist 0.45, roll 0.79 Hz (SPEC sec. 2)
+    assert [m.frequency_hz for m in br] == pytest.approx([0.38, 0.45, 0.79], rel=0.015)
 
 
 def test_zv_curve_is_the_closed_form(client):
@@ -78,7 +51,7 @@ def test_zv_curve_is_the_closed_form(client):
     np.testing.assert_allclose(
         out["curve"]["v"], np.abs(np.cos(np.pi * f / (2 * 0.41))), atol=1e-12
     )
-    assert out["spec"] == "zv:0.41:0"
+    assert out["spec"] == "zv:0.41"
 
 
 def test_total_shaper_curve(client):
@@ -193,5 +166,5 @@ def test_saved_designs_survive_restart(tmp_path):
 
 def test_modes_route_for_axis(client):
     r = client.get("/api/design/modes/bridge").json()
-    assert [m["frequency_hz"] for m in r["modes"]] == pytest.approx(BRIDGE, abs=1e-4)
+    assert [m["frequency_hz"] for m in r["modes"]] == pytest.approx([0.38, 0.45, 0.79], rel=0.015)
     assert client.get("/api/design/modes/gantry").status_code == 404

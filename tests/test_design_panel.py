@@ -1,14 +1,13 @@
 """The viser design panel's actions on a real (headless) viser server."""
 
-import time
-
 import numpy as np
 import pytest
 import viser
 
-from app.design_panel import LABELS, DesignPanel
-from app.runtime import Runtime
+from app.live.runtime import Runtime
 from app.storage import Store
+from app.viser.design_panel import LABELS, DesignPanel
+from plant import axis_modes
 
 
 @pytest.fixture
@@ -17,22 +16,21 @@ def panel(tmp_path):
     rt = Runtime()
     p = DesignPanel(server, rt, Store(tmp_path))
     yield p
+    p.close()  # its worker stops before the server: nothing queued on a closed connection
     server.stop()
 
 
 def redraw(p: DesignPanel) -> None:
     p.changed()
-    gen = p.generation
-    deadline = time.time() + 30
-    while p.curve_generation < gen and time.time() < deadline:
-        time.sleep(0.01)
-    assert p.curve_generation >= gen
+    p.wait_drawn(timeout=30)  # raises on timeout: never a silent pass
 
 
 def test_prefill_and_curve_data(panel):
     redraw(panel)
     f = [r["f"].value for r in panel.rows[:3]]
-    assert f == pytest.approx([0.3842, 0.4538, 0.7959], abs=1e-4)
+    # the bridge's modes from the modal analysis, to the widget's 4 decimals
+    model = [m.frequency_hz for m in axis_modes(panel.rt.config, "bridge")]
+    assert f == pytest.approx(model, abs=5e-5)
     data = panel.plot.data
     freq, v = np.asarray(data[0]), np.asarray(data[1])
     # the drawn curve is 100 x V of the designed sequence
@@ -66,7 +64,10 @@ def test_apply_save_load(panel):
 
 def test_infeasible_design_says_why(panel):
     panel.type.value = LABELS["sma"]
-    panel.va.value = 880.0  # 8.8: out of reach of a short unity-magnitude shaper
+    # provably infeasible: the amplified mode is also suppressed (V = 0 and V >= V_a)
+    panel.rows[1]["role"].value = "amplify"
+    panel.rows[1]["f"].value = panel.rows[0]["f"].value
+    panel.params["va"].value = 50.0
     redraw(panel)
     assert panel.result is None
     assert "SMA" in panel.error and "Cannot design" in panel.summary.content

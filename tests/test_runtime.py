@@ -5,7 +5,7 @@ import time
 import numpy as np
 import pytest
 
-from app.runtime import ConflictError, Runtime
+from app.live.runtime import ConflictError, Runtime
 
 A, V = 1.0, 0.33  # thesis Table 1.1 limits
 

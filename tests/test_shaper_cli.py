@@ -39,17 +39,20 @@ def test_convolved_multimode_and_plot(tmp_path):
 def test_spec_strings():
     s = parse_spec("zv:0.38*zv:0.79")
     assert residual_vibration(s, [0.38, 0.79]).max() < 1e-12
-    e = parse_spec("ei:0.4:0.05")
+    assert parse_spec("zv:0.38,0.79") == s  # one factor per mode, convolved
+    e = parse_spec("ei:0.4:vtol=0.05")
     assert residual_vibration(e, 0.4) == pytest.approx(0.05)
-    d = parse_spec("zvd:0.4:zeta=0.1")
+    d = parse_spec("zvd:0.4@0.1")
     assert residual_vibration(d, 0.4, 0.1) < 1e-12
+    # ZVD's two impulse gaps are half a damped period: independent of the formula above
+    assert np.diff(d.times) == pytest.approx([0.5 / (0.4 * np.sqrt(1 - 0.01))] * 2)
 
 
-def test_spec_file(tmp_path):
+def test_spec_file_only_on_the_command_line(tmp_path):
     f = tmp_path / "s.json"
     f.write_text(json.dumps({"times": [0, 1.0], "amplitudes": [0.5, 0.5]}))
-    s = parse_spec(f"@{f}")
-    np.testing.assert_allclose(s.times, [0, 1.0])
+    with pytest.raises(ValueError):  # the shapers package opens no file (REST uses it)
+        parse_spec(f"@{f}")
     p = run("--spec", f"@{f}", "--json")
     assert p.returncode == 0 and json.loads(p.stdout)["amplitudes"] == [0.5, 0.5]
 

@@ -5,7 +5,7 @@ import pytest
 
 from shapers import (
     FrequencyRange,
-    Mode,
+    TargetMode,
     ei_shaper,
     residual_vibration,
     si_shaper,
@@ -59,7 +59,7 @@ def test_si_bad_ranges():
 @pytest.fixture(scope="module")
 def thesis_sma():
     # Miller (2015) Table 2.1: amplify 0.45 Hz to >= 65 %, suppress 0.38 and 0.79 Hz to 0
-    return sma_design([Mode(0.38), Mode(0.79)], Mode(0.45, 0.0, 0.65))
+    return sma_design([TargetMode(0.38), TargetMode(0.79)], TargetMode(0.45, bound=0.65))
 
 
 def test_sma_thesis_case_meets_constraints(thesis_sma):
@@ -72,7 +72,7 @@ def test_sma_thesis_case_meets_constraints(thesis_sma):
 
 
 def test_sma_shorter_than_initial_guess(thesis_sma):
-    g = sma_initial_guess([Mode(0.38), Mode(0.79)], Mode(0.45))
+    g = sma_initial_guess([TargetMode(0.38), TargetMode(0.79)], TargetMode(0.45))
     # the guess: UM-ZV(0.38) * UM-ZV(0.79) * UM-MV(0.45): T/3 + T/3 + T
     assert g.duration == pytest.approx(1 / (3 * 0.38) + 1 / (3 * 0.79) + 1 / 0.45)
     assert thesis_sma.shaper.duration < g.duration
@@ -80,21 +80,21 @@ def test_sma_shorter_than_initial_guess(thesis_sma):
 
 
 def test_sma_ka_raises_amplification_and_damped_modes():
-    sup = [Mode(0.38, 0.05), Mode(0.79, 0.03)]
-    base = sma_design(sup, Mode(0.45, 0.02))
-    more = sma_design(sup, Mode(0.45, 0.02), k_a=1.3)
+    sup = [TargetMode(0.38, 0.05), TargetMode(0.79, 0.03)]
+    base = sma_design(sup, TargetMode(0.45, 0.02))
+    more = sma_design(sup, TargetMode(0.45, 0.02), k_a=1.3)
     va = float(residual_vibration(more.shaper, 0.45, 0.02))
     assert va >= 1.3 * base.va_initial - 1e-6
     for m in sup:
-        assert residual_vibration(more.shaper, m.freq_hz, m.zeta) < 1e-6
+        assert residual_vibration(more.shaper, m.frequency_hz, m.damping_ratio) < 1e-6
 
 
 def test_sma_relaxed_vj_allows_residual_up_to_bound():
-    r = sma_design([Mode(0.38, 0.0, 0.05), Mode(0.79, 0.0, 0.05)], Mode(0.45, 0.0, 0.65))
+    r = sma_design([TargetMode(0.38, bound=0.05), TargetMode(0.79, bound=0.05)], TargetMode(0.45, bound=0.65))
     v = residual_vibration(r.shaper, [0.38, 0.79, 0.45])
     assert v[0] <= 0.05 + 1e-6 and v[1] <= 0.05 + 1e-6 and v[2] >= 0.65 - 1e-6
 
 
 def test_sma_infeasible_raises():
     with pytest.raises(ValueError, match="infeasible|beyond"):
-        sma_design([Mode(0.38), Mode(0.79)], Mode(0.45, 0.0, 8.5), max_impulses=7)
+        sma_design([TargetMode(0.38), TargetMode(0.79)], TargetMode(0.45, bound=8.5), max_impulses=7)

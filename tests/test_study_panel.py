@@ -5,10 +5,10 @@ import time
 import pytest
 import viser
 
-from app.runtime import Runtime
-from app.scene import CraneScene
+from app.live.runtime import Runtime
 from app.storage import Store
-from app.study_panel import StudyPanel
+from app.viser.scene import CraneScene
+from app.viser.study_panel import StudyPanel
 
 
 @pytest.fixture

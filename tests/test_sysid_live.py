@@ -13,7 +13,7 @@ with warnings.catch_warnings():
     from fastapi.testclient import TestClient
 
 from app.api import create_app
-from app.runtime import ConflictError, Runtime
+from app.live.runtime import ConflictError, Runtime
 from app.storage import Store
 from app.sysid.camera import Camera
 from app.sysid.live import (

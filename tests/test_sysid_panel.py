@@ -5,9 +5,9 @@ import time
 import pytest
 import viser
 
-from app.runtime import Runtime
+from app.live.runtime import Runtime
 from app.sysid.live import LiveRuns
-from app.sysid_panel import IdentifyPanel
+from app.viser.identify_panel import IdentifyPanel
 from plant import axis_modes
 
 

@@ -16,15 +16,15 @@ with warnings.catch_warnings():
     from fastapi.testclient import TestClient
 
 from app.api import create_app
-from app.bot import OperatorBot
-from app.collision import crane_hits_box, segment_hits_box, sphere_hits_box, triangle_hits_box
-from app.course import Box, Course, inside
-from app.runtime import Runtime
-from app.stats import one_way_anova, paired_tests, study_statistics
+from app.live.runtime import Runtime
 from app.storage import Store
-from app.studies import cbo, load_protocol, mbo, pmbt, study_config
-from app.study_runner import run_study
-from app.trials import TrialMonitor, TrialSpec
+from app.study.bot import OperatorBot
+from app.study.collision import crane_hits_box, segment_hits_box, sphere_hits_box, triangle_hits_box
+from app.study.course import Box, Course, inside
+from app.study.protocols import cbo, load_protocol, mbo, pmbt, study_config
+from app.study.runner import run_study
+from app.study.stats import one_way_anova, paired_tests, study_statistics
+from app.study.trials import TrialMonitor, TrialSpec
 
 UNIT = Box(0, 1, 0, 1, 0, 1)
 

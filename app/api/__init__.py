@@ -8,11 +8,11 @@ from fastapi import FastAPI
 from fastapi.responses import FileResponse
 from fastapi.staticfiles import StaticFiles
 
-from .. import __version__
-from ..runtime import Runtime
-from ..storage import Store
-from ..sysid.live import LiveRuns
-from . import crane, design, identify, moves, pendant, shapers, stream, trials
+from app import __version__
+from app.api import crane, design, identify, moves, pendant, shapers, stream, trials
+from app.live.runtime import Runtime
+from app.storage import Store
+from app.sysid.live import LiveRuns
 
 STATIC = Path(__file__).resolve().parents[2] / "static"
 

@@ -6,10 +6,9 @@ from typing import Annotated
 
 from fastapi import APIRouter, Body, HTTPException
 
+from app.api.deps import RuntimeDep, config_error, field_error
+from app.live.runtime import ConflictError
 from plant import CraneConfig
-
-from ..runtime import ConflictError
-from .deps import RuntimeDep, config_error
 
 router = APIRouter(prefix="/api", tags=["crane"])
 
@@ -41,7 +40,10 @@ def put_config(
     except ConflictError as exc:
         raise HTTPException(409, detail=str(exc)) from None
     except ValueError as exc:
-        raise config_error(exc) from None
+        # the candidate crane failed as a whole: name the field(s) that made it
+        text = str(exc).removeprefix("config: ")
+        named = sorted(changes)
+        raise field_error(named[0] if len(named) == 1 else "config", text) from None
     return rt.config.to_dict()
 
 

@@ -6,7 +6,7 @@ from typing import Annotated
 
 from fastapi import Depends, HTTPException, Request
 
-from ..runtime import Runtime
+from app.live.runtime import Runtime
 
 
 def get_runtime(request: Request) -> Runtime:

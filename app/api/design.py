@@ -9,13 +9,12 @@ from fastapi import APIRouter, Depends, HTTPException, Request
 from fastapi.concurrency import run_in_threadpool
 from pydantic import ValidationError
 
+from app.api.deps import RuntimeDep, config_error, field_error
+from app.api.schemas import ApplyRequest, EvaluateRequest, RobustnessRequest, SaveDesignRequest
+from app.design import DesignRequest, ModeSpec, design, design_modes, metrics, robustness
+from app.live.runtime import ConflictError
+from app.storage import Store
 from shapers import ImpulseSequence
-
-from ..design import DesignRequest, ModeSpec, axis_modes, design, metrics, robustness
-from ..runtime import ConflictError
-from ..storage import Store
-from .deps import RuntimeDep, config_error, field_error
-from .schemas import ApplyRequest, EvaluateRequest, RobustnessRequest, SaveDesignRequest
 
 router = APIRouter(tags=["design"])
 
@@ -53,7 +52,7 @@ async def run_design(req: DesignRequest, rt) -> dict:
 def modes_for_axis(axis: str, rt: RuntimeDep) -> dict:
     """The plant modes an axis excites, ready to pre-fill a design request."""
     try:
-        return {"axis": axis, "modes": [m.model_dump() for m in axis_modes(rt.config, axis)]}
+        return {"axis": axis, "modes": [m.model_dump() for m in design_modes(rt.config, axis)]}
     except ValueError as exc:
         raise HTTPException(404, detail=str(exc)) from None
 
@@ -79,7 +78,7 @@ def evaluate(body: EvaluateRequest, rt: RuntimeDep) -> dict:
         mode_specs = (
             [ModeSpec(**m) for m in body.modes]
             if body.modes
-            else [ModeSpec(frequency_hz=f, zeta=z) for f, z in _plant_modes(rt)]
+            else [ModeSpec(frequency_hz=f, damping_ratio=z) for f, z in _plant_modes(rt)]
         )
         req = DesignRequest(
             type="zv", modes=mode_specs, f_max=body.f_max, points=body.points, move=body.move

@@ -5,10 +5,10 @@ from __future__ import annotations
 from fastapi import APIRouter, HTTPException, Request
 from pydantic import BaseModel, Field
 
-from ..runtime import ConflictError
-from ..sysid.camera import Camera
-from ..sysid.live import LiveRuns, LiveSettings
-from .deps import field_error
+from app.api.deps import field_error
+from app.live.runtime import ConflictError
+from app.sysid.camera import Camera
+from app.sysid.live import LiveRuns, LiveSettings
 
 router = APIRouter(tags=["sysid"])
 

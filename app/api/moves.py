@@ -5,12 +5,11 @@ from __future__ import annotations
 from fastapi import APIRouter
 from fastapi.concurrency import run_in_threadpool
 
+from app.api.deps import RuntimeDep, config_error, field_error
+from app.api.schemas import MoveRequest
+from app.jsonsafe import json_safe
 from plant import CraneConfig, simulate_move
 from shapers import parse_spec
-
-from ..shaper_cli import json_safe
-from .deps import RuntimeDep, config_error, field_error
-from .schemas import MoveRequest
 
 router = APIRouter(prefix="/api", tags=["moves"])
 

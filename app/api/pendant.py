@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from fastapi import APIRouter
 
-from .deps import RuntimeDep, field_error
-from .schemas import PendantSettings, PressRequest, ReleaseRequest, StepRequest
+from app.api.deps import RuntimeDep, field_error
+from app.api.schemas import PendantSettings, PressRequest, ReleaseRequest, StepRequest
 
 router = APIRouter(prefix="/api/pendant", tags=["pendant"])
 

@@ -4,11 +4,10 @@ from __future__ import annotations
 
 from fastapi import APIRouter, HTTPException
 
+from app.api.deps import RuntimeDep, field_error
+from app.api.schemas import ShaperUpdate
+from app.live.runtime import SHAPER_AXES, ConflictError
 from shapers import ImpulseSequence, parse_spec
-
-from ..runtime import SHAPER_AXES, ConflictError
-from .deps import RuntimeDep, field_error
-from .schemas import ShaperUpdate
 
 router = APIRouter(prefix="/api/shapers", tags=["shapers"])
 

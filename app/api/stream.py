@@ -11,7 +11,7 @@ import itertools
 
 from fastapi import APIRouter, WebSocket, WebSocketDisconnect
 
-from ..runtime import SNAPSHOT_HZ
+from app.live.runtime import SNAPSHOT_HZ
 
 router = APIRouter(tags=["stream"])
 _ids = itertools.count(1)

@@ -7,9 +7,9 @@ import io
 from fastapi import APIRouter, HTTPException
 from fastapi.responses import PlainTextResponse
 
-from ..stats import study_statistics
-from ..study_cli import write_csv
-from .design import StoreDep
+from app.api.design import StoreDep
+from app.study.export import write_csv
+from app.study.stats import study_statistics
 
 router = APIRouter(tags=["trials"])
 
@@ -49,6 +49,6 @@ def stats(study_id: int, store: StoreDep) -> dict:
     trials = store.trials(study_id)
     if not trials:
         raise HTTPException(404, detail=f"no trials in study {study_id}")
-    from ..shaper_cli import json_safe
+    from app.jsonsafe import json_safe
 
     return json_safe(study_statistics(trials))

@@ -17,7 +17,7 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.signal import find_peaks
 
-from .camera import dropout_mask
+from app.sysid.camera import dropout_mask
 
 AMPLITUDE_FLOOR = 0.01  # modes under 1 % of the largest are not reported
 MIN_GAIN = 0.8  # a new mode must remove at least 20 % of the residual sum of squares

@@ -25,11 +25,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from shapers import ImpulseSequence
-
-from ..runtime import ConflictError, Runtime
-from .camera import Camera
-from .procedure import (
+from app.live.runtime import ConflictError, Runtime
+from app.sysid.camera import Camera
+from app.sysid.procedure import (
     Identification,
     ModeSearch,
     amplified_response,
@@ -39,6 +37,7 @@ from .procedure import (
     fit_hooks,
     iteration_record,
 )
+from shapers import ImpulseSequence
 
 SOURCE = "sysid"
 WAIT_S = 0.005  # poll period while the physics thread runs the clock
@@ -181,7 +180,7 @@ class LiveIdentification:
     def _direction(self) -> int:
         """Toward the side with more room; the move must fit (it comes back next run)."""
         ch = self._channels()[0]
-        sv = self.rt.servos[ch]
+        sv = self.rt.drive(ch)
         room_up, room_down = sv.upper - sv.position, sv.position - sv.lower
         margin = 0.3  # braking and shaper overshoot, m
         if max(room_up, room_down) < self.s.distance_m + margin:
@@ -197,10 +196,10 @@ class LiveIdentification:
     def _run_safe(self) -> None:
         rt, s = self.rt, self.s
         saved = rt.shaper(s.axis)
-        saved_seq = rt.channels[self._channels()[0]].shaper
+        saved_seq = rt.shaper_sequence(s.axis)
         saved_scale = rt.time_scale
-        rt.pendant.listeners.append(self._on_pendant)
-        rt.observers.append(self._observe)
+        unlisten = rt.subscribe_pendant(self._on_pendant)
+        rt.add_observer(self._observe)
         try:
             if rt.running:
                 rt.set_time_scale(s.speed)
@@ -218,10 +217,8 @@ class LiveIdentification:
         finally:
             self._recording = False
             rt.pendant.release(source=SOURCE)
-            if self._observe in rt.observers:
-                rt.observers.remove(self._observe)
-            if self._on_pendant in rt.pendant.listeners:
-                rt.pendant.listeners.remove(self._on_pendant)
+            rt.remove_observer(self._observe)
+            unlisten()
             rt.set_time_scale(saved_scale)  # first: an operator who took over drives at 1x
             if rt.config is self._config:  # (a new configuration brought its own shapers)
                 rt.set_shaper_when_idle(s.axis, saved_seq, saved["spec"], saved["enabled"])
@@ -231,7 +228,7 @@ class LiveIdentification:
         s = self.s
         search = ModeSearch()
         direction = self._direction()
-        self._start_pos = self.rt.servos[self._channels()[0]].position
+        self._start_pos = self.rt.drive(self._channels()[0]).position
         first = None
         for it in range(1, s.max_iterations + 1):
             self.iteration = it
@@ -261,7 +258,7 @@ class LiveIdentification:
         """An odd number of runs leaves the crane a move away: bring it back with the
         axis' own shaper, as an operator would."""
         rt, s = self.rt, self.s
-        off = self._start_pos - rt.servos[self._channels()[0]].position
+        off = self._start_pos - rt.drive(self._channels()[0]).position
         if abs(off) < 0.05:
             return
         rt.set_shaper(s.axis, shaper, "sysid return", True)
@@ -273,7 +270,7 @@ class LiveIdentification:
         """Hold the axis for distance / v_max (the rate-limited trapezoid then covers the
         distance), release, and wait for rest."""
         rt, s = self.rt, self.s
-        t_release = rt.sim_time + distance / rt.servos[self._channels()[0]].max_velocity
+        t_release = rt.sim_time + distance / rt.drive(self._channels()[0]).max_velocity
         if not rt.pendant.press(s.axis, direction, "both", source=SOURCE):
             raise IdentificationAbortedError("the pendant refused the move (e-stop latched)")
         self._wait(lambda: rt.sim_time >= t_release)
@@ -295,12 +292,9 @@ class LiveIdentification:
             self.message = f"run {it}: designing the SMA shaper for {m['frequency_hz']:.4f} Hz"
             self._notify(force=True)
             sma = amplifier(modes, k)
-            rt.accel_log = []
-            try:
+            with rt.recording_accelerations() as steps:
                 self._move(direction, sma, it, f"sysid sma:{m['frequency_hz']:.4f}")
-                log = np.array(rt.accel_log)
-            finally:
-                rt.accel_log = None
+            log = np.array(steps)
             t, y1, y2 = self._record(it)
             res = amplitude_result(m, sma, executed(log, self.s.axis, lim.max_accel),
                                    *amplified_response(t, y1, y2, m))  # fmt: skip

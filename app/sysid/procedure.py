@@ -16,12 +16,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from app.sysid.camera import Camera, dropout_mask
+from app.sysid.estimators import ModeEstimate, _basis, _fit, damped_sinusoids, fft_peaks
 from plant import CraneConfig, run_segments
 from plant.moves import BRIDGE, TROLLEY, AxisCommand, segments, shape_steps
 from shapers import ImpulseSequence, convolve_all, half_bcb_shaper, trapezoid_shaper, zv_shaper
-
-from .camera import Camera, dropout_mask
-from .estimators import ModeEstimate, _basis, _fit, damped_sinusoids, fft_peaks
 
 NEW_MODE_TOL = 0.03  # a peak within 3 % of a known mode is that mode again
 
@@ -197,17 +196,17 @@ def identify_frequencies(
 
 def amplifier(found: list[dict], k: int) -> ImpulseSequence:
     """SMA shaper suppressing every identified mode but k, amplifying k."""
-    from shapers import Mode, residual_vibration, sma_design
+    from shapers import TargetMode, residual_vibration, sma_design
     from shapers.sma import sma_initial_guess
 
     fk = found[k]["frequency_hz"]
-    others = [Mode(o["frequency_hz"]) for j, o in enumerate(found) if j != k]
+    others = [TargetMode(o["frequency_hz"]) for j, o in enumerate(found) if j != k]
     if not others:
         return ImpulseSequence.impulse()
     # bound V_a >= V_a0 of the thesis' initial guess, capped at 100 %: the mode must
     # show, not be amplified for a record (a high-frequency V_a0 can be ~10)
-    va0 = float(residual_vibration(sma_initial_guess(others, Mode(fk)), fk))
-    return sma_design(others, Mode(fk, 0.0, min(va0, 1.0))).shaper
+    va0 = float(residual_vibration(sma_initial_guess(others, TargetMode(fk)), fk))
+    return sma_design(others, TargetMode(fk, 0.0, "amplify", min(va0, 1.0))).shaper
 
 
 def amplified_response(

@@ -5,9 +5,9 @@ import time
 import viser
 from conftest import table
 
-from app.design_panel import LABELS, DesignPanel
-from app.runtime import Runtime
+from app.live.runtime import Runtime
 from app.storage import Store
+from app.viser.design_panel import LABELS, DesignPanel
 
 
 def wait_drawn(panel: DesignPanel, timeout: float = 60.0) -> float:

@@ -13,7 +13,7 @@ import websockets
 from conftest import table
 
 from app.api import create_app
-from app.runtime import Runtime
+from app.live.runtime import Runtime
 
 
 def serve(rt: Runtime) -> tuple[uvicorn.Server, int]:

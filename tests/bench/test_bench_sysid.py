@@ -65,7 +65,7 @@ def test_bench_live_identification():
     """The Identify tab's procedure on the live runtime (physics thread running) at each
     speed: wall time of a whole bridge identification (40 s records), the simulated
     seconds per wall second it really got, physics-thread CPU share and overruns."""
-    from app.runtime import Runtime
+    from app.live.runtime import Runtime
     from app.sysid.live import LiveIdentification, LiveSettings
 
     rows = []

@@ -19,7 +19,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .report import build_report
+    from app.report import build_report
 
     res = build_report(args.out, args.quick)
     print(f"report written to {args.out}/ in {res['elapsed_s']:.0f} s (summary.md, PNG, CSV)")

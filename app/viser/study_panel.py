@@ -14,13 +14,11 @@ import threading
 import numpy as np
 import viser
 
-from shapers import parse_spec
-
-from .course import Course
-from .runtime import Runtime
-from .storage import Store
-from .studies import default_shapers, load_protocol, study_config
-from .trials import TrialMonitor
+from app.live.runtime import ConflictError, Runtime
+from app.storage import Store
+from app.study.course import Course
+from app.study.protocols import load_protocol, protocol_shapers, study_config
+from app.study.trials import TrialMonitor
 
 
 class StudyPanel:
@@ -91,19 +89,18 @@ class StudyPanel:
         cfg = study_config(spec.payload_mass).replace(
             start_x=self.course.start_x, start_y=self.course.start_y
         )
-        t_spec, b_spec = default_shapers(self.proto.name, cfg)
-        with rt._lock:
-            rt.pendant.release()
-            rt.config = cfg  # reset() rebuilds the crane hanging at rest at the course start
-            rt.reset()
-            rt.set_shaper(
-                "trolley", parse_spec(self.proto.trolley_shaper or t_spec), t_spec, spec.shaped
+        try:
+            rt.load_trial(
+                cfg,
+                protocol_shapers(self.proto, cfg),
+                spec.shaped,
+                self.proto.pendant_mode,
+                spec.distance,
+                blind=bool(self.blind.value),
             )
-            rt.set_shaper(
-                "bridge", parse_spec(self.proto.bridge_shaper or b_spec), b_spec, spec.shaped
-            )
-            rt.pendant.set_mode(self.proto.pendant_mode, source="study")
-            rt.pendant.set_steps(step_x=spec.distance)
+        except (ConflictError, ValueError) as exc:
+            self.status.content = f"**Cannot start the trial:** {exc}"
+            return
         number = (
             sum(1 for s in self.trials[: self.index + 1] if not s.practice)
             if not spec.practice
@@ -120,7 +117,7 @@ class StudyPanel:
         )
         self.monitor.notes = self.notes.value
         self.scene.show_course(self.course, spec.distance)
-        rt.observers.append(self._observe)
+        rt.add_observer(self._observe)
         self.abort.disabled = False
         self.status.content = (
             "Trial running: drive the payload between the posts into the target."
@@ -134,7 +131,7 @@ class StudyPanel:
         state = mon.update()
         self.scene.show_contacts(mon.contacts)
         if state in ("done", "aborted"):
-            rt.observers.remove(self._observe)
+            rt.remove_observer(self._observe)
             threading.Thread(target=self._finished, daemon=True).start()
 
     def _finished(self) -> None:
@@ -151,12 +148,11 @@ class StudyPanel:
 
     def _abort(self) -> None:
         if self.monitor is not None:
-            with self.rt._lock:
-                self.monitor.abort("aborted by the experimenter")
+            self.monitor.abort("aborted by the experimenter")
 
     def _show_results(self) -> None:
-        from .stats import study_statistics
-        from .study_plots import study_image
+        from app.study.figures import study_image
+        from app.study.stats import study_statistics
 
         trials = self.store.trials(self.study_id)
         st = study_statistics(trials)

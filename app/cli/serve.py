@@ -33,18 +33,17 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace) -> int:
     import uvicorn
 
+    from app.api import create_app
+    from app.live.runtime import Runtime
+    from app.sysid.live import LiveRuns
+    from app.viser.app import ViserApp
     from plant import preset
-
-    from .api import create_app
-    from .runtime import Runtime
-    from .sysid.live import LiveRuns
-    from .viser_app import ViserApp
 
     for name in ("api_port", "viser_port"):
         if not 0 <= getattr(args, name) <= 65535:
             raise ValueError(f"--{name.replace('_', '-')} must be 0-65535")
     Path(args.data_dir).mkdir(parents=True, exist_ok=True)
-    from .storage import Store
+    from app.storage import Store
 
     store = Store(args.data_dir)
     n = store.abort_running()

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .course import Box
+from app.study.course import Box
 
 
 def _bounds(b: Box) -> tuple[np.ndarray, np.ndarray]:

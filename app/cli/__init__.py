@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import sys
 
-from . import shaper_cli
-from .errors import OneLineParser, fail
+from app.cli import shaper as shaper_cli
+from app.cli.errors import OneLineParser, fail
 
 
 def build_parser() -> OneLineParser:
@@ -15,7 +15,11 @@ def build_parser() -> OneLineParser:
     )
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=OneLineParser)
     shaper_cli.add_parser(sub)
-    from . import identify_cli, plant_cli, report_cli, serve_cli, study_cli
+    from app.cli import crane as plant_cli
+    from app.cli import identify as identify_cli
+    from app.cli import report as report_cli
+    from app.cli import serve as serve_cli
+    from app.cli import study as study_cli
 
     plant_cli.add_parsers(sub)
     serve_cli.add_parser(sub)

@@ -1,26 +1,37 @@
 """The live runtime: owns plant, drive channels, shapers and pendant; steps physics
 in its own thread at a fixed rate locked to the wall clock; publishes snapshots.
 
-Callbacks from viser and FastAPI only post to the pendant or call the small
-methods here (which take the lock); nothing else touches the simulator.
+This is the service's face: commands in (pendant actions, configuration, shapers,
+trials, steady, pause, time scale, recordings), snapshots and typed events out
+(app.live.events). Callbacks from viser and FastAPI only call these methods (which
+take the lock); nothing else touches the simulator, servos, channels or the lock.
 """
 
 from __future__ import annotations
 
+import contextlib
 import threading
 import time
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
 
 import numpy as np
 
+from app.live.channels import AxisChannel
+from app.live.events import (
+    ConfigChanged,
+    EStopChanged,
+    EventBus,
+    FaultChanged,
+    PendantChanged,
+    ShaperChanged,
+    TrialChanged,
+)
+from app.live.pendant import Pendant, PendantEvent
 from plant import CraneConfig, Simulator, axis_modes, modes, nominal
 from plant.drives import crane_servos
-from plant.geometry import cable_angles, payload_angles, quat_to_matrix
-from shapers import ImpulseSequence, parse_spec
-
-from .channels import AxisChannel
-from .pendant import Pendant
+from shapers import ImpulseSequence, TargetMode, describe, design_shaper
 
 CHANNELS = ("bridge", "trolley_1", "trolley_2", "hoist_1", "hoist_2")
 DRIVE_INDEX = {
@@ -45,16 +56,58 @@ class ConflictError(RuntimeError):
     """The request needs the crane at rest (or not faulted) and it is not."""
 
 
-def default_shaper_specs(c: CraneConfig) -> dict[str, str]:
-    """ZV at the trolley mode; convolved ZV over the bridge modes (from the modal analysis)."""
-    (trolley,) = axis_modes(c, "trolley")
-    bridge = axis_modes(c, "bridge")
-    z = lambda m: f":{m.damping_ratio:.4f}" if m.damping_ratio > 0 else ""  # noqa: E731
-    return {
-        "trolley": f"zv:{trolley.frequency_hz:.4f}{z(trolley)}",
-        "bridge": "*".join(f"zv:{m.frequency_hz:.4f}{z(m)}" for m in bridge) or "none",
-        "hoist": "none",
-    }
+# What a live axis shaper may be (issue 13): the physics thread convolves it every step.
+MAX_LIVE_IMPULSES = 1000
+MAX_LIVE_DURATION_S = 120.0
+
+
+def default_shapers(c: CraneConfig) -> dict[str, tuple[ImpulseSequence, str]]:
+    """ZV at the trolley mode; convolved ZV over the bridge modes (modal analysis)."""
+    out = {"hoist": (ImpulseSequence.impulse(), "none")}
+    for axis in ("trolley", "bridge"):
+        targets = [TargetMode(m.frequency_hz, m.damping_ratio) for m in axis_modes(c, axis)]
+        out[axis] = (
+            (design_shaper("zv", targets), describe("zv", targets))
+            if targets
+            else (ImpulseSequence.impulse(), "none")
+        )
+    return out
+
+
+def check_live_shaper(seq: ImpulseSequence) -> None:
+    """ValueError unless seq can run on a live axis (sum 1, bounded size and length)."""
+    if seq.n > MAX_LIVE_IMPULSES:
+        raise ValueError(f"a live shaper has at most {MAX_LIVE_IMPULSES} impulses, got {seq.n}")
+    if seq.duration > MAX_LIVE_DURATION_S:
+        raise ValueError(
+            f"a live shaper lasts at most {MAX_LIVE_DURATION_S:g} s, got {seq.duration:.3g} s"
+        )
+    if abs(seq.gain - 1.0) > 1e-9:
+        raise ValueError("a shaper for a live axis must have amplitudes summing to 1")
+
+
+@dataclass(frozen=True)
+class DriveState:
+    """One drive channel as seen from outside: read-only."""
+
+    position: float
+    velocity: float
+    lower: float
+    upper: float
+    max_velocity: float
+    max_accel: float
+    commanded: float  # the operator's rate-limited command before shaping, m/s
+
+
+@dataclass
+class _Crane:
+    """Everything that one configuration builds; swapped in whole or not at all."""
+
+    config: CraneConfig
+    sim: Simulator
+    modes: list
+    servos: dict
+    channels: dict
 
 
 class Runtime:
@@ -84,46 +137,154 @@ class Runtime:
         self._snapshot: dict = {}
         self._snap_seq = 0
         self.history: deque = deque(maxlen=int(HISTORY_S * SNAPSHOT_HZ))
-        self.specs: dict[str, str] = {}
+        self.labels: dict[str, str] = {}
         self._seqs: dict[str, ImpulseSequence] = {}
         self.shaping: dict[str, bool] = {"bridge": True, "trolley": True, "hoist": True}
-        self._load(config or nominal(), keep_shapers=False)
+        self.bus = EventBus()
+        self.trial: TrialChanged | None = None  # the trial loaded, if any (blind or not)
+        self.pendant.on_change = self._pendant_changed
+        self._install(self._build(config or nominal()), keep_shapers=False)
 
-    # -- configuration ---------------------------------------------------------------
-    def _load(
-        self, c: CraneConfig, keep_shapers: bool, at: tuple[float, float] | None = None
-    ) -> None:
-        if at is not None:
-            c = c.replace(start_x=at[0], start_y=at[1])
-        self.config = c
-        self.sim = Simulator(c)
-        self.modes = modes(c)
-        self.servos = crane_servos(c, self.sim.dp)
-        self.channels = {n: AxisChannel(n, self.servos[n], self.h) for n in CHANNELS}
+    # -- events ----------------------------------------------------------------------
+    def subscribe(self, fn: Callable) -> Callable[[], None]:
+        """Typed events (app.live.events) of every state change; returns unsubscribe."""
+        return self.bus.subscribe(fn)
+
+    def subscribe_pendant(self, fn: Callable[[PendantEvent], None]) -> Callable[[], None]:
+        """Every pendant log entry (press, release, ...) as it happens; returns unsubscribe."""
+        self.pendant.listeners.append(fn)
+
+        def unsubscribe() -> None:
+            if fn in self.pendant.listeners:
+                self.pendant.listeners.remove(fn)
+
+        return unsubscribe
+
+    def log(self, source: str, action: str, **kw: object) -> None:
+        """Add an entry to the pendant's event log (trials store it with the trial)."""
+        self.pendant.log(source, action, **kw)
+
+    def pendant_log_length(self) -> int:
+        return len(self.pendant.events)
+
+    def pendant_log(self, start: int = 0) -> list[PendantEvent]:
+        """The pendant's log from entry `start` on (a copy)."""
+        return list(self.pendant.events[start:])
+
+    def _pendant_changed(self, what: str) -> None:
+        p = self.pendant
+        if what == "estop":
+            self.bus.publish(EStopChanged(p.estop))
+        else:
+            self.bus.publish(PendantChanged(p.mode, p.step_x, p.step_y))
+
+    def _publish_config(self) -> None:
+        self.bus.publish(
+            ConfigChanged(self.config.to_dict(), tuple(m.frequency_hz for m in self.modes))
+        )
+
+    def _publish_shaper(self, axis: str) -> None:
+        seq = self._seqs[axis]
+        self.bus.publish(
+            ShaperChanged(axis, self.labels[axis], self.shaping[axis], seq.n, seq.duration)
+        )
+
+    # -- configuration: built whole on a candidate, swapped in only on success ----------
+    def _build(self, c: CraneConfig) -> _Crane:
+        """Everything a configuration needs, checked: ValueError names what is wrong."""
+        try:
+            with np.errstate(all="raise"):
+                sim = Simulator(c)
+                ms = modes(c)
+        except (ValueError, FloatingPointError, ArithmeticError, np.linalg.LinAlgError) as exc:
+            raise ValueError(f"config: this crane has no sound equilibrium ({exc})") from None
+        freqs = np.array([m.frequency_hz for m in ms], float)
+        if not (np.all(np.isfinite(freqs)) and np.all(freqs > 0)):
+            raise ValueError("config: the modal analysis of this crane is not finite")
+        if not (np.all(np.isfinite(sim.tensions)) and np.all(sim.tensions > 0)):
+            raise ValueError("config: a cable would be slack at rest")
+        trial = Simulator(c)  # one step at rest must stay at rest (no overflow or fault)
+        if trial.step(np.zeros(6), self.h) != "ok" or not np.all(np.isfinite(trial.y)):
+            raise ValueError("config: the simulation of this crane faults at rest")
+        servos = crane_servos(c, sim.dp)
+        channels = {n: AxisChannel(n, servos[n], self.h) for n in CHANNELS}
+        return _Crane(c, sim, ms, servos, channels)
+
+    def _install(self, crane: _Crane, keep_shapers: bool) -> None:
+        self.config, self.sim, self.modes = crane.config, crane.sim, crane.modes
+        self.servos, self.channels = crane.servos, crane.channels
         if not keep_shapers:
-            self.specs = default_shaper_specs(c)
-            self._seqs = {axis: parse_spec(spec) for axis, spec in self.specs.items()}
-        # the sequences themselves are kept: a spec may be a label ("custom") only
+            for axis, (seq, label) in default_shapers(crane.config).items():
+                self._seqs[axis], self.labels[axis] = seq, label
         for axis, seq in self._seqs.items():
             for ch in SHAPER_AXES[axis]:
                 self.channels[ch].set_shaper(seq, self.shaping[axis])
+        was = self.fault
         self.fault = ""
         self._publish()
+        self._publish_config()
+        for axis in SHAPER_AXES:
+            self._publish_shaper(axis)
+        if was:
+            self.bus.publish(FaultChanged("ok"))
+
+    def _at(self, c: CraneConfig) -> CraneConfig:
+        mid = (self.sim.dp[0], 0.5 * (self.sim.dp[2] + self.sim.dp[3]))
+        return c.replace(start_x=float(mid[0]), start_y=float(mid[1]))
+
+    def check_config(self, c: CraneConfig) -> None:
+        """Validate a configuration in full (equilibrium, modes, one step) without using it."""
+        self._build(self._at(c))
 
     def set_config(self, c: CraneConfig) -> None:
-        """Swap the configuration at rest (at the present bridge and trolley midpoint)."""
+        """Swap the configuration at rest (at the present bridge and trolley midpoint).
+        Refused (ConflictError, ValueError) it leaves everything as it was."""
         with self._lock:
             if not self.at_rest():
                 raise ConflictError("configuration changes need the crane at rest")
-            mid = (self.sim.dp[0], 0.5 * (self.sim.dp[2] + self.sim.dp[3]))
-            self._load(c, keep_shapers=False, at=mid)
+            crane = self._build(self._at(c))
+            self.trial = None
+            self._install(crane, keep_shapers=False)
+
+    def load_trial(
+        self,
+        c: CraneConfig,
+        shapers: dict[str, tuple[ImpulseSequence, str]],
+        shaped: bool,
+        pendant_mode: str,
+        step_x: float,
+        blind: bool = False,
+    ) -> None:
+        """One study trial: a fresh crane hanging at rest at c's start, its shapers on or
+        off, the pendant mode and fixed step; validated whole, then applied at once."""
+        for seq, _ in shapers.values():
+            check_live_shaper(seq)
+        with self._lock:
+            if not self.at_rest():
+                raise ConflictError("a trial is loaded with the crane at rest")
+            crane = self._build(c)
+            self.pendant.release(source="study")
+            self.pendant.set_steps(step_x=step_x)  # validates before anything changes
+            self.pendant.set_mode(pendant_mode, source="study")
+            for axis, (seq, label) in shapers.items():
+                self._seqs[axis], self.labels[axis] = seq, label
+                self.shaping[axis] = shaped
+            self._install(crane, keep_shapers=True)
+            self.trial = TrialChanged("loaded", blind, "shaped" if shaped else "unshaped")
+            self.bus.publish(self.trial)
+
+    def trial_state(self, state: str) -> None:
+        """A trial monitor reports its state (running, done, aborted)."""
+        if self.trial is not None:
+            self.trial = TrialChanged(state, self.trial.blind, self.trial.condition)
+            self.bus.publish(self.trial)
 
     def reset(self) -> None:
         """Back to the configured start, hanging at rest; clears faults and e-stop."""
         with self._lock:
             self.pendant.holds.clear()
             self.pendant.reset(source="runtime")
-            self._load(self.config, keep_shapers=True)
+            self._install(self._build(self.config), keep_shapers=True)
 
     def steady(self) -> None:
         """Put the payload at rest under the present drive positions, as a rigger steadies
@@ -143,55 +304,105 @@ class Runtime:
             for name, ch in self.channels.items():
                 ch.servo.position = float(self.sim.dp[DRIVE_INDEX[name]])
                 ch.servo.velocity = 0.0
-            self.pendant._log("runtime", "steady")
+            self.pendant.log("runtime", "steady")
             self._publish()
 
     def at_rest(self) -> bool:
         return all(ch.idle for ch in self.channels.values())
 
+    def axis_idle(self, axis: str) -> bool:
+        """The pendant axis (bridge, trolley, hoist) is at rest with nothing pending."""
+        return all(self.channels[ch].idle for ch in SHAPER_AXES[axis])
+
+    def moving(self) -> bool:
+        return any(ch.servo.velocity != 0.0 for ch in self.channels.values())
+
+    def drive(self, channel: str) -> DriveState:
+        """One drive channel's position, velocity and limits (a copy)."""
+        ch = self.channels[channel]
+        s = ch.servo
+        return DriveState(
+            s.position, s.velocity, s.lower, s.upper, s.max_velocity, s.max_accel, ch.limited
+        )
+
+    def pose(self):
+        """Hooks, cable tops, laser marks and angles now (plant.geometry.Pose)."""
+        return self.sim.pose()
+
+    @property
+    def status(self) -> str:
+        return self.fault or self.sim.status
+
+    # -- observers and recordings --------------------------------------------------------
+    def add_observer(self, fn: Callable[[Runtime], None]) -> None:
+        """Call fn(runtime) from the physics thread every OBSERVE_S of simulated time."""
+        with self._lock:
+            if fn not in self.observers:
+                self.observers.append(fn)
+
+    def remove_observer(self, fn: Callable[[Runtime], None]) -> None:
+        with self._lock:
+            if fn in self.observers:
+                self.observers.remove(fn)
+
+    @contextlib.contextmanager
+    def recording_accelerations(self) -> Iterator[list[tuple[float, float, float]]]:
+        """Log (t, bridge, trolley 1 acceleration) of every physics step inside the block."""
+        log: list[tuple[float, float, float]] = []
+        with self._lock:
+            self.accel_log = log
+        try:
+            yield log
+        finally:
+            with self._lock:
+                self.accel_log = None
+
     # -- shapers -------------------------------------------------------------------
     def shaper(self, axis: str) -> dict:
         if axis not in SHAPER_AXES:
             raise KeyError(axis)
-        seq = self.channels[SHAPER_AXES[axis][0]].shaper
         return {
             "axis": axis,
             "enabled": self.shaping[axis],
-            "spec": self.specs[axis],
-            **seq.to_dict(),
+            "spec": self.labels[axis],
+            **self._seqs[axis].to_dict(),
         }
 
+    def shaper_sequence(self, axis: str) -> ImpulseSequence:
+        return self._seqs[axis]
+
     def set_shaper(
-        self, axis: str, seq: ImpulseSequence | None, spec: str | None, enabled: bool | None
+        self, axis: str, seq: ImpulseSequence | None, label: str | None, enabled: bool | None
     ) -> dict:
+        """Install seq (labelled label) and/or switch shaping; validated before applying."""
         if axis not in SHAPER_AXES:
             raise KeyError(axis)
+        if seq is not None:
+            check_live_shaper(seq)
         with self._lock:
             if seq is not None:
-                if not all(self.channels[ch].idle for ch in SHAPER_AXES[axis]):
+                if not self.axis_idle(axis):
                     raise ConflictError(f"the {axis} axis is moving; change its shaper at rest")
-                if abs(seq.gain - 1.0) > 1e-9:
-                    raise ValueError("a shaper for a live axis must have amplitudes summing to 1")
-                self.specs[axis] = spec or "custom"
+                self.labels[axis] = label or "custom"
                 self._seqs[axis] = seq
             if enabled is not None:
                 self.shaping[axis] = bool(enabled)
-            cur = seq or self.channels[SHAPER_AXES[axis][0]].shaper
             for ch in SHAPER_AXES[axis]:
                 if seq is not None:
-                    self.channels[ch].set_shaper(cur, self.shaping[axis])
+                    self.channels[ch].set_shaper(seq, self.shaping[axis])
                 else:
                     self.channels[ch].set_shaping(self.shaping[axis])
-            self.pendant._log(
+            self.pendant.log(
                 "runtime",
                 "shaper",
                 axis=axis,
-                detail=f"{self.specs[axis]} {'on' if self.shaping[axis] else 'off'}",
+                detail=f"{self.labels[axis]} {'on' if self.shaping[axis] else 'off'}",
             )
+            self._publish_shaper(axis)
             return self.shaper(axis)
 
     def set_shaper_when_idle(
-        self, axis: str, seq: ImpulseSequence, spec: str, enabled: bool
+        self, axis: str, seq: ImpulseSequence, label: str, enabled: bool
     ) -> bool:
         """set_shaper now if the axis is idle (True), else as soon as it stops (someone
         may still be driving it); a configuration swap before then cancels it."""
@@ -199,16 +410,16 @@ class Runtime:
 
         def when_idle(rt: Runtime) -> None:
             if rt.config is not config:
-                rt.observers.remove(when_idle)
-            elif all(rt.channels[ch].idle for ch in SHAPER_AXES[axis]):
-                rt.observers.remove(when_idle)
-                rt.set_shaper(axis, seq, spec, enabled)
+                rt.remove_observer(when_idle)
+            elif rt.axis_idle(axis):
+                rt.remove_observer(when_idle)
+                rt.set_shaper(axis, seq, label, enabled)
 
         with self._lock:
-            if all(self.channels[ch].idle for ch in SHAPER_AXES[axis]):
-                self.set_shaper(axis, seq, spec, enabled)
+            if self.axis_idle(axis):
+                self.set_shaper(axis, seq, label, enabled)
                 return True
-            self.observers.append(when_idle)
+            self.add_observer(when_idle)
             return False
 
     # -- stepping ---------------------------------------------------------------------
@@ -249,13 +460,14 @@ class Runtime:
                 try:
                     fn(self)
                 except Exception as exc:  # an observer's bug must not stop the crane
-                    self.observers.remove(fn)
-                    self.pendant._log("runtime", "observer_error", detail=repr(exc))
+                    self.remove_observer(fn)
+                    self.pendant.log("runtime", "observer_error", detail=repr(exc))
         if status != "ok":
             self.fault = status
             for ch in self.channels.values():
                 ch.emergency_stop()
-            self.pendant._log("runtime", "fault", detail=status)
+            self.pendant.log("runtime", "fault", detail=status)
+            self.bus.publish(FaultChanged(status))
 
     def _guard_separation(self, acc: np.ndarray) -> None:
         """Brake trolleys and hoists before the four-bar runs out of reach.
@@ -379,30 +591,16 @@ class Runtime:
     def snapshot_seq(self) -> int:
         return self._snap_seq
 
-    def _cable_geometry(self) -> tuple[np.ndarray, ...]:
-        sim, H = self.sim, self.config.suspension_height
-        h1, h2 = sim.hooks()
-        top1 = np.array([sim.dp[0], sim.dp[2], H])
-        top2 = np.array([sim.dp[1], sim.dp[3], H])
-        return h1, h2, top1, top2
-
     def hook_angles(self) -> tuple[float, float, float, float]:
         """(phi_1, phi_2, theta_1, theta_2) in radians, now (physics thread or locked)."""
-        h1, h2, top1, top2 = self._cable_geometry()
-        th1, ph1 = cable_angles(h1, top1)
-        th2, ph2 = cable_angles(h2, top2)
-        return float(ph1), float(ph2), float(th1), float(th2)
+        a = self.sim.pose().angles
+        return float(a["phi_1"]), float(a["phi_2"]), float(a["theta_1"]), float(a["theta_2"])
 
     def _make_snapshot(self) -> dict:
         sim = self.sim
-        h1, h2, top1, top2 = self._cable_geometry()
-        th1, ph1 = cable_angles(h1, top1)
-        th2, ph2 = cable_angles(h2, top2)
-        R = quat_to_matrix(sim.y[3:7])
-        beta, gamma, psi = payload_angles(R)
-        b = sim.eq.body
-        com = sim.y[0:3]
-        ends = [com + R @ b.end_1, com + R @ b.end_2]
+        pose = sim.pose()
+        h1, h2 = pose.hooks
+        top1, top2 = pose.tops
         axes = {}
         for name, ch in self.channels.items():
             axes[name] = {
@@ -410,7 +608,6 @@ class Runtime:
                 "velocity": ch.servo.velocity,
                 "shaping": ch.shaping,
             }
-        deg = np.degrees
         return {
             "time": self.sim_time,
             "status": self.fault or sim.status,
@@ -419,17 +616,9 @@ class Runtime:
             "axes": axes,
             "hooks": {"hook1": h1.tolist(), "hook2": h2.tolist()},
             "trolleys": {"trolley1": top1.tolist(), "trolley2": top2.tolist()},
-            "payload": {"com": com.tolist(), "quat": sim.y[3:7].tolist()},
-            "laser": [[float(e[0]), float(e[1])] for e in ends],
-            "angles_deg": {
-                "phi_1": float(deg(ph1)),
-                "phi_2": float(deg(ph2)),
-                "theta_1": float(deg(th1)),
-                "theta_2": float(deg(th2)),
-                "beta": float(deg(beta)),
-                "gamma": float(deg(gamma)),
-                "psi": float(deg(psi)),
-            },
+            "payload": {"com": pose.com.tolist(), "quat": sim.y[3:7].tolist()},
+            "laser": [[float(m[0]), float(m[1])] for m in pose.marks],
+            "angles_deg": {k: float(np.degrees(v)) for k, v in pose.angles.items()},
             "tensions_n": sim.tensions.tolist(),
             "constraint_drift_m": sim.drift,
             "pendant": self.pendant.state(),

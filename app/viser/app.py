@@ -7,14 +7,14 @@ import time
 
 import viser
 
-from .design_panel import DesignPanel
-from .gui import ControlPanel
-from .runtime import Runtime
-from .scene import CraneScene
-from .storage import Store
-from .study_panel import StudyPanel
-from .sysid.live import LiveRuns
-from .sysid_panel import IdentifyPanel
+from app.live.runtime import Runtime
+from app.storage import Store
+from app.sysid.live import LiveRuns
+from app.viser.design_panel import DesignPanel
+from app.viser.drive_panel import ControlPanel
+from app.viser.identify_panel import IdentifyPanel
+from app.viser.scene import CraneScene
+from app.viser.study_panel import StudyPanel
 
 SCENE_HZ = 30.0
 PLOT_HZ = 5.0
@@ -88,4 +88,6 @@ class ViserApp:
     def stop(self) -> None:
         self._running = False
         self._thread.join(timeout=2)
+        self.design.close()
+        self.panel.close()
         self.server.stop()

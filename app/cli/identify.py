@@ -18,7 +18,7 @@ twice the workspace; --move keeps the crane inside it, as the live Identify tab 
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    from .plant_cli import _config_args
+    from app.cli.crane import _config_args
 
     p = sub.add_parser(
         "identify",
@@ -52,12 +52,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from app.cli.crane import config_from_args
+    from app.jsonsafe import json_safe
+    from app.sysid.camera import Camera
+    from app.sysid.procedure import identify_frequencies
     from plant import modes
-
-    from .plant_cli import config_from_args
-    from .shaper_cli import json_safe
-    from .sysid.camera import Camera
-    from .sysid.procedure import identify_frequencies
 
     if args.noise_snr is not None and args.noise_peak is not None:
         raise ValueError("give --noise-snr or --noise-peak, not both")
@@ -75,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     ident = identify_frequencies(cfg, args.axis, cam, args.estimator, args.record, move_m=args.move)
     if args.amplitudes:
-        from .sysid.procedure import identify_amplitudes
+        from app.sysid.procedure import identify_amplitudes
 
         for m, a in zip(ident.modes, identify_amplitudes(cfg, ident, cam, args.record)):
             m["per_impulse_deg"] = a["per_impulse_deg"]

@@ -8,10 +8,9 @@ import json
 
 import numpy as np
 
+from app.cli.shaper import read_spec
+from app.jsonsafe import json_safe
 from plant import CraneConfig, modes, preset, simulate_move
-from shapers import parse_spec
-
-from .shaper_cli import json_safe
 
 MOVE_EPILOG = """examples:
   dualhoist move --bridge 1.2 --json
@@ -140,7 +139,7 @@ def run_modes(args: argparse.Namespace) -> int:
 def _shaper(spec: str | None) -> tuple[np.ndarray, np.ndarray] | None:
     if not spec:
         return None
-    s = parse_spec(spec)
+    s = read_spec(spec)
     return s.times, s.amplitudes
 
 
@@ -178,7 +177,7 @@ def run_move(args: argparse.Namespace) -> int:
             w.writerows(np.column_stack(list(cols.values())).tolist())
         out["csv"] = args.csv
     if args.plot:
-        from .plots import hooks_png
+        from app.plots import hooks_png
 
         hooks_png(args.plot, tr, res.command_end_s)
         out["plot"] = args.plot

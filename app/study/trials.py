@@ -10,18 +10,17 @@ at once; the running one is in the store from its start, so a crash leaves a tra
 
 from __future__ import annotations
 
+import threading
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from app.live.runtime import Runtime
+from app.storage import Store
+from app.study.collision import crane_hits_box
+from app.study.course import Course, inside
 from plant.body import plate_outline
-from plant.geometry import cable_angles, quat_to_matrix
-
-from .collision import crane_hits_box
-from .course import Course, inside
-from .runtime import Runtime
-from .storage import Store
 
 
 @dataclass
@@ -58,80 +57,76 @@ class TrialMonitor:
     notes: str = ""
 
     def __post_init__(self) -> None:
+        # update() runs on the physics thread, abort() on a panel's or REST's: one at a time
+        self._lock = threading.RLock()
         self.t_created = self.rt.sim_time
         self.posts = self.course.posts(self.spec.distance)
         self.target = self.course.target(self.spec.distance)
         self._outline = plate_outline(self.rt.config)
-        self._events_from = len(self.rt.pendant.events)
+        self._events_from = self.rt.pendant_log_length()
         self._last_xy: np.ndarray | None = None
 
     # -- geometry of the present state ----------------------------------------------------
-    def _pose(self) -> tuple[np.ndarray, np.ndarray]:
-        sim = self.rt.sim
-        return sim.y[0:3].copy(), quat_to_matrix(sim.y[3:7])
-
     def marks(self) -> list[tuple[float, float]]:
-        com, R = self._pose()
-        b = self.rt.sim.eq.body
-        return [tuple((com + R @ e)[:2]) for e in (b.end_1, b.end_2)]
+        return [tuple(float(v) for v in m) for m in self.rt.pose().marks]
 
     def sway_deg(self) -> float:
-        sim, H = self.rt.sim, self.rt.config.suspension_height
-        h1, h2 = sim.hooks()
-        t1 = np.array([sim.dp[0], sim.dp[2], H])
-        t2 = np.array([sim.dp[1], sim.dp[3], H])
-        a = [*cable_angles(h1, t1), *cable_angles(h2, t2)]
-        return float(np.degrees(max(abs(x) for x in a)))
+        a = self.rt.pose().angles
+        return float(np.degrees(max(abs(a[k]) for k in ("theta_1", "theta_2", "phi_1", "phi_2"))))
 
     # -- the state machine ---------------------------------------------------------------
     def update(self) -> str:
         """Look at the crane now; advance the state. Returns the state."""
+        with self._lock:
+            return self._update()
+
+    def _update(self) -> str:
         if self.state in ("done", "aborted"):
             return self.state
         t = self.rt.sim_time
-        moving = any(ch.servo.velocity != 0.0 for ch in self.rt.channels.values())
+        moving = self.rt.moving()
         if self.state == "ready":
             if not moving:
                 return self.state
             self.state, self.t_start = "running", t
+            self.rt.trial_state("running")
             if self.store is not None:
                 self.trial_id = self.store.start_trial(self._row("running"))
-        com, R = self._pose()
+        pose = self.rt.pose()
+        com = pose.com
         xy = com[:2]
         if self._last_xy is not None:
             self.path_length_m += float(np.hypot(*(xy - self._last_xy)))
         self._last_xy = xy
         self.max_sway_deg = max(self.max_sway_deg, self.sway_deg())
-        self._check_contacts(com, R)
-        if all(inside(m, self.target) for m in self.marks()):
+        self._check_contacts(pose)
+        if all(inside(tuple(m), self.target) for m in pose.marks):
             if self.t_in is None:
                 self.t_in = t
             elif t - self.t_in >= self.course.settle_s and not moving:
                 self._finish("done")
         else:
             self.t_in = None
-        if self.rt.fault or self.rt.sim.status != "ok":
-            self._finish("aborted", reason=self.rt.fault or "fault")
+        if self.rt.status != "ok":
+            self._finish("aborted", reason=self.rt.status)
         return self.state
 
-    def _check_contacts(self, com: np.ndarray, R: np.ndarray) -> None:
-        sim, H = self.rt.sim, self.rt.config.suspension_height
-        plate = [com + R @ v for v in self._outline]
-        h1, h2 = sim.hooks()
-        tops = [np.array([sim.dp[0], sim.dp[2], H]), np.array([sim.dp[1], sim.dp[3], H])]
+    def _check_contacts(self, pose) -> None:
+        plate = [pose.com + pose.R @ v for v in self._outline]
         for i, box in enumerate(self.posts):
-            hit = crane_hits_box(plate, [h1, h2], tops, box)
+            hit = crane_hits_box(plate, list(pose.hooks), list(pose.tops), box)
             if hit and not self.contacts.get(i):
                 self.collisions += 1
-                self.rt.pendant._log("trial", "collision", detail=f"obstacle {i + 1}")
+                self.rt.log("trial", "collision", detail=f"obstacle {i + 1}")
             self.contacts[i] = hit
 
     def abort(self, reason: str = "aborted by the experimenter") -> None:
-        if self.state in ("done", "aborted"):
-            return
-        if self.state == "ready" and self.store is not None:
-            self.trial_id = self.store.start_trial(self._row("running"))
-        self._finish("aborted", reason=reason)
+        with self._lock:
+            if self.state in ("done", "aborted"):
+                return
+            if self.state == "ready" and self.store is not None:
+                self.trial_id = self.store.start_trial(self._row("running"))
+            self._finish("aborted", reason=reason)
 
     def _row(self, status: str) -> dict:
         return {
@@ -148,10 +143,11 @@ class TrialMonitor:
         }
 
     def events(self) -> list[dict]:
-        return [e.to_dict() for e in self.rt.pendant.events[self._events_from :]]
+        return [e.to_dict() for e in self.rt.pendant_log(self._events_from)]
 
     def _finish(self, status: str, reason: str = "") -> None:
         self.state = status
+        self.rt.trial_state(status)
         evs = self.events()
         pushes = [e for e in evs if e["action"] in ("press", "step")]
         per_button: dict[str, int] = {}

@@ -11,13 +11,12 @@ from __future__ import annotations
 import numpy as np
 import viser
 
+from app.live.runtime import ConflictError, Runtime
+from app.sysid.camera import Camera
+from app.sysid.estimators import amplitude_spectrum
+from app.sysid.live import LiveIdentification, LiveRuns, LiveSettings, cancelled_hz
 from plant import step_amplitudes
 from shapers import convolve_all, zv_shaper
-
-from .runtime import ConflictError, Runtime
-from .sysid.camera import Camera
-from .sysid.estimators import amplitude_spectrum
-from .sysid.live import LiveIdentification, LiveRuns, LiveSettings, cancelled_hz
 
 SPEEDS = ("1x", "2x", "4x", "8x", "16x")
 NOISE = ("none", "SNR (dB)", "thesis peak (deg)")

@@ -13,8 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .runtime import Runtime
-from .trials import TrialMonitor
+from app.live.runtime import Runtime
+from app.study.trials import TrialMonitor
 
 TICK_S = 0.02  # the monitor looks at the crane this often
 
@@ -32,14 +32,13 @@ class OperatorBot:
 
     def run_trial(self, rt: Runtime, mon: TrialMonitor) -> dict:
         p = rt.pendant
-        ch = rt.channels["bridge"]
         lim = rt.config.limits
         holding = 0
         t0 = rt.sim_time
         next_decision = t0 + self.reaction_s
         tx = 0.5 * (mon.target[0] + mon.target[1])
         tol = 0.3 * (mon.target[1] - mon.target[0])
-        shaper = ch.shaper if ch.shaping else None
+        shaper = rt.shaper_sequence("bridge") if rt.shaper("bridge")["enabled"] else None
         delay = float(np.dot(shaper.times, shaper.amplitudes)) if shaper is not None else 0.0
         while mon.update() not in ("done", "aborted"):
             if rt.sim_time - t0 > self.max_trial_s:
@@ -53,7 +52,7 @@ class OperatorBot:
             x = float(np.mean([m[0] for m in mon.marks()]))
             err = tx - x
             if holding:
-                v = abs(ch.limited)
+                v = abs(rt.drive("bridge").commanded)
                 # where it stops if released now, seen one reaction time late
                 stop = v * v / (2 * lim.max_accel) + v * delay + v * self.reaction_s
                 stop += self.rng.normal(0.0, self.noise_s) * v if self.noise_s else 0.0
@@ -61,7 +60,7 @@ class OperatorBot:
                     p.release("bridge", source="bot")
                     holding = 0
                 continue
-            if not ch.idle or mon.sway_deg() > self.sway_deg or abs(err) <= tol:
+            if not rt.axis_idle("bridge") or mon.sway_deg() > self.sway_deg or abs(err) <= tol:
                 continue
             direction = 1 if err > 0 else -1
             p.press("bridge", direction, source="bot")  # in fixed-step mode: one push

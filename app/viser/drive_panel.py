@@ -11,7 +11,7 @@ import contextlib
 import numpy as np
 import viser
 
-from .runtime import CHANNELS, Runtime
+from app.live.runtime import CHANNELS, Runtime
 
 HOLD_HZ = 20.0
 UNITS = {"both": "both", "1": 1, "2": 2}
@@ -33,6 +33,8 @@ class ControlPanel:
     def __init__(self, server: viser.ViserServer, rt: Runtime) -> None:
         self.server, self.rt = server, rt
         gui = server.gui
+        self.banner = gui.add_markdown("")  # e-stop / fault, red, above everything
+        self.buttons: list = []
         with gui.add_folder("Pendant"):
             self.mode = gui.add_dropdown(
                 "Mode", ("hold-to-run", "fixed-step"), initial_value="hold-to-run"
@@ -55,6 +57,7 @@ class ControlPanel:
             self._button("Hoist up", "hoist", +1, self.hoist_unit, icon=viser.Icon.CHEVRON_UP)
             self._button("Hoist down", "hoist", -1, self.hoist_unit, icon=viser.Icon.CHEVRON_DOWN)
             self.estop = gui.add_button("E-STOP", color="red", icon=viser.Icon.HAND_STOP)
+            self.estop_state = gui.add_markdown("")
             self.reset = gui.add_button("Reset e-stop", color="gray")
         with gui.add_folder("Shaping"):
             self.shape_boxes = {
@@ -80,9 +83,40 @@ class ControlPanel:
             self.restart = gui.add_button("Reset crane")
         self._wire()
         self.refresh_text()
+        self.show_estop(rt.pendant.estop)
+        self._unsubscribe = rt.subscribe(self.on_event)
+
+    # -- every change, whoever made it, arrives here ------------------------------------
+    def on_event(self, ev) -> None:
+        kind = ev.kind
+        if kind == "shaper":
+            self.shape_boxes[ev.axis].value = ev.enabled
+            self.refresh_text()
+        elif kind == "pendant":
+            self.mode.value = "fixed-step" if ev.mode == "step" else "hold-to-run"
+            self.step_x.value, self.step_y.value = ev.step_x, ev.step_y
+        elif kind == "estop":
+            self.show_estop(ev.latched)
+        elif kind in ("trial", "config"):
+            self.refresh_text()
+
+    def show_estop(self, latched: bool) -> None:
+        """A latched e-stop: a red banner on top and every drive button disabled."""
+        self.banner.content = (
+            '<div style="background:#c62828;color:white;padding:8px;font-weight:bold;'
+            'border-radius:4px">E-STOP LATCHED: drives stopped. Reset e-stop to drive.</div>'
+            if latched
+            else ""
+        )
+        for b in self.buttons:
+            b.disabled = latched
+
+    def close(self) -> None:
+        self._unsubscribe()
 
     def _button(self, label: str, axis: str, direction: int, unit_dd, icon) -> None:
         btn = self.server.gui.add_button(label, icon=icon)
+        self.buttons.append(btn)
         rt = self.rt
 
         def unit() -> int | str:
@@ -104,19 +138,25 @@ class ControlPanel:
 
         @self.mode.on_update
         def _(event: viser.GuiEvent) -> None:
+            if event.client is None:  # our own echo of an event
+                return
             rt.pendant.set_mode(
                 "step" if self.mode.value == "fixed-step" else "hold", f"viser:{event.client_id}"
             )
 
         @self.step_x.on_update
-        def _(_: viser.GuiEvent) -> None:
+        def _(event: viser.GuiEvent) -> None:
+            if event.client is None:
+                return
             try:
                 rt.pendant.set_steps(step_x=float(self.step_x.value))
             except ValueError:
                 self.step_x.value = rt.pendant.step_x
 
         @self.step_y.on_update
-        def _(_: viser.GuiEvent) -> None:
+        def _(event: viser.GuiEvent) -> None:
+            if event.client is None:
+                return
             try:
                 rt.pendant.set_steps(step_y=float(self.step_y.value))
             except ValueError:
@@ -132,9 +172,10 @@ class ControlPanel:
 
         for axis, box in self.shape_boxes.items():
 
-            def toggle(_: viser.GuiEvent, axis: str = axis, box=box) -> None:
+            def toggle(event: viser.GuiEvent, axis: str = axis, box=box) -> None:
+                if event.client is None:
+                    return
                 rt.set_shaper(axis, None, None, bool(box.value))
-                self.refresh_text()
 
             box.on_update(toggle)
 
@@ -152,11 +193,21 @@ class ControlPanel:
 
     def refresh_text(self) -> None:
         rt = self.rt
+        blind = rt.trial is not None and rt.trial.blind
+        for box in self.shape_boxes.values():
+            box.visible = not blind
+        if blind:  # the operator must not learn the condition from any surface
+            self.shaper_text.content = "_Blind study trial: shaping is hidden._"
+            return
         lines = []
         for axis in ("bridge", "trolley", "hoist"):
             sh = rt.shaper(axis)
+            if len(sh["times"]) > 1:
+                what = f"`{sh['spec']}`, {sh['duration_s']:.2f} s"
+            else:
+                what = "no shaper"
             state = "on" if sh["enabled"] else "**off**"
-            lines.append(f"- {axis}: `{sh['spec']}` ({state}, {sh['duration_s']:.2f} s)")
+            lines.append(f"- {axis}: {state}: {what}")
         self.shaper_text.content = "\n".join(lines)
 
     def update_readout(self, snap: dict) -> None:

@@ -87,11 +87,14 @@ class Pendant:
     events: list = field(default_factory=list)
     counts: Counter = field(default_factory=Counter)
     listeners: list = field(default_factory=list)
+    on_change: Callable[[str], None] | None = None  # "mode" / "steps" / "estop" changed
+    _refused: set = field(default_factory=set)  # logged once per latch
     _steps: list = field(default_factory=list)
     _lock: threading.RLock = field(default_factory=threading.RLock)
 
     # -- log -------------------------------------------------------------------------
-    def _log(self, source: str, action: str, **kw: object) -> PendantEvent:
+    def log(self, source: str, action: str, **kw: object) -> PendantEvent:
+        """Append to the log (wall and simulation time), count pushes, tell listeners."""
         ev = PendantEvent(time.time(), float(self.sim_clock()), source, action, **kw)
         self.events.append(ev)
         if action in ("press", "step", "estop", "reset"):
@@ -107,9 +110,16 @@ class Pendant:
         return ev
 
     def _refuse(self, source: str, axis: str, direction: int, unit: int | str) -> bool:
-        self._log(source, "refused", axis=axis, direction=direction, unit=str(unit),
-                  detail="e-stop latched")  # fmt: skip
+        key = (source, axis, direction, str(unit))
+        if key not in self._refused:  # a held button asks 20 times a second: say it once
+            self._refused.add(key)
+            self.log(source, "refused", axis=axis, direction=direction, unit=str(unit),
+                     detail="e-stop latched")  # fmt: skip
         return False
+
+    def _changed(self, what: str) -> None:
+        if self.on_change is not None:
+            self.on_change(what)
 
     @property
     def button_pushes(self) -> int:
@@ -137,7 +147,7 @@ class Pendant:
             expires = None if hold_s is None else time.monotonic() + hold_s
             for ch in channels:
                 self.holds[(ch, source)] = Hold(direction, source, expires)
-            self._log(source, "press", axis=axis, direction=direction, unit=str(unit))
+            self.log(source, "press", axis=axis, direction=direction, unit=str(unit))
             return True
 
     def tick(self, axis: str, direction: int, unit: int | str, source: str) -> None:
@@ -170,7 +180,7 @@ class Pendant:
             ]
             for k in gone:
                 del self.holds[k]
-            self._log(source or "all", "release", axis=axis or "", unit=str(unit) if axis else "")
+            self.log(source or "all", "release", axis=axis or "", unit=str(unit) if axis else "")
 
     def disconnect(self, source: str) -> None:
         """A client went away: drop its holds (dead man)."""
@@ -179,7 +189,7 @@ class Pendant:
             for k in gone:
                 del self.holds[k]
             if gone:
-                self._log(source, "deadman", detail="connection lost")
+                self.log(source, "deadman", detail="connection lost")
 
     def step(
         self, axis: str, direction: int, unit: int | str = "both", source: str = "rest"
@@ -191,7 +201,7 @@ class Pendant:
             if self.estop:
                 return self._refuse(source, axis, direction, unit)
             self._steps.append(StepRequest(channels, direction))
-            self._log(source, "step", axis=axis, direction=direction, unit=str(unit))
+            self.log(source, "step", axis=axis, direction=direction, unit=str(unit))
             return True
 
     def emergency_stop(self, source: str = "rest") -> None:
@@ -199,12 +209,15 @@ class Pendant:
             self.estop = True
             self.holds.clear()
             self._steps.clear()
-            self._log(source, "estop")
+            self.log(source, "estop")
+        self._changed("estop")
 
     def reset(self, source: str = "rest") -> None:
         with self._lock:
             self.estop = False
-            self._log(source, "reset")
+            self._refused.clear()
+            self.log(source, "reset")
+        self._changed("estop")
 
     def set_mode(self, mode: str, source: str = "rest") -> None:
         if mode not in MODES:
@@ -212,15 +225,19 @@ class Pendant:
         with self._lock:
             self.holds.clear()
             self.mode = mode
-            self._log(source, "mode", detail=mode)
+            self.log(source, "mode", detail=mode)
+        self._changed("mode")
 
     def set_steps(self, step_x: float | None = None, step_y: float | None = None) -> None:
+        """Fixed-step distances, m; both checked before either changes."""
+        for name, v in (("step_x", step_x), ("step_y", step_y)):
+            if v is not None and not 0 < v <= 10:
+                raise ValueError(f"{name} must be in (0, 10] m, got {v!r}")
         with self._lock:
             for name, v in (("step_x", step_x), ("step_y", step_y)):
                 if v is not None:
-                    if not 0 < v <= 10:
-                        raise ValueError(f"{name} must be in (0, 10] m, got {v!r}")
                     setattr(self, name, float(v))
+        self._changed("steps")
 
     # -- read by the runtime ------------------------------------------------------------
     def commands(self) -> tuple[dict[str, int], list[StepRequest]]:
@@ -235,9 +252,9 @@ class Pendant:
             for src in sorted({k[1] for k in expired}):
                 chans = ",".join(sorted(k[0] for k in expired if k[1] == src))
                 if src.startswith("viser"):  # viser has no release event: a tick gap is one
-                    self._log(src, "release", axis=chans, detail="tick gap")
+                    self.log(src, "release", axis=chans, detail="tick gap")
                 else:
-                    self._log(src, "deadman", axis=chans, detail="hold lease ran out")
+                    self.log(src, "deadman", axis=chans, detail="hold lease ran out")
             dirs: dict[str, int] = {}
             for (ch, _), h in self.holds.items():
                 dirs[ch] = dirs.get(ch, 0) + h.direction

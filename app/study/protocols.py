@@ -15,9 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
+from app.study.trials import TrialSpec
 from plant import CraneConfig, axis_modes, study
-
-from .trials import TrialSpec
+from shapers import ImpulseSequence, TargetMode, design_shaper, parse_spec, to_spec
 
 
 @dataclass
@@ -60,29 +60,36 @@ def study_config(payload_mass: float = 7.0) -> CraneConfig:
     return study().replace(damping=True, payload_mass=payload_mass)
 
 
-def default_shapers(name: str, c: CraneConfig) -> tuple[str, str]:
-    """(trolley spec, bridge spec) for a thesis protocol on configuration c."""
+def default_shapers(name: str, c: CraneConfig) -> dict[str, tuple[ImpulseSequence, str]]:
+    """{"trolley" | "bridge": (sequence, spec)} for a thesis protocol on configuration c:
+    trolley ZV at its mode; bridge two-mode ZV (mbo), two-mode SI with the thesis'
+    zeta 0.065 and 0.03 at 5 % (cbo), or three-mode SI (pmbt); SI bands +/- 5 %."""
     (trolley,) = axis_modes(c, "trolley")
     br = axis_modes(c, "bridge")
-    t_spec = f"zv:{trolley.frequency_hz:.4f}:{trolley.damping_ratio:.4f}"
-    swing, twist = br[0], br[1]
-    if name == "mbo":  # two-mode ZV
-        b_spec = "*".join(f"zv:{m.frequency_hz:.4f}:{m.damping_ratio:.4f}" for m in (swing, twist))
-    elif name == "cbo":  # two-mode SI, zeta 0.065 and 0.03 as in the thesis, 5 %
-        b_spec = (
-            f"si:{0.95 * swing.frequency_hz:.4f}-{1.05 * swing.frequency_hz:.4f}@0.065,"
-            f"{0.95 * twist.frequency_hz:.4f}-{1.05 * twist.frequency_hz:.4f}@0.03:0.05"
-        )
-    else:  # three-mode SI
-        b_spec = (
-            "si:"
-            + ",".join(
-                f"{0.95 * m.frequency_hz:.4f}-{1.05 * m.frequency_hz:.4f}@{m.damping_ratio:.4f}"
-                for m in br
-            )
-            + ":0.05"
-        )
-    return t_spec, b_spec
+    target = lambda m, z=None: TargetMode(  # noqa: E731
+        m.frequency_hz, m.damping_ratio if z is None else z
+    )
+    designs = {"trolley": ("zv", [target(trolley)], {})}
+    if name == "mbo":
+        designs["bridge"] = ("zv", [target(m) for m in br[:2]], {})
+    elif name == "cbo":
+        bridge = [target(br[0], 0.065), target(br[1], 0.03)]
+        designs["bridge"] = ("si", bridge, {"vtol": 0.05, "insensitivity": 0.05})
+    else:
+        designs["bridge"] = ("si", [target(m) for m in br], {"vtol": 0.05, "insensitivity": 0.05})
+    return {
+        axis: (design_shaper(t, modes, p), to_spec(t, modes, p))
+        for axis, (t, modes, p) in designs.items()
+    }
+
+
+def protocol_shapers(p: Protocol, c: CraneConfig) -> dict[str, tuple[ImpulseSequence, str]]:
+    """The protocol's shapers on c: its own specs where it names them, else the thesis'."""
+    out = default_shapers(p.name, c)
+    for axis, spec in (("trolley", p.trolley_shaper), ("bridge", p.bridge_shaper)):
+        if spec:
+            out[axis] = (parse_spec(spec), spec)
+    return out
 
 
 def mbo() -> Protocol:

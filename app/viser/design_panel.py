@@ -15,29 +15,27 @@ import time
 import numpy as np
 import viser
 
-from plant import simulate_move
+from app.design import (
+    DESIGN_TYPES,
+    DesignRequest,
+    ModeSpec,
+    design,
+    design_modes,
+    metrics,
+    robustness,
+)
+from app.live.runtime import Runtime
+from app.storage import Store
+from app.viser.drive_panel import line_plot
+from plant import axis_modes, simulate_move
 from plant.batch import run_batch
-from shapers import ImpulseSequence
-
-from .design import DESIGN_TYPES, DesignRequest, ModeSpec, axis_modes, design, metrics, robustness
-from .gui import line_plot
-from .runtime import Runtime
-from .storage import Store
+from shapers import SHAPER_TYPES, ImpulseSequence
 
 MAX_MODES = 4
-LABELS = {
-    "zv": "ZV",
-    "zvd": "ZVD",
-    "zvdd": "ZVDD",
-    "ei": "EI",
-    "ei2": "2-hump EI",
-    "ei3": "3-hump EI",
-    "umzv": "UM-ZV",
-    "ummv": "UM-MV",
-    "si": "SI",
-    "sma": "SMA",
-}
+LABELS = {name: st.label for name, st in SHAPER_TYPES.items()}
 TYPE_OF = {v: k for k, v in LABELS.items()}
+# every parameter of any table row, once, with its widget range (percent where it is one)
+PARAMS = {p.name: p for st in SHAPER_TYPES.values() for p in st.params}
 
 
 class DesignPanel:
@@ -50,6 +48,7 @@ class DesignPanel:
         self.generation = 0  # bumped per change; the worker designs the newest
         self.curve_generation = 0  # generation whose curve is on screen
         self._wake = threading.Event()
+        self._drawn = threading.Condition()
         self._building = True
         self.axis = gui.add_dropdown("Axis", ("bridge", "trolley"), initial_value="bridge")
         self.type = gui.add_dropdown(
@@ -76,19 +75,15 @@ class DesignPanel:
                 self.rows.append(
                     {
                         "use": gui.add_checkbox(f"use mode {i}", True),
-                        "f": gui.add_number(f"f{i} (Hz)", 0.4, min=0.01, max=20.0, step=0.001),
-                        "zeta": gui.add_number(f"zeta{i}", 0.0, min=0.0, max=0.9, step=0.001),
+                        "f": gui.add_number(f"f{i} (Hz)", 0.4, min=0.01, max=20.0, step=0.0001),
+                        "zeta": gui.add_number(f"zeta{i}", 0.0, min=0.0, max=0.9, step=0.0001),
                         "role": gui.add_dropdown(
                             f"SMA role {i}", ("suppress", "amplify"), initial_value="suppress"
                         ),
                     }
                 )
         with gui.add_folder("Parameters"):
-            self.vtol = gui.add_number("V_tol (%)", 5.0, min=0.1, max=49.0, step=0.1)
-            self.insens = gui.add_number("SI +/- (%)", 10.0, min=1.0, max=80.0, step=0.5)
-            self.va = gui.add_number("SMA V_a (%), 0 = V_a0", 0.0, min=0.0, max=900.0, step=1.0)
-            self.vj = gui.add_number("SMA V_j (%)", 0.0, min=0.0, max=50.0, step=0.5)
-            self.ka = gui.add_number("SMA k_a", 1.0, min=0.1, max=5.0, step=0.05)
+            self.params = {name: self._param_widget(p) for name, p in PARAMS.items()}
             self.fmax = gui.add_number("plot to (Hz)", 3.0, min=0.5, max=20.0, step=0.5)
             self.total = gui.add_checkbox("total shaper of a BCB move", False)
             self.total_d = gui.add_number("move distance (m)", 1.2, min=0.05, max=10.0, step=0.05)
@@ -132,17 +127,56 @@ class DesignPanel:
         self._visibility()
         self._wire()
         self._building = False
-        threading.Thread(target=self._worker, name="dualhoist-design", daemon=True).start()
+        self._closed = False
+        self._thread = threading.Thread(target=self._worker, name="dualhoist-design", daemon=True)
+        self._thread.start()
+        self._unsubscribe = rt.subscribe(self._on_event)
         self.changed()
 
+    def _on_event(self, ev) -> None:
+        if ev.kind == "config":  # a new crane: its modes fill the design in
+            self.prefill()
+            self._visibility()
+            self.changed()
+        elif ev.kind == "shaper" and ev.axis == self.axis.value:
+            self.changed()  # the dashed "active shaper" curve follows
+
+    def close(self) -> None:
+        """Stop the worker thread (the server is going away)."""
+        self._unsubscribe()
+        self._closed = True
+        self._wake.set()
+        self._thread.join(timeout=5)
+
     # -- request <-> controls ------------------------------------------------------------
+    def _param_widget(self, p):
+        """A number input for a table parameter; fractions shown in %. An unset default
+        (SMA's V_a: take V_a0) is 0 on the widget."""
+        k = 100.0 if p.percent else 1.0
+        label = f"{p.name} (%)" if p.percent else p.name
+        if p.default is None:
+            label += ", 0 = default"
+        return self.server.gui.add_number(
+            label,
+            (p.default or 0.0) * k,
+            min=p.low * k,
+            max=p.high * k,
+            step=0.1 if p.percent else 0.05,
+            hint=p.about,
+        )
+
+    def _param_value(self, name: str) -> float | None:
+        p = PARAMS[name]
+        v = float(self.params[name].value) / (100.0 if p.percent else 1.0)
+        return None if (p.default is None and v == 0.0) else v
+
     def prefill(self) -> None:
         """Design frequencies from the plant's modes for the chosen axis."""
-        ms = axis_modes(self.rt.config, self.axis.value)
+        ms = design_modes(self.rt.config, self.axis.value)
         for i, row in enumerate(self.rows):
             if i < len(ms):
                 row["f"].value = round(ms[i].frequency_hz, 4)
-                row["zeta"].value = round(ms[i].zeta, 4)
+                row["zeta"].value = round(ms[i].damping_ratio, 4)
                 row["use"].value = True
             else:
                 row["use"].value = False
@@ -151,21 +185,20 @@ class DesignPanel:
     def _visibility(self) -> None:
         """Show each type's own parameters only."""
         t = TYPE_OF[self.type.value]
-        n_axis = len(axis_modes(self.rt.config, self.axis.value))
+        n_axis = len(design_modes(self.rt.config, self.axis.value))
         for i, row in enumerate(self.rows):
             shown = i < max(n_axis, 1) or bool(row["use"].value)
             row["use"].visible = row["f"].visible = row["zeta"].visible = shown
             row["role"].visible = shown and t == "sma"
-        self.vtol.visible = t in ("ei", "ei2", "ei3", "si")
-        self.insens.visible = t == "si"
-        for h in (self.va, self.vj, self.ka):
-            h.visible = t == "sma"
+        takes = {p.name for p in SHAPER_TYPES[t].params}
+        for name, h in self.params.items():
+            h.visible = name in takes
 
     def request(self) -> DesignRequest:
         modes = [
             ModeSpec(
                 frequency_hz=float(r["f"].value),
-                zeta=float(r["zeta"].value),
+                damping_ratio=float(r["zeta"].value),
                 include=bool(r["use"].value),
                 role=r["role"].value,
             )
@@ -179,11 +212,7 @@ class DesignPanel:
         return DesignRequest(
             type=TYPE_OF[self.type.value],
             modes=modes or [ModeSpec(frequency_hz=float(self.rows[0]["f"].value), include=False)],
-            vtol=float(self.vtol.value) / 100,
-            insensitivity=float(self.insens.value) / 100,
-            va=(float(self.va.value) / 100) or None,
-            vj=float(self.vj.value) / 100,
-            ka=float(self.ka.value),
+            **{name: self._param_value(name) for name in self.params},
             f_max=float(self.fmax.value),
             points=601,
             move=move,
@@ -199,11 +228,7 @@ class DesignPanel:
         self.type.on_update(lambda _: self._visibility())
         for h in [
             self.type,
-            self.vtol,
-            self.insens,
-            self.va,
-            self.vj,
-            self.ka,
+            *self.params.values(),
             self.fmax,
             self.total,
             self.total_d,
@@ -247,16 +272,21 @@ class DesignPanel:
         while True:
             self._wake.wait()
             self._wake.clear()
+            if self._closed:
+                return
             gen = self.generation
             try:
                 req = self.request()
                 self.summary.content = (
-                    "_designing..._" if req.type in ("si", "sma") else self.summary.content
+                    "_designing..._" if SHAPER_TYPES[req.type].params else self.summary.content
                 )
                 res = design(req)
                 if gen != self.generation:
                     continue  # a newer change is waiting; skip drawing stale work
-                plant = [(m.frequency_hz, m.damping_ratio) for m in self.rt.modes]
+                plant = [
+                    (m.frequency_hz, m.damping_ratio)
+                    for m in axis_modes(self.rt.config, self.axis.value)
+                ]
                 self.result = res.to_dict(plant)
                 self.seq = res.shaper
                 self.error = ""
@@ -266,7 +296,16 @@ class DesignPanel:
                     self.error = str(exc)
                     self.result, self.seq = None, None
                     self.summary.content = f"**Cannot design this:** {exc}"
-            self.curve_generation = gen
+            with self._drawn:
+                self.curve_generation = gen
+                self._drawn.notify_all()
+
+    def wait_drawn(self, timeout: float = 30.0) -> None:
+        """Block until the newest change is designed and drawn (TimeoutError if not)."""
+        gen = self.generation
+        with self._drawn:
+            if not self._drawn.wait_for(lambda: self.curve_generation >= gen, timeout):
+                raise TimeoutError(f"the design panel did not draw within {timeout:g} s")
 
     def _draw(self, req: DesignRequest) -> None:
         r = self.result
@@ -364,12 +403,13 @@ class DesignPanel:
         for i, row in enumerate(self.rows):
             if i < len(req.modes):
                 m = req.modes[i]
-                row["f"].value, row["zeta"].value = m.frequency_hz, m.zeta
+                row["f"].value, row["zeta"].value = m.frequency_hz, m.damping_ratio
                 row["use"].value, row["role"].value = m.include, m.role
             else:
                 row["use"].value = False
-        self.vtol.value, self.insens.value = 100 * req.vtol, 100 * req.insensitivity
-        self.va.value, self.vj.value, self.ka.value = 100 * (req.va or 0), 100 * req.vj, req.ka
+        for name, h in self.params.items():
+            v = getattr(req, name)
+            h.value = (0.0 if v is None else v) * (100 if PARAMS[name].percent else 1)
         self._building = False
         self.changed()
         self.io_text.content = f"Loaded `{d['name']}`."

@@ -4,15 +4,14 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from shapers import ImpulseSequence, parse_spec
-
-from .bot import OperatorBot
-from .course import Course
-from .runtime import Runtime
-from .stats import study_statistics
-from .storage import Store
-from .studies import Protocol, default_shapers, study_config
-from .trials import TrialMonitor
+from app.live.runtime import Runtime
+from app.storage import Store
+from app.study.bot import OperatorBot
+from app.study.course import Course
+from app.study.protocols import Protocol, protocol_shapers, study_config
+from app.study.stats import study_statistics
+from app.study.trials import TrialMonitor
+from shapers import ImpulseSequence
 
 HEADLESS_RATE_HZ = 500.0
 
@@ -34,7 +33,7 @@ def run_study(
     study_id = store.add_study(protocol.name, protocol.to_dict(), seed)
     lists = [protocol.trial_list(i, seed) for i in range(participants)]
     total = sum(len(x) for x in lists)
-    shaper_cache: dict[float, tuple[ImpulseSequence, ImpulseSequence, str, str]] = {}
+    shaper_cache: dict[float, dict[str, tuple[ImpulseSequence, str]]] = {}
     done = 0
     for i, trials in enumerate(lists):
         pid = f"bot-{seed}-{i + 1}"
@@ -45,19 +44,10 @@ def run_study(
                 start_x=course.start_x, start_y=course.start_y
             )
             if spec.payload_mass not in shaper_cache:
-                t_spec, b_spec = default_shapers(protocol.name, cfg)
-                t_spec = protocol.trolley_shaper or t_spec
-                b_spec = protocol.bridge_shaper or b_spec
-                shaper_cache[spec.payload_mass] = (
-                    parse_spec(t_spec),
-                    parse_spec(b_spec),
-                    t_spec,
-                    b_spec,
-                )
-            t_seq, b_seq, t_spec, b_spec = shaper_cache[spec.payload_mass]
+                shaper_cache[spec.payload_mass] = protocol_shapers(protocol, cfg)
             rt = Runtime(cfg, rate_hz=HEADLESS_RATE_HZ)
-            rt.set_shaper("trolley", t_seq, t_spec, spec.shaped)
-            rt.set_shaper("bridge", b_seq, b_spec, spec.shaped)
+            for axis, (seq, label) in shaper_cache[spec.payload_mass].items():
+                rt.set_shaper(axis, seq, label, spec.shaped)
             rt.pendant.set_mode(protocol.pendant_mode, source="study")
             rt.pendant.set_steps(step_x=spec.distance)
             if not spec.practice:

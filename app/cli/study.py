@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import sys
 import time
+
+from app.study.export import write_csv
 
 EPILOG = """examples:
   dualhoist study run --protocol cbo --bot --participants 2 --seed 1 --json
@@ -68,10 +69,10 @@ def _bar(done: int, total: int, t0: float, last: dict) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from .bot import OperatorBot
-    from .storage import Store
-    from .studies import load_protocol
-    from .study_runner import run_study
+    from app.storage import Store
+    from app.study.bot import OperatorBot
+    from app.study.protocols import load_protocol
+    from app.study.runner import run_study
 
     if not args.bot:
         raise ValueError("headless studies need --bot (people run studies in the viser panel)")
@@ -83,7 +84,7 @@ def run(args: argparse.Namespace) -> int:
     bot = OperatorBot(
         reaction_s=args.reaction, sway_deg=args.sway, noise_s=args.noise, seed=args.seed
     )
-    from .course import Course
+    from app.study.course import Course
 
     try:
         course = Course.load(args.course) if args.course else Course()
@@ -100,12 +101,12 @@ def run(args: argparse.Namespace) -> int:
     )
     stats["elapsed_s"] = time.perf_counter() - t0
     if args.plot:
-        from .study_plots import study_png
+        from app.study.figures import study_png
 
         study_png(args.plot, store.trials(stats["study_id"]))
         stats["plot"] = args.plot
     if args.json:
-        from .shaper_cli import json_safe
+        from app.jsonsafe import json_safe
 
         print(json.dumps(json_safe(stats), indent=2))
         return 0
@@ -134,7 +135,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def export(args: argparse.Namespace) -> int:
-    from .storage import Store
+    from app.storage import Store
 
     store = Store(args.data_dir)
     if not args.trials and not args.events:
@@ -149,16 +150,3 @@ def export(args: argparse.Namespace) -> int:
         write_csv(args.events, rows)
         print(f"{len(rows)} events -> {args.events}")
     return 0
-
-
-def write_csv(path_or_file, rows: list[dict]) -> None:
-    """Rows of dicts as CSV (nested values as JSON)."""
-    if isinstance(path_or_file, str):
-        with open(path_or_file, "w", newline="") as f:
-            write_csv(f, rows)
-        return
-    cols = list(rows[0]) if rows else []
-    w = csv.writer(path_or_file)
-    w.writerow(cols)
-    for r in rows:
-        w.writerow([json.dumps(r[c]) if isinstance(r[c], dict | list) else r[c] for c in cols])

@@ -1,0 +1,1 @@
+"""The live-crane service: one owner of simulator, drives, channels, shapers and pendant."""

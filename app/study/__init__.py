@@ -1,0 +1,1 @@
+"""Operator studies: course, collisions, trials, protocols, bot, statistics, figures."""
