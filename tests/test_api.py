@@ -163,9 +163,24 @@ def test_shapers_get_put(client):
     assert field_of(client.put("/api/shapers/bridge", json={})) == "spec"
     assert client.get("/api/shapers/gantry").status_code == 404
     assert set(client.get("/api/shapers").json()) == {"bridge", "trolley", "hoist"}
-    # applying a shaper changes what the live axis does: a ZVD stop takes a period longer
-    client.put("/api/shapers/bridge", json={"spec": "zvd:0.4", "enabled": True})
-    assert client.get("/api/shapers/bridge").json()["duration_s"] == pytest.approx(2.5)
+    # applying a shaper changes what the live axis does: the stop after a release lasts
+    # the shaper's duration longer than the bare deceleration; ZVD at 0.4 Hz is one period
+    # (2.5 s), ZV half of one, so its stop comes 1.25 s sooner (the physics clock, 1 ms)
+    rt = client.rt
+
+    def stop_time(spec: str) -> float:
+        assert client.put("/api/shapers/bridge", json={"spec": spec, "enabled": True}).is_success
+        client.post("/api/pendant/press", json={"axis": "bridge", "direction": 1, "hold_s": 60})
+        rt.advance(1.0)
+        client.post("/api/pendant/release", json={"axis": "bridge"})
+        t0 = rt.sim_time
+        for _ in range(2000):
+            rt.advance(0.01)
+            if rt.at_rest():
+                return rt.sim_time - t0
+        raise AssertionError("the bridge never stopped")
+
+    assert stop_time("zvd:0.4") - stop_time("zv:0.4") == pytest.approx(1.25, abs=0.02)
 
 
 def test_shaper_change_refused_while_moving(client):

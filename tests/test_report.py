@@ -26,6 +26,10 @@ def test_report_quick_writes_everything(tmp_path):
     # the mass sweep's modal frequencies at 5 kg differ from those at 100 kg, and the trolley
     # pendulum is absent from the bridge sweep; identification lands within 1 % where it ran
     rows = list(csv.DictReader((tmp_path / "modes_vs_parameters.csv").open()))
+    mass = [r for r in rows if r["parameter"] == "payload_mass"]
+    lo, hi = (min(float(r["value"]) for r in mass), max(float(r["value"]) for r in mass))
+    at = lambda v: sorted(float(r["modal_hz"]) for r in mass if float(r["value"]) == v)  # noqa: E731
+    assert lo <= 5 and hi >= 100 and max(abs(a - b) for a, b in zip(at(lo), at(hi))) > 1e-3
     ident = [r for r in rows if r["identified_hz"]]
     assert ident
     for r in ident:

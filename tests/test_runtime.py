@@ -195,7 +195,9 @@ def test_config_changes_only_at_rest():
     rt.set_config(rt.config.replace(cable_length_1=1.0, cable_length_2=1.0))
     f = min(abs(m.frequency_hz - np.sqrt(9.81) / (2 * np.pi)) for m in rt.modes)
     assert f < 1e-4
-    assert rt.specs["trolley"].startswith("zv:0.498")  # re-derived from the new modes
+    # the trolley ZV is re-derived from the new modes: half the 1 m pendulum's period
+    f_pend = np.sqrt(9.81 / 1.0) / (2 * np.pi)
+    assert rt.shaper("trolley")["times"][1] == pytest.approx(0.5 / f_pend, rel=1e-4)
 
 
 def test_thread_keeps_wall_clock():

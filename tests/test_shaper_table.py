@@ -165,4 +165,6 @@ def test_sma_no_two_impulses_closer_than_10_ms(sma_by_va):
 
 def test_sma_truly_infeasible_says_the_largest_va():
     with pytest.raises(ValueError, match="largest V_a reachable is"):
-        sma_design([TargetMode(f) for f in BRIDGE], TargetMode(0.4538, bound=15.5))  # > 15 unit impulses
+        sma_design(
+            [TargetMode(f) for f in BRIDGE], TargetMode(0.4538, bound=15.5)
+        )  # > 15 unit impulses

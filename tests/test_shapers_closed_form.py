@@ -141,7 +141,6 @@ def test_umzv_undamped_and_third_harmonic():
 @pytest.mark.parametrize("zeta", [0.02, 0.1, 0.2])
 def test_umzv_damped_exact_and_published_fit_close(zeta):
     s = umzv_shaper(0.4, zeta)
-    assert phasor_v(s.times, s.amplitudes, 0.4, zeta) < 1e-3
     assert phasor_v(s.times, s.amplitudes, 0.4, zeta) < 1e-10
     # the published cubic fit is an approximation of the same times
     np.testing.assert_allclose(s.times, umzv_fit_times(0.4, zeta), rtol=0.02, atol=1e-3)

@@ -90,11 +90,15 @@ def test_sma_ka_raises_amplification_and_damped_modes():
 
 
 def test_sma_relaxed_vj_allows_residual_up_to_bound():
-    r = sma_design([TargetMode(0.38, bound=0.05), TargetMode(0.79, bound=0.05)], TargetMode(0.45, bound=0.65))
+    r = sma_design(
+        [TargetMode(0.38, bound=0.05), TargetMode(0.79, bound=0.05)], TargetMode(0.45, bound=0.65)
+    )
     v = residual_vibration(r.shaper, [0.38, 0.79, 0.45])
     assert v[0] <= 0.05 + 1e-6 and v[1] <= 0.05 + 1e-6 and v[2] >= 0.65 - 1e-6
 
 
 def test_sma_infeasible_raises():
     with pytest.raises(ValueError, match="infeasible|beyond"):
-        sma_design([TargetMode(0.38), TargetMode(0.79)], TargetMode(0.45, bound=8.5), max_impulses=7)
+        sma_design(
+            [TargetMode(0.38), TargetMode(0.79)], TargetMode(0.45, bound=8.5), max_impulses=7
+        )

@@ -2,6 +2,7 @@
 
 import time
 
+import numpy as np
 import pytest
 import viser
 
@@ -54,5 +55,9 @@ def test_run_fills_tables_and_applies_identified_shaper(panel):
     )  # fmt: skip
     panel.apply_shaper()
     sh = rt.shaper("bridge")
-    assert sh["spec"] == "*".join(f"zv:{m['frequency_hz']:.4f}" for m in panel.run.ident.modes)
     assert len(sh["times"]) == 2 ** len(panel.run.ident.modes)  # convolved ZVs
+    # what the applied shaper does: no residual at any identified mode (SPEC sum, here)
+    t, a = np.asarray(sh["times"]), np.asarray(sh["amplitudes"])
+    for m in panel.run.ident.modes:
+        w = 2 * np.pi * m["frequency_hz"]
+        assert abs(np.sum(a * np.exp(1j * w * t))) < 1e-9

@@ -31,7 +31,7 @@ from app.live.events import (
 from app.live.pendant import Pendant, PendantEvent
 from plant import CraneConfig, Simulator, axis_modes, modes, nominal
 from plant.drives import crane_servos
-from shapers import ImpulseSequence, TargetMode, describe, design_shaper
+from shapers import ImpulseSequence, TargetMode, design_shaper, to_spec
 
 CHANNELS = ("bridge", "trolley_1", "trolley_2", "hoist_1", "hoist_2")
 DRIVE_INDEX = {
@@ -67,7 +67,7 @@ def default_shapers(c: CraneConfig) -> dict[str, tuple[ImpulseSequence, str]]:
     for axis in ("trolley", "bridge"):
         targets = [TargetMode(m.frequency_hz, m.damping_ratio) for m in axis_modes(c, axis)]
         out[axis] = (
-            (design_shaper("zv", targets), describe("zv", targets))
+            (design_shaper("zv", targets), to_spec("zv", targets))
             if targets
             else (ImpulseSequence.impulse(), "none")
         )

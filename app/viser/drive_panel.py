@@ -7,6 +7,7 @@ Buttons hold-to-run through on_hold ticks (20 Hz); the pendant treats a gap of
 from __future__ import annotations
 
 import contextlib
+import re
 
 import numpy as np
 import viser
@@ -14,6 +15,12 @@ import viser
 from app.live.runtime import CHANNELS, Runtime
 
 HOLD_HZ = 20.0
+_NUMBER = re.compile(r"\d+\.\d{5,}")
+
+
+def short_spec(spec: str) -> str:
+    """A spec for reading: numbers to 4 decimals (the stored spec keeps every digit)."""
+    return _NUMBER.sub(lambda m: f"{float(m.group()):.4f}", spec)
 UNITS = {"both": "both", "1": 1, "2": 2}
 
 
@@ -203,7 +210,7 @@ class ControlPanel:
         for axis in ("bridge", "trolley", "hoist"):
             sh = rt.shaper(axis)
             if len(sh["times"]) > 1:
-                what = f"`{sh['spec']}`, {sh['duration_s']:.2f} s"
+                what = f"`{short_spec(sh['spec'])}`, {sh['duration_s']:.2f} s"
             else:
                 what = "no shaper"
             state = "on" if sh["enabled"] else "**off**"

@@ -1,0 +1,196 @@
+"""The live crane as one service: refused changes change nothing, every change is an
+event, the Drive tab follows events, and nothing outside app/live reads its internals."""
+
+import ast
+import json
+import threading
+from pathlib import Path
+
+import numpy as np
+import pytest
+import viser
+from fastapi.testclient import TestClient
+
+from app.api import create_app
+from app.live.runtime import Runtime
+from app.storage import Store
+from app.viser.drive_panel import ControlPanel
+
+APP = Path(__file__).resolve().parents[1] / "app"
+
+
+@pytest.fixture
+def client(tmp_path):
+    rt = Runtime()  # stepped by hand
+    with TestClient(create_app(rt, store=Store(tmp_path))) as c:
+        c.rt = rt
+        yield c
+
+
+def observed(c) -> tuple[str, ...]:
+    """Everything a refused change must leave as it was, byte for byte."""
+    rt = c.rt
+    sim = (rt.sim_time, rt.pose().com.tobytes(), rt.drive("bridge"), rt.modes[0].frequency_hz)
+    return (
+        c.get("/api/config").text,
+        *(c.get(f"/api/shapers/{a}").text for a in ("bridge", "trolley", "hoist")),
+        json.dumps(c.get("/api/state").json()["status"]),
+        repr(sim),
+    )
+
+
+BAD_CONFIGS = [
+    {"payload_mass": 1e308},
+    {"payload_mass": 1e-300},
+    {"cable_length_1": 1e308, "cable_length_2": 1e308},
+    {"cable_length_1": 1e-300},
+    {"gravity": 1e308},
+    {"gravity": 1e-300},
+    {"payload_width": -1.0},
+    {"payload_shape": "hexagon"},
+    {"hook_mass": 1e308},
+]
+
+
+@pytest.mark.parametrize(
+    "change", BAD_CONFIGS, ids=lambda d: ",".join(f"{k}={v}" for k, v in d.items())
+)
+def test_refused_config_change_changes_nothing(client, change):
+    before = observed(client)
+    r = client.put("/api/config", json=change)
+    assert r.status_code == 422, r.text
+    field = r.json()["detail"][0]["loc"][-1]
+    assert field in (*change, "config") and r.json()["detail"][0]["msg"]
+    assert observed(client) == before
+    assert client.post("/api/runtime/reset").status_code == 200
+    assert observed(client) == before  # reset rebuilt the same crane
+
+
+BAD_SHAPERS = [
+    {"spec": "zv:-1"},
+    {"times": [0, 1, 2], "amplitudes": [1.0, 1.0, 1.0]},  # sums to 3
+    {"times": list(np.arange(1001) * 0.01), "amplitudes": [1 / 1001] * 1001},  # 1001 impulses
+    {"times": [0, 200.0], "amplitudes": [0.5, 0.5]},  # 200 s long
+    {"spec": "@/etc/passwd"},  # REST opens no file
+]
+
+
+@pytest.mark.parametrize("body", BAD_SHAPERS, ids=range(len(BAD_SHAPERS)))
+def test_refused_shaper_change_changes_nothing(client, body):
+    before = observed(client)
+    r = client.put("/api/shapers/bridge", json=body)
+    assert r.status_code == 422, r.text
+    assert observed(client) == before
+    assert client.post("/api/runtime/reset").status_code == 200
+    assert observed(client) == before
+
+
+def test_every_change_is_an_event(client):
+    rt, seen = client.rt, []
+    rt.subscribe(seen.append)
+    client.put("/api/shapers/bridge", json={"enabled": False})
+    client.put("/api/pendant", json={"mode": "step", "step_x": 1.3})
+    client.post("/api/pendant/estop")
+    client.put("/api/config", json={"cable_length_1": 1.0, "cable_length_2": 1.0})
+    kinds = [e.kind for e in seen]
+    assert "shaper" in kinds and "pendant" in kinds and "estop" in kinds and "config" in kinds
+    sh = next(e for e in seen if e.kind == "shaper" and e.axis == "bridge")
+    assert sh.enabled is False
+    pend = [e for e in seen if e.kind == "pendant"][-1]
+    assert pend.mode == "step" and pend.step_x == 1.3
+    cfg = next(e for e in seen if e.kind == "config")
+    # the trolley mode of 1 m cables: the pendulum sqrt(g / L) / 2 pi
+    assert min(abs(f - np.sqrt(9.81) / (2 * np.pi)) for f in cfg.modes_hz) < 1e-4
+
+
+def test_refused_press_is_logged_once(client):
+    rt = client.rt
+    rt.pendant.emergency_stop("test")
+    n0 = rt.pendant_log_length()
+    for _ in range(11):  # a second of viser hold ticks at 20 Hz, half of it
+        rt.pendant.tick("bridge", 1, "both", "viser:1")
+    refused = [e for e in rt.pendant_log(n0) if e.action == "refused"]
+    assert len(refused) == 1
+
+
+@pytest.fixture
+def drive(tmp_path):
+    server = viser.ViserServer(port=0, verbose=False)
+    rt = Runtime()
+    panel = ControlPanel(server, rt)
+    yield rt, panel
+    panel.close()
+    server.stop()
+
+
+def test_drive_tab_follows_changes_made_elsewhere(drive):
+    rt, panel = drive
+    rt.set_shaper("bridge", None, None, False)  # as REST or another browser would
+    assert panel.shape_boxes["bridge"].value is False
+    assert "bridge: **off**" in panel.shaper_text.content
+    rt.pendant.set_mode("step", source="rest")
+    assert panel.mode.value == "fixed-step"
+    rt.pendant.set_steps(step_x=1.7)
+    assert panel.step_x.value == pytest.approx(1.7)
+    rt.pendant.emergency_stop("rest")
+    assert "E-STOP LATCHED" in panel.banner.content
+    assert all(b.disabled for b in panel.buttons)
+    rt.pendant.reset("rest")
+    assert panel.banner.content == "" and not any(b.disabled for b in panel.buttons)
+
+
+def test_blind_trial_hides_the_condition_on_the_drive_tab(drive):
+    from app.study.protocols import load_protocol, protocol_shapers, study_config
+
+    rt, panel = drive
+    proto = load_protocol("cbo")
+    cfg = study_config(7.0)
+    for shaped in (True, False):
+        rt.load_trial(cfg, protocol_shapers(proto, cfg), shaped, "hold", 1.2, blind=True)
+        text = panel.shaper_text.content.lower()
+        assert "shaped" not in text and " on:" not in text and "off" not in text
+        assert not any(b.visible for b in panel.shape_boxes.values())
+
+
+def test_viser_and_runtime_threads_end_with_the_server(tmp_path):
+    from app.viser.app import ViserApp
+
+    before = set(threading.enumerate())
+    rt = Runtime()
+    rt.start()
+    ui = ViserApp(rt, Store(tmp_path), port=0)
+    ui.stop()
+    rt.stop()
+    left = [t for t in threading.enumerate() if t not in before and t.is_alive()]
+    for t in left:  # viser's own pool threads wind down after stop(); give them a moment
+        t.join(timeout=5)
+    assert [t.name for t in left if t.is_alive()] == []
+
+
+SERVICE_INTERNALS = {"sim", "servos", "channels", "observers", "accel_log", "_lock"}
+
+
+def test_nothing_outside_the_service_reads_its_internals():
+    """An AST walk of app/ outside app/live: no private attribute of another object (`x._y`
+    with x not self/cls), and no runtime internal (`.sim`, `.servos`, ...) anywhere."""
+    bad = []
+    for path in APP.rglob("*.py"):
+        if path.parent.name == "live":
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if not isinstance(node, ast.Attribute):
+                continue
+            owner = node.value.id if isinstance(node.value, ast.Name) else None
+            private = node.attr.startswith("_") and not node.attr.startswith("__")
+            # argparse._SubParsersAction is the library's own type name for subparsers
+            if (private and owner not in ("self", "cls", "argparse")) or (
+                node.attr in SERVICE_INTERNALS and owner in ("rt", "runtime", "self.rt")
+            ):
+                bad.append(f"{path.relative_to(APP)}:{node.lineno} .{node.attr}")
+            if (
+                node.attr in SERVICE_INTERNALS
+                and isinstance(node.value, ast.Attribute)
+                and node.value.attr in ("rt", "runtime")
+            ):
+                bad.append(f"{path.relative_to(APP)}:{node.lineno} .rt.{node.attr}")
+    assert bad == []
