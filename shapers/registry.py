@@ -269,7 +269,10 @@ def parse_design(text: str) -> tuple[ShaperType, list[TargetMode], dict[str, flo
             k, v = part.split("=", 1)
             params[k.strip().lower()] = _num(v.strip(), k.strip())
         elif modes:
-            raise ValueError(f"{st.name}: give the modes once, then KEY=VALUE; got {part!r}")
+            raise ValueError(
+                f"{st.name}: give the modes once, then KEY=VALUE (damping is HZ@ZETA), "
+                f"got {part!r}; grammar {st.grammar}"
+            )
         elif part.strip():
             modes = [_parse_mode(item, st) for item in part.split(",")]
     if not modes:

@@ -58,6 +58,8 @@ def test_run_fills_tables_and_applies_identified_shaper(panel):
     assert len(sh["times"]) == 2 ** len(panel.run.ident.modes)  # convolved ZVs
     # what the applied shaper does: no residual at any identified mode (SPEC sum, here)
     t, a = np.asarray(sh["times"]), np.asarray(sh["amplitudes"])
-    for m in panel.run.ident.modes:
+    for m in panel.run.ident.modes:  # at the identified frequency and damping
+        z = max(0.0, m["damping_ratio"] or 0.0)
         w = 2 * np.pi * m["frequency_hz"]
-        assert abs(np.sum(a * np.exp(1j * w * t))) < 1e-9
+        e = np.exp(z * w * (t - t[-1]) + 1j * w * np.sqrt(1 - z * z) * t)
+        assert abs(np.sum(a * e)) < 1e-9
