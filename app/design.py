@@ -40,9 +40,6 @@ class ModeSpec(BaseModel):
     include: bool = True
     role: str = Field("suppress", pattern="^(suppress|amplify)$")
 
-    def target(self) -> TargetMode:
-        return TargetMode(self.frequency_hz, self.damping_ratio, self.role)
-
 
 class MoveSpec(BaseModel):
     distance: float = Field(gt=0, le=10)

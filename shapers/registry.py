@@ -226,6 +226,9 @@ def design_shaper(
 
 
 # -- spec strings (the edges) -----------------------------------------------------------
+MAX_SPEC_MODES = 8
+
+
 def _num(text: str, what: str) -> float:
     try:
         value = float(text)
@@ -274,7 +277,10 @@ def parse_design(text: str) -> tuple[ShaperType, list[TargetMode], dict[str, flo
                 f"got {part!r}; grammar {st.grammar}"
             )
         elif part.strip():
-            modes = [_parse_mode(item, st) for item in part.split(",")]
+            items = part.split(",")
+            if len(items) > MAX_SPEC_MODES:  # one factor per mode: 2^n impulses for a ZV
+                raise ValueError(f"{st.name}: at most {MAX_SPEC_MODES} modes, got {len(items)}")
+            modes = [_parse_mode(item, st) for item in items]
     if not modes:
         raise ValueError(f"{st.name} needs modes: {st.grammar}")
     return st, modes, st.checked_params(params)
@@ -320,6 +326,7 @@ def _parse_move(rest: str) -> ImpulseSequence:
 
 
 MAX_SPEC_CHARS = 4000
+MAX_SPEC_IMPULSES = 1000  # after every convolution: '*' multiplies impulse counts
 
 
 def parse_spec(spec: str) -> ImpulseSequence:
@@ -334,10 +341,15 @@ def parse_spec(spec: str) -> ImpulseSequence:
     for factor in spec.split("*"):
         name, _, rest = factor.strip().partition(":")
         if name.strip().lower() == "trapezoid":
-            out = out.convolve(_parse_move(rest))
+            part = _parse_move(rest)
         else:
             st, modes, params = parse_design(factor)
-            out = out.convolve(st.design(modes, params))
+            part = st.design(modes, params)
+        if out.n * part.n > MAX_SPEC_IMPULSES**2:
+            raise ValueError(f"a spec makes at most {MAX_SPEC_IMPULSES} impulses")
+        out = out.convolve(part)
+        if out.n > MAX_SPEC_IMPULSES:
+            raise ValueError(f"a spec makes at most {MAX_SPEC_IMPULSES} impulses, got {out.n}")
     return out
 
 

@@ -68,6 +68,8 @@ def test_refused_config_change_changes_nothing(client, change):
 
 BAD_SHAPERS = [
     {"spec": "zv:-1"},
+    {"spec": "*".join(f"zv:0.{k + 40}" for k in range(16))},  # 65,536 distinct impulses
+    {"spec": "zv:" + ",".join(f"0.{k + 10}" for k in range(30))},  # 2^30 impulses
     {"times": [0, 1, 2], "amplitudes": [1.0, 1.0, 1.0]},  # sums to 3
     {"times": list(np.arange(1001) * 0.01), "amplitudes": [1 / 1001] * 1001},  # 1001 impulses
     {"times": [0, 200.0], "amplitudes": [0.5, 0.5]},  # 200 s long
@@ -101,6 +103,18 @@ def test_every_change_is_an_event(client):
     cfg = next(e for e in seen if e.kind == "config")
     # the trolley mode of 1 m cables: the pendulum sqrt(g / L) / 2 pi
     assert min(abs(f - np.sqrt(9.81) / (2 * np.pi)) for f in cfg.modes_hz) < 1e-4
+
+
+def test_refused_trial_load_changes_nothing(client):
+    from app.study.protocols import load_protocol, protocol_shapers, study_config
+
+    rt, cfg = client.rt, study_config(7.0)
+    shapers = protocol_shapers(load_protocol("cbo"), cfg)
+    before = (*observed(client), rt.pendant.state()["mode"], rt.pendant.step_x)
+    for mode, step in (("sideways", 1.7), ("step", 0.0), ("step", 11.0)):
+        with pytest.raises(ValueError):
+            rt.load_trial(cfg, shapers, True, mode, step)
+        assert (*observed(client), rt.pendant.state()["mode"], rt.pendant.step_x) == before
 
 
 def test_refused_press_is_logged_once(client):

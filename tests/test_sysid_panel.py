@@ -1,7 +1,5 @@
 """The Identify tab's actions on a real (headless) viser server and runtime."""
 
-import time
-
 import numpy as np
 import pytest
 import viser
@@ -22,11 +20,8 @@ def panel():
 
 
 def wait_done(p: IdentifyPanel, timeout: float = 120) -> None:
-    deadline = time.time() + timeout
-    while p.run is not None and p.run.busy:
-        assert time.time() < deadline
-        time.sleep(0.05)
-    p.run.join()
+    p.run.join(timeout)  # the run's own thread ends with the run
+    assert not p.run.busy, f"the run did not end within {timeout:g} s"
 
 
 def test_bad_settings_say_why_and_start_nothing(panel):
@@ -38,10 +33,14 @@ def test_bad_settings_say_why_and_start_nothing(panel):
 
 def test_run_fills_tables_and_applies_identified_shaper(panel):
     panel.record.value = 20.0
+    events = []
+    panel.rt.subscribe(lambda e: e.kind == "sysid" and events.append(e))
     panel.begin()
     assert panel.start.disabled  # one run at a time
     wait_done(panel)
     rt = panel.rt
+    # the run's states went out on the runtime's event bus, ending with "done"
+    assert events and events[-1].state == "done" and "modes" in events[-1].message
     assert panel.run.state == "done", panel.run.message
     assert not panel.start.disabled and not panel.apply.disabled
     assert panel.status.content.startswith("**Done.**")

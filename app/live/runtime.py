@@ -24,10 +24,12 @@ from app.live.events import (
     EStopChanged,
     EventBus,
     FaultChanged,
+    IdentificationChanged,
     PendantChanged,
     ShaperChanged,
     TrialChanged,
 )
+from app.live.pendant import MODES as PENDANT_MODES
 from app.live.pendant import Pendant, PendantEvent
 from plant import CraneConfig, Simulator, axis_modes, modes, nominal
 from plant.drives import crane_servos
@@ -108,6 +110,7 @@ class _Crane:
     modes: list
     servos: dict
     channels: dict
+    defaults: dict  # axis -> (sequence, spec) from this configuration's modes
 
 
 class Runtime:
@@ -208,13 +211,13 @@ class Runtime:
             raise ValueError("config: the simulation of this crane faults at rest")
         servos = crane_servos(c, sim.dp)
         channels = {n: AxisChannel(n, servos[n], self.h) for n in CHANNELS}
-        return _Crane(c, sim, ms, servos, channels)
+        return _Crane(c, sim, ms, servos, channels, default_shapers(c))
 
     def _install(self, crane: _Crane, keep_shapers: bool) -> None:
         self.config, self.sim, self.modes = crane.config, crane.sim, crane.modes
         self.servos, self.channels = crane.servos, crane.channels
         if not keep_shapers:
-            for axis, (seq, label) in default_shapers(crane.config).items():
+            for axis, (seq, label) in crane.defaults.items():
                 self._seqs[axis], self.labels[axis] = seq, label
         for axis, seq in self._seqs.items():
             for ch in SHAPER_AXES[axis]:
@@ -231,10 +234,6 @@ class Runtime:
     def _at(self, c: CraneConfig) -> CraneConfig:
         mid = (self.sim.dp[0], 0.5 * (self.sim.dp[2] + self.sim.dp[3]))
         return c.replace(start_x=float(mid[0]), start_y=float(mid[1]))
-
-    def check_config(self, c: CraneConfig) -> None:
-        """Validate a configuration in full (equilibrium, modes, one step) without using it."""
-        self._build(self._at(c))
 
     def set_config(self, c: CraneConfig) -> None:
         """Swap the configuration at rest (at the present bridge and trolley midpoint).
@@ -259,12 +258,16 @@ class Runtime:
         off, the pendant mode and fixed step; validated whole, then applied at once."""
         for seq, _ in shapers.values():
             check_live_shaper(seq)
+        if pendant_mode not in PENDANT_MODES:
+            raise ValueError(f"pendant_mode: one of {PENDANT_MODES}, got {pendant_mode!r}")
+        if not 0 < step_x <= 10:
+            raise ValueError(f"step_x: must be in (0, 10] m, got {step_x!r}")
         with self._lock:
             if not self.at_rest():
                 raise ConflictError("a trial is loaded with the crane at rest")
-            crane = self._build(c)
+            crane = self._build(c)  # everything checked: from here on nothing can refuse
             self.pendant.release(source="study")
-            self.pendant.set_steps(step_x=step_x)  # validates before anything changes
+            self.pendant.set_steps(step_x=step_x)
             self.pendant.set_mode(pendant_mode, source="study")
             for axis, (seq, label) in shapers.items():
                 self._seqs[axis], self.labels[axis] = seq, label
@@ -272,6 +275,10 @@ class Runtime:
             self._install(crane, keep_shapers=True)
             self.trial = TrialChanged("loaded", blind, "shaped" if shaped else "unshaped")
             self.bus.publish(self.trial)
+
+    def identification_state(self, state: str, message: str) -> None:
+        """An identification run reports its state (every surface shows it)."""
+        self.bus.publish(IdentificationChanged(state, message))
 
     def trial_state(self, state: str) -> None:
         """A trial monitor reports its state (running, done, aborted)."""

@@ -70,8 +70,8 @@ class TrialMonitor:
     def marks(self) -> list[tuple[float, float]]:
         return [tuple(float(v) for v in m) for m in self.rt.pose().marks]
 
-    def sway_deg(self) -> float:
-        a = self.rt.pose().angles
+    def sway_deg(self, pose=None) -> float:
+        a = (pose or self.rt.pose()).angles
         return float(np.degrees(max(abs(a[k]) for k in ("theta_1", "theta_2", "phi_1", "phi_2"))))
 
     # -- the state machine ---------------------------------------------------------------
@@ -98,7 +98,7 @@ class TrialMonitor:
         if self._last_xy is not None:
             self.path_length_m += float(np.hypot(*(xy - self._last_xy)))
         self._last_xy = xy
-        self.max_sway_deg = max(self.max_sway_deg, self.sway_deg())
+        self.max_sway_deg = max(self.max_sway_deg, self.sway_deg(pose))
         self._check_contacts(pose)
         if all(inside(tuple(m), self.target) for m in pose.marks):
             if self.t_in is None:

@@ -384,6 +384,8 @@ class LiveIdentification:
 
     def _notify(self, force: bool = False) -> None:
         now = time.monotonic()
+        if force:
+            self.rt.identification_state(self.state, self.message)
         if self.on_change is not None and (force or now - self._last_notify > 0.2):
             self._last_notify = now
             try:

@@ -153,23 +153,17 @@ class ControlPanel:
                 "step" if self.mode.value == "fixed-step" else "hold", f"viser:{event.client_id}"
             )
 
-        @self.step_x.on_update
-        def _(event: viser.GuiEvent) -> None:
-            if event.client is None:
-                return
-            try:
-                rt.pendant.set_steps(step_x=float(self.step_x.value))
-            except ValueError:
-                self.step_x.value = rt.pendant.step_x
+        for name, box in (("step_x", self.step_x), ("step_y", self.step_y)):
 
-        @self.step_y.on_update
-        def _(event: viser.GuiEvent) -> None:
-            if event.client is None:
-                return
-            try:
-                rt.pendant.set_steps(step_y=float(self.step_y.value))
-            except ValueError:
-                self.step_y.value = rt.pendant.step_y
+            def set_step(event: viser.GuiEvent, name: str = name, box=box) -> None:
+                if event.client is None:
+                    return
+                try:
+                    rt.pendant.set_steps(**{name: float(box.value)})
+                except ValueError:
+                    box.value = getattr(rt.pendant, name)
+
+            box.on_update(set_step)
 
         @self.estop.on_click
         def _(event: viser.GuiEvent) -> None:
