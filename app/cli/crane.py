@@ -28,7 +28,7 @@ Shapes: hook angles phi (bridge direction) and theta (trolley direction), scaled
 the largest is +1, plus payload pitch beta, twist gamma and roll psi."""
 
 
-def _config_args(p: argparse.ArgumentParser) -> None:
+def config_args(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--preset",
         default="nominal",
@@ -54,7 +54,7 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         epilog=MODES_EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    _config_args(m)
+    config_args(m)
     m.add_argument("--json", action="store_true", help="print JSON")
     m.set_defaults(func=run_modes)
     v = sub.add_parser(
@@ -65,7 +65,7 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
         epilog=MOVE_EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    _config_args(v)
+    config_args(v)
     v.add_argument("--trolley", type=float, default=0.0, metavar="D", help="trolley move, m")
     v.add_argument("--bridge", type=float, default=0.0, metavar="D", help="bridge move, m")
     v.add_argument("--pause", type=float, default=0.5, metavar="S", help="pause between, s")

@@ -18,7 +18,7 @@ twice the workspace; --move keeps the crane inside it, as the live Identify tab 
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    from app.cli.crane import _config_args
+    from app.cli.crane import config_args
 
     p = sub.add_parser(
         "identify",
@@ -27,7 +27,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    _config_args(p)
+    config_args(p)
     p.add_argument("--axis", default="bridge", choices=["bridge", "trolley"])
     p.add_argument("--noise-snr", type=float, metavar="DB", help="white noise at this SNR")
     p.add_argument("--noise-peak", type=float, metavar="DEG", help="thesis scaling: noise peak")
