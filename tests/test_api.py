@@ -108,10 +108,12 @@ def test_press_release_step_estop_reset(client):
 
 
 def test_hold_lease_expires(client):
-    import time
-
+    now = [1000.0]
+    client.rt.pendant.clock = lambda: now[0]  # the wall clock, moved by hand
     client.post("/api/pendant/press", json={"axis": "bridge", "direction": 1, "hold_s": 0.05})
-    time.sleep(0.1)
+    client.rt.advance(0.01)
+    assert client.get("/api/pendant").json()["held"] == ["bridge+1"]
+    now[0] += 0.051
     client.rt.advance(0.01)
     assert client.get("/api/pendant").json()["held"] == []
 

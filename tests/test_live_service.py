@@ -164,6 +164,10 @@ def test_blind_trial_hides_the_condition_on_the_drive_tab(drive):
         text = panel.shaper_text.content.lower()
         assert "shaped" not in text and " on:" not in text and "off" not in text
         assert not any(b.visible for b in panel.shape_boxes.values())
+        # the snapshot the pendant page and REST clients stream carries no condition
+        assert {a["shaping"] for a in rt.snapshot()["axes"].values()} == {None}
+    rt.load_trial(cfg, protocol_shapers(proto, cfg), True, "hold", 1.2, blind=False)
+    assert rt.snapshot()["axes"]["bridge"]["shaping"] is True
 
 
 def test_viser_and_runtime_threads_end_with_the_server(tmp_path):

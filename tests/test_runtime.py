@@ -54,10 +54,14 @@ def test_release_and_lost_connection_stop():
 
 def test_viser_tick_gap_is_a_release():
     rt = Runtime()
+    now = [1000.0]
+    rt.pendant.clock = lambda: now[0]  # the wall clock, moved by hand
     rt.pendant.tick("bridge", +1, "both", "viser:1")
     run(rt, 0.1)
+    now[0] += 0.29  # a tick gap shorter than the 0.3 s dead-man gap holds on
+    run(rt, 0.01)
     assert rt.pendant.state()["held"] == ["bridge+1"]
-    time.sleep(0.35)  # no ticks for longer than the 0.3 s dead-man gap
+    now[0] += 0.02  # past it: released
     run(rt, 0.01)
     assert rt.pendant.state()["held"] == []
     assert rt.pendant.events[-1].detail == "tick gap"

@@ -9,9 +9,10 @@ from fastapi.responses import FileResponse
 from fastapi.staticfiles import StaticFiles
 
 from app import __version__
-from app.api import crane, design, identify, moves, pendant, shapers, stream, trials
+from app.api import crane, design, identify, moves, pendant, shapers, stream, study, trials
 from app.live.runtime import Runtime
 from app.storage import Store
+from app.study.session import StudySlot
 from app.sysid.live import LiveRuns
 
 STATIC = Path(__file__).resolve().parents[2] / "static"
@@ -22,6 +23,7 @@ def create_app(
     viser_url: str | None = None,
     store: Store | None = None,
     sysid: LiveRuns | None = None,
+    study_slot: StudySlot | None = None,
 ) -> FastAPI:
     """Build the REST app around a runtime and a store (fresh ones by default)."""
     app = FastAPI(
@@ -34,6 +36,8 @@ def create_app(
     app.state.sysid = sysid or LiveRuns(app.state.runtime)  # shared with the viser panel
     app.state.store = store or Store("data")
     app.state.store.abort_running()  # trials a killed server left open
+    # the one study session, shared with the viser Study tab
+    app.state.study = study_slot or StudySlot(app.state.runtime, app.state.store)
 
     @app.get("/api/health", tags=["crane"])
     def health() -> dict:
@@ -53,6 +57,7 @@ def create_app(
         design.router,
         trials.router,
         stream.router,
+        study.router,
         identify.router,
     ):
         app.include_router(r)

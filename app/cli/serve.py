@@ -35,6 +35,7 @@ def run(args: argparse.Namespace) -> int:
 
     from app.api import create_app
     from app.live.runtime import Runtime
+    from app.study.session import StudySlot
     from app.sysid.live import LiveRuns
     from app.viser.app import ViserApp
     from plant import preset
@@ -52,9 +53,10 @@ def run(args: argparse.Namespace) -> int:
     rt = Runtime(preset(args.preset), rate_hz=args.rate)
     rt.start()
     sysid = LiveRuns(rt)  # one identification slot for the panel and the API
-    vis = ViserApp(rt, store, host=args.host, port=args.viser_port, sysid=sysid)
+    study = StudySlot(rt, store)  # one study session for the panel and the API
+    vis = ViserApp(rt, store, host=args.host, port=args.viser_port, sysid=sysid, study=study)
     viser_url = f"http://{args.host}:{vis.port}"
-    api = create_app(rt, viser_url, store, sysid)
+    api = create_app(rt, viser_url, store, sysid, study)
     api.state.design_panel = vis.design  # GET /api/design/panel reads it
     config = uvicorn.Config(api, host=args.host, port=args.api_port, log_level="warning")
     server = uvicorn.Server(config)

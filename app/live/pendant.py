@@ -78,6 +78,7 @@ class Pendant:
     """Thread-safe pendant state. sim_clock() gives the runtime's time for the log."""
 
     sim_clock: Callable[[], float] = lambda: 0.0
+    clock: Callable[[], float] = time.monotonic  # the wall clock leases run on
     mode: str = "hold"
     step_x: float = 1.2  # m, fixed-step distance for the bridge (L_x)
     step_y: float = 0.6  # m, for the trolleys (L_y)
@@ -144,7 +145,7 @@ class Pendant:
                 return self._refuse(source, axis, direction, unit)
             if self.mode == "step":
                 return self.step(axis, direction, unit, source)
-            expires = None if hold_s is None else time.monotonic() + hold_s
+            expires = None if hold_s is None else self.clock() + hold_s
             for ch in channels:
                 self.holds[(ch, source)] = Hold(direction, source, expires)
             self.log(source, "press", axis=axis, direction=direction, unit=str(unit))
@@ -160,7 +161,7 @@ class Pendant:
                 if not any((ch, source) in self.holds for ch in channels):
                     self.press(axis, direction, unit, source)  # logged as refused
                 return
-            lease = time.monotonic() + DEAD_MAN_GAP_S
+            lease = self.clock() + DEAD_MAN_GAP_S
             if not all((ch, source) in self.holds for ch in channels):
                 self.press(axis, direction, unit, source, hold_s=DEAD_MAN_GAP_S)
                 return
@@ -242,7 +243,7 @@ class Pendant:
     # -- read by the runtime ------------------------------------------------------------
     def commands(self) -> tuple[dict[str, int], list[StepRequest]]:
         """Held direction per channel (expired leases dropped) and new step requests."""
-        now = time.monotonic()
+        now = self.clock()
         with self._lock:
             expired = [
                 k for k, h in self.holds.items() if h.expires is not None and h.expires < now

@@ -272,8 +272,8 @@ class Runtime:
             for axis, (seq, label) in shapers.items():
                 self._seqs[axis], self.labels[axis] = seq, label
                 self.shaping[axis] = shaped
-            self._install(crane, keep_shapers=True)
             self.trial = TrialChanged("loaded", blind, "shaped" if shaped else "unshaped")
+            self._install(crane, keep_shapers=True)  # its snapshot already knows "blind"
             self.bus.publish(self.trial)
 
     def identification_state(self, state: str, message: str) -> None:
@@ -608,12 +608,13 @@ class Runtime:
         pose = sim.pose()
         h1, h2 = pose.hooks
         top1, top2 = pose.tops
+        blind = self.trial is not None and self.trial.blind  # operators must not learn it
         axes = {}
         for name, ch in self.channels.items():
             axes[name] = {
                 "position": ch.servo.position,
                 "velocity": ch.servo.velocity,
-                "shaping": ch.shaping,
+                "shaping": None if blind else ch.shaping,
             }
         return {
             "time": self.sim_time,

@@ -9,6 +9,7 @@ import viser
 
 from app.live.runtime import Runtime
 from app.storage import Store
+from app.study.session import StudySlot
 from app.sysid.live import LiveRuns
 from app.viser.design_panel import DesignPanel
 from app.viser.drive_panel import ControlPanel
@@ -28,6 +29,7 @@ class ViserApp:
         host: str = "127.0.0.1",
         port: int = 8080,
         sysid: LiveRuns | None = None,
+        study: StudySlot | None = None,
     ) -> None:
         self.rt = rt
         self.server = viser.ViserServer(host=host, port=port, label="dualhoist")
@@ -39,7 +41,7 @@ class ViserApp:
         with tabs.add_tab("Design", viser.Icon.WAVE_SINE):
             self.design = DesignPanel(self.server, rt, store)
         with tabs.add_tab("Study", viser.Icon.USERS):
-            self.study = StudyPanel(self.server, rt, store, self.scene)
+            self.study = StudyPanel(self.server, rt, store, self.scene, study)
         with tabs.add_tab("Identify", viser.Icon.RADAR):
             self.sysid = sysid or LiveRuns(rt)
             self.identify = IdentifyPanel(self.server, rt, self.sysid)
@@ -90,4 +92,5 @@ class ViserApp:
         self._thread.join(timeout=2)
         self.design.close()
         self.panel.close()
+        self.study.close()
         self.server.stop()

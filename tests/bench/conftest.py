@@ -1,6 +1,22 @@
-"""Benchmarks print tables; they never assert on time."""
+"""Benchmarks print tables; they never assert on time. Rows given to readme_row() go
+into the README's speed table when the session ends."""
 
 import time
+
+import readme_table
+
+MEASURED: dict[str, str] = {}
+
+
+def readme_row(what: str, measured: str) -> None:
+    """A row of the README's speed table (written at the end of `make bench`)."""
+    MEASURED[what] = measured
+
+
+def pytest_sessionfinish(session, exitstatus) -> None:
+    if MEASURED:
+        readme_table.write(MEASURED)
+        print(f"\nREADME speed table: {len(MEASURED)} rows written")
 
 
 def best_of(fn, repeat: int = 5, clock=time.process_time) -> float:

@@ -30,25 +30,30 @@ def plate_inertia(c: CraneConfig) -> tuple[np.ndarray, np.ndarray]:
 
 def build(c: CraneConfig, timestep: float) -> tuple[mujoco.MjModel, mujoco.MjData]:
     com, inertia = plate_inertia(c)
-    L, L1, L2, H = c.payload_length, c.cable_length_1, c.cable_length_2, c.suspension_height
+    L1, L2, H = c.cable_length_1, c.cable_length_2, c.suspension_height
     y1 = c.start_y - c.trolley_separation / 2
     y2 = y1 + c.trolley_separation
     full = " ".join(f"{v:.12g}" for v in inertia[[0, 1, 2, 0, 0, 1], [0, 1, 2, 1, 2, 2]])
     tiny = "1e-6 1e-6 1e-6"
+    # the bridge's acceleration a(t) acts as a world-x force -m a(t) on every body at its
+    # centre of mass (three actuators, control = -a): the fictitious force of the frame
     xml = f"""
 <mujoco>
   <option timestep="{timestep}" integrator="RK4" gravity="0 0 -{c.gravity}">
     <flag contact="disable"/>
   </option>
   <worldbody>
+    <site name="world"/>
     <body name="cable1" pos="{c.start_x} {y1} {H}">
       <joint name="top1" type="ball" damping="0"/>
       <inertial pos="0 0 {-L1}" mass="{c.hook_mass_1}" diaginertia="{tiny}"/>
+      <site name="com_cable1" pos="0 0 {-L1}"/>
       <body name="payload" pos="0 0 {-L1}">
         <joint name="hook1" type="ball" damping="0"/>
         <inertial pos="{com[0]} {com[1]} {com[2]}" mass="{c.payload_mass}"
                   fullinertia="{full}"/>
-        <site name="corner2" pos="0 {L} 0"/>
+        <site name="hook1" pos="0 0 0"/>
+        <site name="com_payload" pos="{com[0]} {com[1]} {com[2]}"/>
       </body>
     </body>
     <body name="cable2" pos="{c.start_x} {y2} {H}">
@@ -61,22 +66,29 @@ def build(c: CraneConfig, timestep: float) -> tuple[mujoco.MjModel, mujoco.MjDat
     <connect body1="cable2" body2="payload" anchor="0 0 {-L2}"
              solref="{2 * timestep} 1" solimp="0.9999 0.99999 0.001"/>
   </equality>
+  <actuator>
+    <general site="com_cable1" refsite="world" gear="{c.hook_mass_1} 0 0 0 0 0"
+             ctrllimited="false"/>
+    <general site="com_payload" refsite="world" gear="{c.payload_mass} 0 0 0 0 0"
+             ctrllimited="false"/>
+    <general site="hook2" refsite="world" gear="{c.hook_mass_2} 0 0 0 0 0"
+             ctrllimited="false"/>
+  </actuator>
+  <sensor>
+    <framepos objtype="site" objname="hook1"/>
+    <framepos objtype="site" objname="hook2"/>
+  </sensor>
 </mujoco>"""
     model = mujoco.MjModel.from_xml_string(xml)
     return model, mujoco.MjData(model)
 
 
-def simulate_bridge_move(
-    c: CraneConfig, seg_t: np.ndarray, seg_ax: np.ndarray, timestep: float
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(t, hook 1, hook 2 world positions) for bridge accelerations seg_ax on seg_t."""
-    model, data = build(c, timestep)
+def step_accelerations(seg_t: np.ndarray, seg_ax: np.ndarray, timestep: float):
+    """(t, bridge position, each step's mean acceleration) of the exact BCB kinematics."""
     n = int(round(seg_t[-1] / timestep))
     t = np.arange(n + 1) * timestep
-    # exact BCB kinematics of the trolleys, and each step's mean acceleration
     x = np.zeros(n + 1)
-    v = 0.0
-    xs = 0.0
+    v = xs = 0.0
     k = 0
     a_mean = np.zeros(n)
     for i in range(n):
@@ -95,17 +107,24 @@ def simulate_bridge_move(
             tt = te
         a_mean[i] = imp / timestep
         x[i + 1] = xs
-    h1 = np.zeros((n + 1, 3))
-    h2 = np.zeros((n + 1, 3))
-    sid = model.site("hook2").id
-    bid = model.body("payload").id
-    mujoco.mj_forward(model, data)
-    h1[0] = data.xpos[bid]
-    h2[0] = data.site_xpos[sid]
-    for i in range(n):
-        model.opt.gravity[:] = (-a_mean[i], 0.0, -c.gravity)
-        mujoco.mj_step(model, data)
-        h1[i + 1] = data.xpos[bid]
-        h2[i + 1] = data.site_xpos[sid]
-    offset = np.column_stack([x, np.zeros_like(x), np.zeros_like(x)])
-    return t, h1 + offset, h2 + offset
+    return t, x, a_mean
+
+
+def simulate_bridge_move(
+    c: CraneConfig, seg_t: np.ndarray, seg_ax: np.ndarray, timestep: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(t, hook 1, hook 2 world positions) for bridge accelerations seg_ax on seg_t,
+    stepped inside MuJoCo by mujoco.rollout (no Python per step)."""
+    from mujoco import rollout
+
+    model, data = build(c, timestep)
+    t, x, a_mean = step_accelerations(seg_t, seg_ax, timestep)
+    size = mujoco.mj_stateSize(model, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    state0 = np.zeros(size)
+    mujoco.mj_getState(model, data, state0, mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    control = np.repeat(-a_mean[:, None], 3, axis=1)[None]
+    _, sensors = rollout.rollout(model, data, state0[None], control)
+    # a step's sensors are evaluated at its start: row i is the state at t[i]
+    sens = sensors[0]
+    offset = np.column_stack([x[:-1], np.zeros(x.size - 1), np.zeros(x.size - 1)])
+    return t[:-1], sens[:, 0:3] + offset, sens[:, 3:6] + offset

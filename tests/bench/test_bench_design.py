@@ -3,7 +3,7 @@
 import time
 
 import viser
-from conftest import table
+from conftest import readme_row, table
 
 from app.live.runtime import Runtime
 from app.storage import Store
@@ -13,11 +13,7 @@ from app.viser.design_panel import LABELS, DesignPanel
 def wait_drawn(panel: DesignPanel, timeout: float = 60.0) -> float:
     t0 = time.perf_counter()
     panel.changed()
-    gen = panel.generation
-    while panel.curve_generation < gen:
-        if time.perf_counter() - t0 > timeout:
-            raise TimeoutError("design did not finish")
-        time.sleep(0.0005)
+    panel.wait_drawn(timeout)  # the panel's own condition: no polling
     return time.perf_counter() - t0
 
 
@@ -49,10 +45,15 @@ def test_bench_design_panel(tmp_path):
                     f"{panel.result['n_impulses']} impulses, {panel.result['duration_s']:.3f} s",
                 ]
             )
+        readme_row(
+            "design panel, change -> new curve: ZV / SI (3 ranges) / SMA",
+            " / ".join(f"{r[1]}-{r[2]}".replace(" ms-", "-") for r in rows),
+        )
         table(
             "design panel: parameter change -> new curve data",
             ["design", "best", "worst", "result"],
             rows,
         )
     finally:
+        panel.close()
         server.stop()

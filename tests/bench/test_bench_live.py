@@ -10,7 +10,7 @@ import urllib.request
 
 import uvicorn
 import websockets
-from conftest import table
+from conftest import readme_row, table
 
 from app.api import create_app
 from app.live.runtime import Runtime
@@ -94,6 +94,11 @@ def test_bench_live():
             ["  min / max", f"{1e3 * min(lat):.1f} / {1e3 * max(lat):.1f} ms"],
             ["overruns (quarter-second stalls)", str(rt.overruns)],
         ]
+        readme_row(
+            "live runtime at 1 kHz: physics thread CPU, snapshot rate (2 clients), press-to-motion",
+            f"{100 * cpu:.1f} %, {counts[0] / secs:.1f} / {counts[1] / secs:.1f} Hz, "
+            f"{1e3 * sorted(lat)[2]:.1f} ms",
+        )
         table("live runtime", ["what", "measured"], rows)
     finally:
         server.should_exit = True

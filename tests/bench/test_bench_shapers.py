@@ -3,11 +3,11 @@
 import time
 
 import numpy as np
-from conftest import best_of, table
+from conftest import best_of, readme_row, table
 
 from shapers import (
     FrequencyRange,
-    Mode,
+    TargetMode,
     convolve_all,
     residual_vibration,
     si_shaper,
@@ -25,6 +25,7 @@ def test_bench_shapers():
     f = np.linspace(0, 3, 2000)
     t = best_of(lambda: residual_vibration(seq27, f, 0.05), repeat=50, clock=time.perf_counter)
     rows.append(["sensitivity curve, 2000 pts, 27 impulses", f"{t * 1e3:.3f} ms", ""])
+    readme_row("sensitivity curve, 2000 points, 27 impulses", f"{t * 1e3:.2f} ms")
     um = convolve_all([umzv_shaper(0.38), umzv_shaper(0.79), ummv_shaper(0.45)])
     t = best_of(lambda: residual_vibration(um, f), repeat=50, clock=time.perf_counter)
     rows.append(
@@ -37,6 +38,7 @@ def test_bench_shapers():
     ]
     t0 = time.perf_counter()
     s = si_shaper(ranges)
+    t_si = time.perf_counter() - t0
     rows.append(
         [
             "SI design, 3 ranges",
@@ -45,7 +47,7 @@ def test_bench_shapers():
         ]
     )
     t0 = time.perf_counter()
-    r = sma_design([Mode(0.38), Mode(0.79)], Mode(0.45, 0.0, 0.65))
+    r = sma_design([TargetMode(0.38), TargetMode(0.79)], TargetMode(0.45, bound=0.65))
     rows.append(
         [
             "SMA design, Table 2.1 case",
@@ -53,5 +55,10 @@ def test_bench_shapers():
             f"{r.shaper.n} impulses, {r.shaper.duration:.3f} s "
             f"(guess {r.initial_guess.n}, {r.initial_guess.duration:.3f} s)",
         ]
+    )
+    t_sma = float(rows[-1][1].split()[0]) / 1e3
+    readme_row(
+        "SI design, 3 ranges / SMA design (Table 2.1 case)",
+        f"{t_si:.2f} s / {t_sma:.2f} s ({s.n} / {r.shaper.n} impulses)",
     )
     table("shapers", ["what", "time", "result"], rows)

@@ -7,7 +7,7 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
-from conftest import table
+from conftest import readme_row, table
 
 from app.sysid.camera import Camera
 from app.sysid.estimators import damped_sinusoids, fft_peaks
@@ -54,6 +54,11 @@ def test_bench_sysid_estimators():
                 f"{1e3 * np.median(secs):.0f} ms",
             ]
         )
+    hits = {r[0]: r[1] for r in rows}
+    readme_row(
+        "modal estimators, 100 noisy records with dropouts: all 3 modes within 1 %",
+        f"parametric {hits['parametric']}, FFT {hits['fft']}",
+    )
     table(
         "100 seeds, 20 dB, 15 dropouts: all three within 1 %, median error per mode",
         ["estimator", "all 3 < 1 %", "0.38 Hz", "0.45 Hz", "0.79 Hz", "time/record"],
@@ -98,6 +103,14 @@ def test_bench_live_identification():
     rt = Runtime()
     LiveIdentification(rt, LiveSettings(record_s=40.0)).run()
     rows.append(["headless", "done", "-", f"{time.perf_counter() - t0:.1f} s", "-", "-", "-", ""])
+    readme_row(
+        "Identify tab procedure on the live runtime (bridge, 40 s records): wall time at "
+        "4x / 8x / 16x, headless",
+        " / ".join(r[3] for r in rows[:3])
+        + f", {rows[3][3]} (physics thread "
+        + " / ".join(r[5] for r in rows[:3])
+        + " of a core)",
+    )
     table(
         "live identification, bridge, 2 m moves, 40 s records",
         ["speed", "state", "runs", "wall", "sim s / wall s", "physics CPU", "overruns", "Hz"],

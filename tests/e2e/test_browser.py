@@ -15,12 +15,33 @@ def bridge_x(server) -> float:
 
 
 def settle(server, timeout=20.0) -> None:
-    """Wait until the bridge stands still (shaped stops take a few seconds)."""
+    """Wait until the bridge stands still (shaped stops take a few seconds); fail if not."""
     deadline = time.time() + timeout
     while time.time() < deadline:
         if abs(api(server, "/api/state")["axes"]["bridge"]["velocity"]) < 1e-9:
             return
         time.sleep(0.2)
+    pytest.fail(f"the bridge still moves after {timeout:g} s")
+
+
+@pytest.fixture(scope="module")
+def first_config(server) -> dict:
+    return api(server, "/api/config")
+
+
+@pytest.fixture(autouse=True)
+def fresh_crane(server, first_config):
+    """Every test starts from the same crane, whatever ran before it: no e-stop, the
+    server's first configuration hanging at rest at its start, hold-to-run, its default
+    shapers switched on."""
+    api(server, "/api/pendant/release", {})
+    api(server, "/api/pendant/reset", {})
+    settle(server)
+    api(server, "/api/pendant", {"mode": "hold"}, method="PUT")
+    api(server, "/api/config", first_config, method="PUT")  # rebuilds the default shapers
+    for axis in ("bridge", "trolley", "hoist"):
+        api(server, f"/api/shapers/{axis}", {"enabled": True}, method="PUT")
+    api(server, "/api/runtime/reset", {})
 
 
 def test_viser_pendant_hold_moves_bridge(server, browser):
@@ -118,7 +139,6 @@ def test_design_panel_frequency_change_redraws_curve(server, browser):
 
 
 def test_identify_panel_runs_on_the_live_crane(server, browser):
-    # last in this file: it moves the shared crane (and brings it back)
     page = browser.new_page(viewport={"width": 900, "height": 900})
     page.goto(server["viser"])
     page.get_by_role("tab", name="Identify").click()
@@ -154,3 +174,33 @@ def test_identify_panel_runs_on_the_live_crane(server, browser):
     for m in st["modes"]:  # every identified mode is a model mode (within 1 %)
         assert min(abs(m["frequency_hz"] - f) / f for f in f_model) < 0.01
     assert abs(api(server, "/api/state")["axes"]["bridge"]["position"] - x0) < 0.1
+
+
+def test_viser_page_follows_changes_made_over_rest(server, browser):
+    """Issue 11: a change made elsewhere shows in the open page within 2 s, no reload."""
+    from playwright.sync_api import expect
+
+    page = browser.new_page(viewport={"width": 1000, "height": 900})
+    page.goto(server["viser"])
+    shape_bridge = page.get_by_label("Shape bridge")
+    shape_bridge.wait_for(timeout=30000)
+    expect(shape_bridge).to_be_checked()
+    api(server, "/api/shapers/bridge", {"enabled": False}, method="PUT")
+    expect(shape_bridge).not_to_be_checked(timeout=2000)
+    mode = page.get_by_label("Mode", exact=True)
+    expect(mode).to_have_value("hold-to-run")
+    api(server, "/api/pendant", {"mode": "step"}, method="PUT")
+    expect(mode).to_have_value("fixed-step", timeout=2000)
+    api(server, "/api/pendant/estop", {})
+    expect(page.get_by_text("E-STOP LATCHED: drives stopped")).to_be_visible(timeout=2000)
+    expect(page.get_by_role("button", name="Bridge +x")).to_be_disabled(timeout=2000)
+    page.screenshot(path=str(ARTIFACTS / "drive_tab_estop.png"))
+    api(server, "/api/pendant/reset", {})
+    expect(page.get_by_role("button", name="Bridge +x")).to_be_enabled(timeout=2000)
+    # a new configuration: the Design tab's frequencies are the new crane's modes
+    page.get_by_role("tab", name="Design").click()
+    api(server, "/api/config", {"cable_length_1": 1.0, "cable_length_2": 1.0}, method="PUT")
+    new = api(server, "/api/design/modes/bridge")["modes"][0]["frequency_hz"]
+    expect(page.get_by_label("f1 (Hz)")).to_have_value(f"{round(new, 4):g}", timeout=2000)
+    page.screenshot(path=str(ARTIFACTS / "design_tab_after_config.png"))
+    page.close()

@@ -1,0 +1,81 @@
+"""/api/study/...: the live study session (the Study tab's service), so a headless client
+can run a whole study: create a session, start each trial, abort, notes, results."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter, HTTPException, Request
+from pydantic import BaseModel, Field
+
+from app.api.deps import field_error
+from app.jsonsafe import json_safe
+from app.live.runtime import ConflictError
+from app.study.session import StudySession, StudySlot
+
+router = APIRouter(prefix="/api/study", tags=["study"])
+
+
+class SessionRequest(BaseModel):
+    protocol: str = Field("cbo", pattern="^(cbo|mbo|pmbt)$")
+    participant: str = Field(min_length=1, max_length=100)
+    seed: int = Field(1, ge=0, le=2**31 - 1)
+    blind: bool = True
+
+
+class NotesRequest(BaseModel):
+    notes: str = Field(max_length=10000)
+
+
+def _slot(request: Request) -> StudySlot:
+    return request.app.state.study
+
+
+def _session(request: Request) -> StudySession:
+    s = _slot(request).current
+    if s is None:
+        raise HTTPException(404, detail="no study session: POST /api/study/session first")
+    return s
+
+
+@router.post("/session", status_code=201)
+def create_session(body: SessionRequest, request: Request) -> dict:
+    try:
+        s = _slot(request).create(body.protocol, body.participant, body.seed, body.blind)
+    except ConflictError as exc:
+        raise HTTPException(409, detail=str(exc)) from None
+    except ValueError as exc:
+        raise field_error("protocol", str(exc)) from None
+    return s.state()
+
+
+@router.get("/session")
+def session_state(request: Request) -> dict:
+    return _session(request).state()
+
+
+@router.post("/session/next")
+def start_next(request: Request) -> dict:
+    s = _session(request)
+    try:
+        s.start_next()
+    except ConflictError as exc:
+        raise HTTPException(409, detail=str(exc)) from None
+    return s.state()
+
+
+@router.post("/session/abort")
+def abort(request: Request) -> dict:
+    s = _session(request)
+    s.abort()
+    return s.state()
+
+
+@router.put("/session/notes")
+def notes(body: NotesRequest, request: Request) -> dict:
+    s = _session(request)
+    s.set_notes(body.notes)
+    return s.state()
+
+
+@router.get("/session/results")
+def results(request: Request) -> dict:
+    return json_safe(_session(request).results())

@@ -1,0 +1,195 @@
+"""A study session on the live crane: the one service under the Study tab and REST.
+
+A session is a participant, a protocol and a seed (its trial list seeded and stored).
+Each trial puts the crane at the course start with that trial's payload, shaping and
+pendant mode (Runtime.load_trial, validated whole); a trial monitor then runs on the
+physics thread until the laser marks settle in the target or the experimenter
+aborts. Finished trials are committed at once by the monitor.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from app.live.runtime import ConflictError, Runtime
+from app.storage import Store
+from app.study.course import Course
+from app.study.protocols import Protocol, load_protocol, protocol_shapers, study_config
+from app.study.trials import TrialMonitor, TrialSpec
+
+
+@dataclass
+class StudySession:
+    rt: Runtime
+    store: Store
+    protocol: Protocol
+    participant: str
+    seed: int
+    blind: bool = True
+    course: Course = field(default_factory=Course)
+    participant_index: int = 0
+    on_change: Callable[[StudySession], None] | None = None  # a surface redraws
+
+    def __post_init__(self) -> None:
+        self.store.add_participant(self.participant)
+        self.study_id = self.store.add_study(
+            self.protocol.name, self.protocol.to_dict(), int(self.seed)
+        )
+        self.trials: list[TrialSpec] = self.protocol.trial_list(self.participant_index, self.seed)
+        self.index = 0
+        self.monitor: TrialMonitor | None = None
+        self.last_result: dict | None = None
+        self.notes = ""
+        self._ended = threading.Event()  # set when the running trial has ended
+        self._lock = threading.Lock()  # the end is handled once (physics or abort thread)
+
+    @classmethod
+    def create(
+        cls, rt: Runtime, store: Store, protocol: str, participant: str, seed: int, **kw
+    ) -> StudySession:
+        """A new session; ValueError names a bad protocol or participant."""
+        pid = participant.strip()
+        if not pid or len(pid) > 100:
+            raise ValueError("participant: give an id of 1-100 characters")
+        return cls(rt, store, load_protocol(protocol, int(seed)), pid, int(seed), **kw)
+
+    # -- state ---------------------------------------------------------------------------
+    @property
+    def running(self) -> bool:
+        return self.monitor is not None and self.monitor.state in ("ready", "running")
+
+    @property
+    def complete(self) -> bool:
+        return self.index >= len(self.trials) and not self.running
+
+    def next_trial(self) -> TrialSpec | None:
+        return None if self.index >= len(self.trials) else self.trials[self.index]
+
+    def condition(self, spec: TrialSpec) -> str:
+        return "hidden (blind)" if self.blind else spec.setting
+
+    def state(self) -> dict:
+        """What a surface shows; the condition only when not blind."""
+        nxt = self.next_trial()
+        return {
+            "study_id": self.study_id,
+            "protocol": self.protocol.name,
+            "participant": self.participant,
+            "seed": self.seed,
+            "blind": self.blind,
+            "trials": len(self.trials),
+            "index": self.index,
+            "running": self.running,
+            "complete": self.complete,
+            "trial_state": None if self.monitor is None else self.monitor.state,
+            "next": None
+            if nxt is None
+            else {
+                "distance_m": nxt.distance,
+                "payload_mass": nxt.payload_mass,
+                "practice": nxt.practice,
+                "condition": self.condition(nxt),
+                "pendant_mode": self.protocol.pendant_mode,
+            },
+            "last_result": self.last_result,
+        }
+
+    # -- commands ---------------------------------------------------------------------
+    def start_next(self) -> TrialSpec:
+        """Load and start the next trial (ConflictError while one runs or none is left)."""
+        if self.running:
+            raise ConflictError("a trial is running: finish or abort it first")
+        spec = self.next_trial()
+        if spec is None:
+            raise ConflictError("the session is complete")
+        cfg = study_config(spec.payload_mass).replace(
+            start_x=self.course.start_x, start_y=self.course.start_y
+        )
+        self.rt.load_trial(
+            cfg,
+            protocol_shapers(self.protocol, cfg),
+            spec.shaped,
+            self.protocol.pendant_mode,
+            spec.distance,
+            blind=self.blind,
+        )
+        number = sum(1 for s in self.trials[: self.index + 1] if not s.practice)
+        self.monitor = TrialMonitor(
+            self.rt,
+            self.course,
+            spec,
+            number=0 if spec.practice else number,
+            participant=self.participant,
+            study_id=self.study_id,
+            store=self.store,
+        )
+        self.monitor.notes = self.notes
+        self._ended.clear()
+        self.rt.add_observer(self._observe)
+        self._changed()
+        return spec
+
+    def abort(self, reason: str = "aborted by the experimenter") -> None:
+        if self.monitor is not None:
+            self.monitor.abort(reason)
+            self._observe(self.rt)  # the end is handled now, not at the next tick
+
+    def set_notes(self, text: str) -> None:
+        if len(text) > 10000:
+            raise ValueError("notes: at most 10000 characters")
+        self.notes = text
+        if self.monitor is not None:
+            self.monitor.notes = text
+
+    def wait_trial(self, timeout: float | None = None) -> bool:
+        """Block until the running trial has ended (True) or timeout (False)."""
+        return self._ended.wait(timeout)
+
+    def results(self) -> dict:
+        from app.study.stats import study_statistics
+
+        return study_statistics(self.store.trials(self.study_id))
+
+    # -- on the physics thread ------------------------------------------------------------
+    def _observe(self, rt: Runtime) -> None:
+        mon = self.monitor
+        if mon is None or mon.update() not in ("done", "aborted"):
+            return
+        rt.remove_observer(self._observe)
+        with self._lock:
+            if self._ended.is_set():
+                return
+            self.last_result = mon.result
+            self.index += 1
+            self._ended.set()
+        self._changed()
+
+    def _changed(self) -> None:
+        if self.on_change is not None:
+            self.on_change(self)
+
+
+class StudySlot:
+    """The live crane's one study session, shared by the Study tab and REST: a session
+    made from either shows in both (listeners redraw on every change)."""
+
+    def __init__(self, rt: Runtime, store: Store) -> None:
+        self.rt, self.store = rt, store
+        self.current: StudySession | None = None
+        self.listeners: list[Callable[[StudySession], None]] = []
+
+    def create(self, protocol: str, participant: str, seed: int, blind: bool) -> StudySession:
+        if self.current is not None and self.current.running:
+            raise ConflictError("a trial is running: finish or abort it first")
+        session = StudySession.create(
+            self.rt, self.store, protocol, participant, seed, blind=blind, on_change=self._tell
+        )
+        self.current = session
+        self._tell(session)
+        return session
+
+    def _tell(self, session: StudySession) -> None:
+        for fn in list(self.listeners):
+            fn(session)
