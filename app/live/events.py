@@ -8,6 +8,7 @@ bus rather than stopping the crane.
 
 from __future__ import annotations
 
+import sys
 import threading
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
@@ -107,6 +108,7 @@ class EventBus:
                 fn(event)
             except Exception as exc:  # a surface's bug must not stop the crane
                 self.errors.append(f"{getattr(fn, '__qualname__', fn)}: {exc!r}")
+                print(f"dualhoist: dropped event subscriber {self.errors[-1]}", file=sys.stderr)
                 with self._lock:
                     if fn in self._subs:
                         self._subs.remove(fn)

@@ -130,6 +130,7 @@ class DesignPanel:
         self._closed = False
         self._thread = threading.Thread(target=self._worker, name="dualhoist-design", daemon=True)
         self._thread.start()
+        self._active: dict[str, tuple] = {}  # the live sequence last drawn, per axis
         self._unsubscribe = rt.subscribe(self._on_event)
         self.changed()
 
@@ -139,7 +140,12 @@ class DesignPanel:
             self._visibility()
             self.changed()
         elif ev.kind == "shaper" and ev.axis == self.axis.value:
-            self.changed()  # the dashed "active shaper" curve follows
+            # the dashed "active shaper" curve follows a new sequence; switching shaping
+            # on or off leaves it as it is (and a redraw costs the page a second)
+            seq = (ev.label, ev.n_impulses, ev.duration_s)
+            if self._active.get(ev.axis) != seq:
+                self._active[ev.axis] = seq
+                self.changed()
 
     def close(self) -> None:
         """Stop the worker thread (the server is going away)."""

@@ -42,7 +42,7 @@ class ControlPanel:
     def __init__(self, server: viser.ViserServer, rt: Runtime) -> None:
         self.server, self.rt = server, rt
         gui = server.gui
-        self.banner = gui.add_markdown("")  # e-stop / fault, red, above everything
+        self.banner = gui.add_html("")  # e-stop, red, above everything
         self.buttons: list = []
         with gui.add_folder("Pendant"):
             self.mode = gui.add_dropdown(

@@ -38,9 +38,11 @@ def dop853_hooks(
         sol = solve_ivp(
             rhs, (t0, t1), y, method="DOP853", rtol=1e-12, atol=1e-12, dense_output=True
         )
-        sel = (t_eval >= t0) & (t_eval <= t1)
+        # recorded times carry rounding (60.000000000002): a hair past the end is the end
+        last = k == seg_t.size - 2
+        sel = (t_eval >= t0 - 1e-9) & ((t_eval <= t1) | (last & (t_eval <= t1 + 1e-6)))
         for i in np.flatnonzero(sel):
-            hp = K.hook_positions(sol.sol(t_eval[i]), P)
+            hp = K.hook_positions(sol.sol(min(max(t_eval[i], t0), t1)), P)
             h1[i], h2[i] = hp[:3], hp[3:]
         y = sol.y[:, -1].copy()
         s = t1 - t0
