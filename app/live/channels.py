@@ -13,18 +13,21 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from plant import bcb_steps
 from plant.drives import AxisServo
-from shapers import ImpulseSequence, StreamingShaper, bcb_timing
+from shapers import ImpulseSequence, StreamingShaper
 
 
 def bcb_velocity(distance: float, accel: float, v_max: float, h: float) -> list[float]:
-    """Velocity samples every h s of a BCB move of `distance` m (sign = direction)."""
-    tm = bcb_timing(distance, accel, v_max)
-    ta, total = tm.accel_time, tm.duration
-    n = int(np.ceil(total / h)) + 1
-    t = np.arange(1, n + 1) * h
-    v = np.minimum(np.minimum(accel * t, accel * ta), np.maximum(accel * (total - t), 0.0))
-    return list(np.sign(distance) * v)
+    """Velocity samples every h s of a BCB move of `distance` m (sign = direction): the
+    plant's own BCB acceleration steps (plant.bcb_steps), integrated."""
+    times, jumps = bcb_steps(distance, accel, v_max)
+    if times.size == 0:
+        return []
+    t = np.arange(1, int(np.ceil(times[-1] / h)) + 2) * h
+    v = (jumps[None, :] * np.maximum(t[:, None] - times[None, :], 0.0)).sum(axis=1)
+    v[np.abs(v) < 1e-12] = 0.0  # the ramps cancel after the move: exactly at rest
+    return list(v)
 
 
 @dataclass
