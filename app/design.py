@@ -224,3 +224,38 @@ def robustness(
             }
         )
     return {"parameter": parameter, "axis": axis, "rows": rows}
+
+
+TRY_S = 20.0  # simulated after each try-it move, s
+
+
+def try_move(c: CraneConfig, axis: str, seq: ImpulseSequence, distance: float) -> dict:
+    """The Design tab's *Try it*: the same move on crane c unshaped and shaped by seq.
+
+    Residual sway (m p-p, per hook) over TRY_S s after each move, and hook 2's position
+    along the axis on a common time grid (t_s, unshaped_m, shaped_m) for a plot.
+    """
+    from plant import run_batch, simulate_move
+
+    if axis not in ("bridge", "trolley"):
+        raise ValueError("axis: bridge or trolley")
+
+    def one(shaper):
+        kw = {axis: distance, f"{axis}_shaper": shaper}
+        return simulate_move(c, duration=TRY_S, **kw)
+
+    un, sh = run_batch(one, [None, (seq.times, seq.amplitudes)])
+    j = 0 if axis == "bridge" else 1
+    t = np.linspace(0, max(un.trajectory.t[-1], sh.trajectory.t[-1]), 800)
+    return {
+        "axis": axis,
+        "distance_m": distance,
+        "duration_s": TRY_S,
+        "residual_pp_m": {"unshaped": un.residual_pp_m, "shaped": sh.residual_pp_m},
+        "status": {"unshaped": un.status, "shaped": sh.status},
+        "hook2": {
+            "t_s": t.tolist(),
+            "unshaped_m": np.interp(t, un.trajectory.t, un.trajectory.hook_2[:, j]).tolist(),
+            "shaped_m": np.interp(t, sh.trajectory.t, sh.trajectory.hook_2[:, j]).tolist(),
+        },
+    }

@@ -168,3 +168,19 @@ def test_modes_route_for_axis(client):
     r = client.get("/api/design/modes/bridge").json()
     assert [m["frequency_hz"] for m in r["modes"]] == pytest.approx([0.38, 0.45, 0.79], rel=0.015)
     assert client.get("/api/design/modes/gantry").status_code == 404
+
+
+def test_try_it_over_rest_shapes_the_move(client):
+    """POST /api/design/try, the Design tab's Try it: a ZV at the trolley's pendulum
+    frequency sqrt(g/L)/2pi leaves a small part of the unshaped sway."""
+    f = np.sqrt(9.81 / 1.5) / (2 * np.pi)
+    zv = {"times": [0.0, 0.5 / f], "amplitudes": [0.5, 0.5]}
+    r = client.post("/api/design/try", json={**zv, "axis": "trolley", "distance": 1.0})
+    assert r.status_code == 200, r.text
+    res = r.json()["residual_pp_m"]
+    for h in ("hook1", "hook2"):
+        assert res["shaped"][h]["total"] < 0.05 * res["unshaped"][h]["total"]
+    h2 = r.json()["hook2"]
+    assert len(h2["t_s"]) == len(h2["shaped_m"]) == 800
+    bad = client.post("/api/design/try", json={**zv, "axis": "trolley", "distance": -1})
+    assert bad.status_code == 422

@@ -231,6 +231,8 @@ def test_rest_run_reports_modes_and_rejects_bad_fields(client):
         assert r.json()["detail"][0]["loc"][-1] == field
     idle = client.get("/api/sysid/run").json()
     assert idle["state"] == "idle" and idle["modes"] == [] and idle["iterations"] == []
+    r = client.post("/api/sysid/run/apply")  # nothing identified yet
+    assert r.status_code == 422 and r.json()["detail"][0]["loc"][-1] == "run"
     r = client.post("/api/sysid/run", json={"record_s": 20, "max_iterations": 1})
     assert r.status_code == 202
     assert client.post("/api/sysid/run", json={}).status_code == 409  # one run at a time
@@ -244,6 +246,14 @@ def test_rest_run_reports_modes_and_rejects_bad_fields(client):
     found = [m["frequency_hz"] for m in st["modes"]]
     (swing, *_rest) = axis_modes(client.rt.config, "bridge")
     assert nearest_error(found, swing.frequency_hz) < 0.01
+    # the Identify tab's "use identified modes", over REST: zero vibration at each mode
+    sh = client.post("/api/sysid/run/apply").json()
+    assert sh["axis"] == "bridge" and client.get("/api/shapers/bridge").json() == sh
+    t, a = np.asarray(sh["times"]), np.asarray(sh["amplitudes"])
+    for m in st["modes"]:
+        z, w = max(0.0, m["damping_ratio"] or 0.0), 2 * np.pi * m["frequency_hz"]
+        e = np.exp(z * w * (t - t[-1]) + 1j * w * np.sqrt(1 - z * z) * t)
+        assert abs(np.sum(a * e)) < 1e-9
 
 
 def test_live_amplitudes_match_the_linear_step_response():

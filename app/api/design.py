@@ -10,8 +10,22 @@ from fastapi.concurrency import run_in_threadpool
 from pydantic import ValidationError
 
 from app.api.deps import RuntimeDep, config_error, field_error
-from app.api.schemas import ApplyRequest, EvaluateRequest, RobustnessRequest, SaveDesignRequest
-from app.design import DesignRequest, ModeSpec, design, design_modes, metrics, robustness
+from app.api.schemas import (
+    ApplyRequest,
+    EvaluateRequest,
+    RobustnessRequest,
+    SaveDesignRequest,
+    TryRequest,
+)
+from app.design import (
+    DesignRequest,
+    ModeSpec,
+    design,
+    design_modes,
+    metrics,
+    robustness,
+    try_move,
+)
 from app.live.runtime import ConflictError
 from app.storage import Store
 from shapers import ImpulseSequence
@@ -105,6 +119,17 @@ def post_robustness(body: RobustnessRequest, rt: RuntimeDep) -> dict:
         )
     except ValueError as exc:
         raise config_error(exc) from None
+
+
+@router.post("/api/design/try")
+async def post_try(body: TryRequest, rt: RuntimeDep) -> dict:
+    """The Design tab's *Try it*: the move unshaped and shaped by the given sequence on
+    the crane as configured (20 s after each move)."""
+    seq = _sequence(body)
+    try:
+        return await run_in_threadpool(try_move, rt.config, body.axis, seq, body.distance)
+    except ValueError as exc:
+        raise field_error("distance", str(exc)) from None
 
 
 @router.get("/api/designs")

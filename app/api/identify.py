@@ -68,3 +68,15 @@ def abort_run(request: Request) -> dict:
     if run is not None:
         run.abort("aborted over the REST API")
     return _runs(request).status()
+
+
+@router.post("/api/sysid/run/apply")
+def apply_identified(request: Request) -> dict:
+    """The last run's modes as the axis shaper (a convolved ZV), as the Identify tab's
+    *Use identified modes* does. 422 with no finished run; 409 while the axis moves."""
+    try:
+        return _runs(request).apply_identified()
+    except ConflictError as exc:
+        raise HTTPException(409, detail=str(exc)) from None
+    except ValueError as exc:
+        raise field_error("run", str(exc)) from None

@@ -70,6 +70,11 @@ class RobustnessRequest(SequenceBody):
     n: int = Field(11, ge=2, le=101)
 
 
+class TryRequest(SequenceBody):
+    axis: Literal["trolley", "bridge"]
+    distance: float = Field(gt=0, le=8.0, description="move distance, m")
+
+
 class SaveDesignRequest(BaseModel):
     name: str = Field(min_length=1, max_length=100)
     request: dict = Field(description="a design request (as for POST /api/design)")

@@ -418,6 +418,23 @@ class LiveRuns:
         for fn in list(self.listeners):
             fn(run)
 
+    def apply_identified(self) -> dict:
+        """The last run's modes as the axis shaper: a convolved ZV at each identified
+        frequency with its damping. ValueError when there is nothing to apply;
+        ConflictError while the axis moves. Returns the axis' shaper."""
+        from shapers import TargetMode, design_shaper, to_spec
+
+        run = self.current
+        if run is None or run.busy or not run.ident.modes:
+            raise ValueError("run: no finished identification with modes to apply")
+        targets = [
+            TargetMode(m["frequency_hz"], max(0.0, m["damping_ratio"] or 0.0))
+            for m in run.ident.modes
+        ]
+        return self.rt.set_shaper(
+            run.s.axis, design_shaper("zv", targets), to_spec("zv", targets), True
+        )
+
     def status(self) -> dict:
         run = self.current
         if run is None:  # same keys as a run's status, so clients need no special case

@@ -23,12 +23,12 @@ from app.design import (
     design_modes,
     metrics,
     robustness,
+    try_move,
 )
 from app.live.runtime import Runtime
 from app.storage import Store
 from app.viser.drive_panel import line_plot
-from plant import axis_modes, simulate_move
-from plant.batch import run_batch
+from plant import axis_modes
 from shapers import SHAPER_TYPES, ImpulseSequence
 
 MAX_MODES = 4
@@ -457,36 +457,28 @@ class DesignPanel:
     def _try(self) -> None:
         if self.seq is None:
             return
-        d = float(self.try_d.value)
-        c = self.rt.config
-        axis = self.axis.value
-        shaper = (self.seq.times, self.seq.amplitudes)
-
-        def one(s):
-            kw = (
-                {"bridge": d, "bridge_shaper": s}
-                if axis == "bridge"
-                else {"trolley": d, "trolley_shaper": s}
-            )
-            return simulate_move(c, duration=20.0, **kw)
-
         self.try_text.content = "_simulating..._"
         t0 = time.perf_counter()
-        un, sh = run_batch(one, [None, shaper])
-        j = 0 if axis == "bridge" else 1
+        d = float(self.try_d.value)
+        try:
+            r = try_move(self.rt.config, self.axis.value, self.seq, d)
+        except ValueError as exc:
+            self.try_text.content = f"**Cannot simulate:** {exc}"
+            return
+        res = r["residual_pp_m"]
         rows = "\n".join(
-            f"| {h} | {1e3 * un.residual_pp_m[h]['total']:.1f} mm"
-            f" | {1e3 * sh.residual_pp_m[h]['total']:.1f} mm |"
+            f"| {h} | {1e3 * res['unshaped'][h]['total']:.1f} mm"
+            f" | {1e3 * res['shaped'][h]['total']:.1f} mm |"
             for h in ("hook1", "hook2")
         )
         self.try_text.content = (
-            f"{d:g} m {axis} move, residual p-p over 20 s "
+            f"{d:g} m {r['axis']} move, residual p-p over {r['duration_s']:g} s "
             f"({time.perf_counter() - t0:.2f} s to simulate):\n\n"
             f"| | unshaped | shaped |\n|---|---|---|\n{rows}"
         )
-        t = np.linspace(0, max(un.trajectory.t[-1], sh.trajectory.t[-1]), 800)
+        h2 = r["hook2"]
         self.try_plot.data = (
-            t,
-            np.interp(t, un.trajectory.t, un.trajectory.hook_2[:, j]),
-            np.interp(t, sh.trajectory.t, sh.trajectory.hook_2[:, j]),
+            np.asarray(h2["t_s"]),
+            np.asarray(h2["unshaped_m"]),
+            np.asarray(h2["shaped_m"]),
         )

@@ -7,22 +7,14 @@ Buttons hold-to-run through on_hold ticks (20 Hz); the pendant treats a gap of
 from __future__ import annotations
 
 import contextlib
-import re
 
 import numpy as np
 import viser
 
 from app.live.runtime import CHANNELS, Runtime
+from app.viser.text import short_spec
 
 HOLD_HZ = 20.0
-_NUMBER = re.compile(r"\d+\.\d{5,}")
-
-
-def short_spec(spec: str) -> str:
-    """A spec for reading: numbers to 4 decimals (the stored spec keeps every digit)."""
-    return _NUMBER.sub(lambda m: f"{float(m.group()):.4f}", spec)
-
-
 UNITS = {"both": "both", "1": 1, "2": 2}
 
 

@@ -15,8 +15,8 @@ from app.live.runtime import ConflictError, Runtime
 from app.sysid.camera import Camera
 from app.sysid.estimators import amplitude_spectrum
 from app.sysid.live import LiveIdentification, LiveRuns, LiveSettings, cancelled_hz
+from app.viser.text import short_spec
 from plant import step_amplitudes
-from shapers import convolve_all, zv_shaper
 
 SPEEDS = ("1x", "2x", "4x", "8x", "16x")
 NOISE = ("none", "SNR (dB)", "thesis peak (deg)")
@@ -125,20 +125,12 @@ class IdentifyPanel:
 
     def apply_shaper(self) -> None:
         """Convolved ZV at the identified frequencies (with their damping) on the axis."""
-        run = self.run
-        if run is None or not run.ident.modes:
-            return
-        seq = convolve_all(
-            [zv_shaper(m["frequency_hz"], max(0.0, m["damping_ratio"] or 0.0))
-             for m in run.ident.modes]
-        )  # fmt: skip
-        spec = "*".join(f"zv:{m['frequency_hz']:.4f}" for m in run.ident.modes)
         try:
-            self.rt.set_shaper(run.s.axis, seq, spec, True)
+            sh = self.runs.apply_identified()
         except (ValueError, ConflictError) as exc:
             self.status.content = f"**Not applied:** {exc}"
             return
-        self.status.content = f"{run.s.axis} shaper is now `{spec}` (identified)"
+        self.status.content = f"{sh['axis']} shaper is now `{short_spec(sh['spec'])}` (identified)"
 
     # -- display (called from the identification thread) -------------------------------
     def _show(self, run: LiveIdentification) -> None:
