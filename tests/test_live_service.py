@@ -212,3 +212,17 @@ def test_nothing_outside_the_service_reads_its_internals():
             ):
                 bad.append(f"{path.relative_to(APP)}:{node.lineno} .rt.{node.attr}")
     assert bad == []
+
+
+def test_snapshot_is_one_immutable_value_serialized_once(client):
+    import dataclasses
+
+    snap = client.rt.snapshot()
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        snap.status = "ok"
+    assert snap.json is snap.json  # made once, shared by every reader
+    assert client.get("/api/state").json() == json.loads(snap.json)
+    # the hooks it reports are where the cables end: cable length from the cable top
+    for i in (1, 2):
+        d = np.subtract(snap.hooks[f"hook{i}"], snap.trolleys[f"trolley{i}"])
+        assert np.linalg.norm(d) == pytest.approx(client.rt.config.cable_length_1)

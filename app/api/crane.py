@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Annotated
 
-from fastapi import APIRouter, Body, HTTPException
+from fastapi import APIRouter, Body, HTTPException, Response
 
 from app.api.deps import RuntimeDep, config_error, field_error
 from app.live.runtime import ConflictError
@@ -14,8 +14,9 @@ router = APIRouter(prefix="/api", tags=["crane"])
 
 
 @router.get("/state")
-def state(rt: RuntimeDep) -> dict:
-    return rt.snapshot()
+def state(rt: RuntimeDep) -> Response:
+    """The live snapshot (axes, hooks, angles, tensions, pendant), its JSON made once."""
+    return Response(rt.snapshot().json, media_type="application/json")
 
 
 @router.get("/config")
@@ -63,4 +64,4 @@ def runtime_action(action: str, rt: RuntimeDep) -> dict:
         rt.reset()
     else:
         raise HTTPException(404, detail=f"unknown action {action!r}: pause, resume or reset")
-    return {"paused": rt.paused, "status": rt.snapshot()["status"], "time": rt.sim_time}
+    return {"paused": rt.paused, "status": rt.status, "time": rt.sim_time}

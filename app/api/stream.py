@@ -53,7 +53,8 @@ async def _pump(ws: WebSocket, rt) -> None:
         seq = rt.snapshot_seq
         if seq != last:
             last = seq
-            await ws.send_json({"type": "snapshot", "data": rt.snapshot()})
+            # one JSON text per snapshot for every client (not one encoding each)
+            await ws.send_text('{"type": "snapshot", "data": ' + rt.snapshot().json + "}")
         await asyncio.sleep(1.0 / SNAPSHOT_HZ)
 
 

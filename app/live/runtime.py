@@ -31,6 +31,7 @@ from app.live.events import (
 )
 from app.live.pendant import MODES as PENDANT_MODES
 from app.live.pendant import Pendant, PendantEvent
+from app.live.snapshot import Snapshot
 from plant import CraneConfig, Simulator, axis_modes, modes, nominal
 from plant.drives import crane_servos
 from shapers import ImpulseSequence, TargetMode, design_shaper, to_spec
@@ -137,7 +138,7 @@ class Runtime:
         self._observe_every = max(1, int(round(OBSERVE_S * self.rate_hz)))
         self._thread: threading.Thread | None = None
         self._running = False
-        self._snapshot: dict = {}
+        self._snapshot: Snapshot | None = None
         self._snap_seq = 0
         self.history: deque = deque(maxlen=int(HISTORY_S * SNAPSHOT_HZ))
         self.labels: dict[str, str] = {}
@@ -583,16 +584,16 @@ class Runtime:
         self._snap_seq += 1
         self.history.append(
             (
-                snap["time"],
-                *[snap["angles_deg"][k] for k in ("phi_1", "phi_2", "theta_1", "theta_2")],
-                *[snap["axes"][k]["velocity"] for k in CHANNELS],
+                snap.time,
+                *[snap.angles_deg[k] for k in ("phi_1", "phi_2", "theta_1", "theta_2")],
+                *[snap.axes[k]["velocity"] for k in CHANNELS],
             )
         )
 
-    def snapshot(self) -> dict:
-        # no lock: the snapshot is replaced whole, never mutated, so readers (REST, the
-        # scene) never wait for the physics thread
-        return dict(self._snapshot)
+    def snapshot(self) -> Snapshot:
+        # no lock: the snapshot is replaced whole and is immutable, so readers (REST,
+        # the scene) never wait for the physics thread
+        return self._snapshot
 
     @property
     def snapshot_seq(self) -> int:
@@ -603,7 +604,7 @@ class Runtime:
         a = self.sim.pose().angles
         return float(a["phi_1"]), float(a["phi_2"]), float(a["theta_1"]), float(a["theta_2"])
 
-    def _make_snapshot(self) -> dict:
+    def _make_snapshot(self) -> Snapshot:
         sim = self.sim
         pose = sim.pose()
         h1, h2 = pose.hooks
@@ -616,20 +617,20 @@ class Runtime:
                 "velocity": ch.servo.velocity,
                 "shaping": None if blind else ch.shaping,
             }
-        return {
-            "time": self.sim_time,
-            "status": self.fault or sim.status,
-            "paused": self.paused,
-            "time_scale": self.time_scale,
-            "axes": axes,
-            "hooks": {"hook1": h1.tolist(), "hook2": h2.tolist()},
-            "trolleys": {"trolley1": top1.tolist(), "trolley2": top2.tolist()},
-            "payload": {"com": pose.com.tolist(), "quat": sim.y[3:7].tolist()},
-            "laser": [[float(m[0]), float(m[1])] for m in pose.marks],
-            "angles_deg": {k: float(np.degrees(v)) for k, v in pose.angles.items()},
-            "tensions_n": sim.tensions.tolist(),
-            "constraint_drift_m": sim.drift,
-            "pendant": self.pendant.state(),
-            "estop": self.pendant.estop,
-            "modes_hz": [m.frequency_hz for m in self.modes],
-        }
+        return Snapshot(
+            time=self.sim_time,
+            status=self.fault or sim.status,
+            paused=self.paused,
+            time_scale=self.time_scale,
+            axes=axes,
+            hooks={"hook1": h1.tolist(), "hook2": h2.tolist()},
+            trolleys={"trolley1": top1.tolist(), "trolley2": top2.tolist()},
+            payload={"com": pose.com.tolist(), "quat": sim.y[3:7].tolist()},
+            laser=[[float(m[0]), float(m[1])] for m in pose.marks],
+            angles_deg={k: float(np.degrees(v)) for k, v in pose.angles.items()},
+            tensions_n=sim.tensions.tolist(),
+            constraint_drift_m=float(sim.drift),
+            pendant=self.pendant.state(),
+            estop=self.pendant.estop,
+            modes_hz=[m.frequency_hz for m in self.modes],
+        )
