@@ -20,7 +20,7 @@ def panel(tmp_path):
 
 
 def redrawn(p: StudyPanel) -> None:
-    p.finishing.join(timeout=30)  # the tab redraws on its own thread
+    p.finishing.result(timeout=30)  # the tab redraws on its pool (raises what it raised)
 
 
 def test_session_trial_runs_and_is_stored(panel):

@@ -66,7 +66,7 @@ def test_rest_study_stores_the_same_trials_as_the_study_tab(rest_run, tmp_path):
         while not s.complete:
             panel._start_trial()
             drive_trial(rt, lambda: rt.pendant.step("bridge", 1, source="viser:test"))
-        panel.finishing.join(timeout=30)
+        panel.finishing.result(timeout=30)
         tab = rows(store, s.study_id)
     finally:
         panel.close()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 import viser
 
@@ -35,13 +36,15 @@ class ViserApp:
         self.server = viser.ViserServer(host=host, port=port, label="dualhoist")
         self.scene = CraneScene(self.server, rt.config)
         self.server.gui.configure_theme(control_width="large")
+        # one bounded pool for the panels' slow jobs (robustness, try it, study redraws)
+        self.jobs = ThreadPoolExecutor(2, thread_name_prefix="dualhoist-panel")
         tabs = self.server.gui.add_tab_group()
         with tabs.add_tab("Drive", viser.Icon.STEERING_WHEEL):
             self.panel = ControlPanel(self.server, rt)
         with tabs.add_tab("Design", viser.Icon.WAVE_SINE):
-            self.design = DesignPanel(self.server, rt, store)
+            self.design = DesignPanel(self.server, rt, store, self.jobs)
         with tabs.add_tab("Study", viser.Icon.USERS):
-            self.study = StudyPanel(self.server, rt, store, self.scene, study)
+            self.study = StudyPanel(self.server, rt, store, self.scene, study, self.jobs)
         with tabs.add_tab("Identify", viser.Icon.RADAR):
             self.sysid = sysid or LiveRuns(rt)
             self.identify = IdentifyPanel(self.server, rt, self.sysid)
@@ -93,4 +96,5 @@ class ViserApp:
         self.design.close()
         self.panel.close()
         self.study.close()
+        self.jobs.shutdown(wait=True, cancel_futures=True)
         self.server.stop()

@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import viser
@@ -39,8 +40,17 @@ PARAMS = {p.name: p for st in SHAPER_TYPES.values() for p in st.params}
 
 
 class DesignPanel:
-    def __init__(self, server: viser.ViserServer, rt: Runtime, store: Store) -> None:
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        rt: Runtime,
+        store: Store,
+        jobs: ThreadPoolExecutor | None = None,
+    ) -> None:
         self.server, self.rt, self.store = server, rt, store
+        # Robustness and Try it run here, bounded, and stop with the server
+        self._own_jobs = jobs is None
+        self.jobs = jobs or ThreadPoolExecutor(2, thread_name_prefix="dualhoist-panel")
         gui = server.gui
         self.result: dict | None = None
         self.seq: ImpulseSequence | None = None
@@ -153,6 +163,8 @@ class DesignPanel:
         self._closed = True
         self._wake.set()
         self._thread.join(timeout=5)
+        if self._own_jobs:
+            self.jobs.shutdown(wait=True, cancel_futures=True)
 
     # -- request <-> controls ------------------------------------------------------------
     def _param_widget(self, p):
@@ -258,10 +270,8 @@ class DesignPanel:
         self.save.on_click(lambda _: self._save())
         self.load.on_click(lambda _: self._load())
         self.export.on_click(self._export)
-        self.rob_run.on_click(
-            lambda _: threading.Thread(target=self._robustness, daemon=True).start()
-        )
-        self.try_run.on_click(lambda _: threading.Thread(target=self._try, daemon=True).start())
+        self.rob_run.on_click(lambda _: self.jobs.submit(self._robustness))
+        self.try_run.on_click(lambda _: self.jobs.submit(self._try))
 
     def state(self) -> dict:
         """What the panel shows now (for REST and tests)."""

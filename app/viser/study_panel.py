@@ -9,7 +9,7 @@ is not shown.
 
 from __future__ import annotations
 
-import threading
+from concurrent.futures import Future, ThreadPoolExecutor
 
 import numpy as np
 import viser
@@ -27,8 +27,11 @@ class StudyPanel:
         store: Store,
         scene,
         slot: StudySlot | None = None,
+        jobs: ThreadPoolExecutor | None = None,
     ) -> None:
         self.server, self.rt, self.store, self.scene = server, rt, store, scene
+        self._own_jobs = jobs is None
+        self.jobs = jobs or ThreadPoolExecutor(1, thread_name_prefix="dualhoist-study")
         self.slot = slot or StudySlot(rt, store)
         gui = server.gui
         self.participant = gui.add_text("Participant", "P01")
@@ -44,7 +47,7 @@ class StudyPanel:
         self.notes = gui.add_text("Notes", "")
         self.results = gui.add_markdown("")
         self.figure = gui.add_image(np.full((10, 10, 3), 255, np.uint8), label="study")
-        self.finishing: threading.Thread | None = None  # the last redraw after a change
+        self.finishing: Future | None = None  # the last redraw after a change
         self.new.on_click(lambda _: self._new_session())
         self.start.on_click(lambda _: self._start_trial())
         self.abort.on_click(lambda _: self._abort())
@@ -97,8 +100,7 @@ class StudyPanel:
 
     def _session_changed(self, session: StudySession) -> None:
         # called on the physics thread at a trial's end: draw (a figure) on another
-        self.finishing = threading.Thread(target=self._redraw, args=(session,), daemon=True)
-        self.finishing.start()
+        self.finishing = self.jobs.submit(self._redraw, session)
 
     def _redraw(self, s: StudySession) -> None:
         self.blind.value = s.blind
@@ -146,3 +148,5 @@ class StudyPanel:
         self.rt.remove_observer(self._show_contacts)
         if self._session_changed in self.slot.listeners:
             self.slot.listeners.remove(self._session_changed)
+        if self._own_jobs:
+            self.jobs.shutdown(wait=True, cancel_futures=True)
