@@ -29,11 +29,15 @@ class AxisServo:
 
     def accel_for(self, v_cmd: float, h: float) -> float:
         """Acceleration to hold over the next h seconds to follow v_cmd (m/s)."""
+        return self.accel_at(v_cmd, h, self.position, self.velocity)
+
+    def accel_at(self, v_cmd: float, h: float, x: float, v: float) -> float:
+        """The same law for a drive at position x (m) and velocity v (m/s) kept elsewhere
+        (the live crane's simulator owns its drive state)."""
         if not math.isfinite(v_cmd):
             raise ValueError("velocity command must be finite")
         a_max = self.max_accel
         v_cmd = max(-self.max_velocity, min(self.max_velocity, v_cmd))
-        v, x = self.velocity, self.position
         a = max(-a_max, min(a_max, (v_cmd - v) / h))
         # travel guard, predictive: if after this step the remaining room could not
         # absorb a full-deceleration stop (discrete: v^2/2a + v h), brake instead

@@ -224,7 +224,11 @@ def test_min_trolley_separation_and_hoist_limits_hold():
     a = rt.snapshot()["axes"]
     assert a["trolley_2"]["position"] - a["trolley_1"]["position"] >= 1.65 - 1e-9
     assert a["trolley_1"]["velocity"] == 0.0
+    # the guard's stop is the channel's own state too: no command left winding down
+    assert rt.drive("trolley_1").commanded == 0.0
     rt.pendant.release()
+    rt.advance(0.001)
+    assert rt.axis_idle("trolley")
     # trolleys 0.65 m closer than the payload is long: hoisting up splays the cables,
     # and the reach guard stops it before the four-bar locks
     rt.pendant.press("hoist", +1, unit="both", source="test")

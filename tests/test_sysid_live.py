@@ -33,7 +33,7 @@ def test_bridge_run_recovers_modal_frequencies_and_puts_everything_back():
     rt = Runtime()
     before = rt.shaper("bridge")
     rt.set_shaper("bridge", None, None, False)  # the operator had shaping off
-    x0 = rt.sim.dp[0]
+    x0 = rt.drive("bridge").position
     run = LiveIdentification(rt, LiveSettings(axis="bridge", record_s=30.0))
     ident = run.run()
     found = [m["frequency_hz"] for m in ident.modes]
@@ -49,7 +49,7 @@ def test_bridge_run_recovers_modal_frequencies_and_puts_everything_back():
     assert ident.iterations[1]["shaper"] is not None  # the second run was shaped
     # every run really moved the crane: moves alternate, so it ends where it began
     assert len(run.records) == len(ident.iterations)
-    assert rt.sim.dp[0] == pytest.approx(x0, abs=0.05)
+    assert rt.drive("bridge").position == pytest.approx(x0, abs=0.05)
     after = rt.shaper("bridge")
     assert after["spec"] == before["spec"] and after["enabled"] is False
     assert after["times"] == pytest.approx(before["times"])
@@ -89,7 +89,7 @@ def test_operator_press_aborts_releases_and_restores():
     assert run.state == "aborted"
     assert rt.shaper("bridge")["spec"] == spec
     assert not any(k[1] == "sysid" for k in rt.pendant.holds)
-    assert rt.channels["bridge"].idle
+    assert rt.axis_idle("bridge")
 
 
 def test_operator_driving_the_same_axis_gets_the_shaper_back_when_it_stops():
@@ -98,19 +98,19 @@ def test_operator_driving_the_same_axis_gets_the_shaper_back_when_it_stops():
     pressed = []
 
     def take_over(rt):  # physics thread: grab the bridge once it is under way
-        if not pressed and rt.channels["bridge"].servo.velocity > 0.2:
+        if not pressed and rt.drive("bridge").velocity > 0.2:
             pressed.append(rt.pendant.press("bridge", 1, source="rest"))
 
-    rt.observers.append(take_over)
+    rt.add_observer(take_over)
     run = LiveIdentification(rt, LiveSettings(record_s=20.0))
     with pytest.raises(IdentificationAbortedError, match="operator took over"):
         run.run()
     rt.advance(1.0)
-    assert not rt.channels["bridge"].idle  # the operator still holds the bridge
+    assert not rt.axis_idle("bridge")  # the operator still holds the bridge
     assert rt.shaper("bridge")["spec"].startswith("sysid")  # cannot change while moving
     rt.pendant.release(source="rest")
     rt.advance(6.0)
-    assert rt.channels["bridge"].idle
+    assert rt.axis_idle("bridge")
     assert rt.shaper("bridge")["spec"] == spec  # put back as soon as it stopped
 
 

@@ -9,6 +9,7 @@ guards the travel limits. E-stop bypasses the shaper and brakes at full decel.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -33,8 +34,9 @@ def bcb_velocity(distance: float, accel: float, v_max: float, h: float) -> list[
 @dataclass
 class AxisChannel:
     name: str
-    servo: AxisServo
+    servo: AxisServo  # the drive's limits and control law; its state lives in the simulator
     h: float
+    state: Callable[[], tuple[float, float]] = lambda: (0.0, 0.0)  # (position, velocity)
     shaper: ImpulseSequence = field(default_factory=ImpulseSequence.impulse)
     shaping: bool = True
     limited: float = 0.0  # rate-limited operator command, m/s
@@ -58,14 +60,14 @@ class AxisChannel:
         return (
             not self.profile
             and self.limited == 0.0
-            and self.servo.velocity == 0.0
+            and self.state()[1] == 0.0
             and (self._filter.quiet or not self.shaping)
         )
 
     def set_shaping(self, enabled: bool) -> None:
         """Switch the shaper in or out. Switched in at rest, its stale history (kept so a
         switch mid-move is smooth) would move the axis by itself: it is cleared."""
-        if enabled and not self.shaping and self.limited == 0.0 and self.servo.velocity == 0.0:
+        if enabled and not self.shaping and self.limited == 0.0 and self.state()[1] == 0.0:
             self._filter.reset()
         self.shaping = enabled
 
@@ -73,6 +75,14 @@ class AxisChannel:
         self.profile.extend(
             bcb_velocity(distance, self.servo.max_accel, self.servo.max_velocity, self.h)
         )
+
+    def brake(self) -> None:
+        """A supervisor (the separation guard) stops this axis: forget the command, so
+        the channel's own state says what the drive does."""
+        self.profile.clear()
+        self.limited = 0.0
+        self.shaped = 0.0
+        self._filter.reset()
 
     def emergency_stop(self) -> None:
         self.stopping = True
@@ -84,9 +94,10 @@ class AxisChannel:
     def step(self, held: int) -> float:
         """Advance one step with held direction -1/0/+1; returns the drive acceleration."""
         s = self.servo
+        x, v = self.state()
         if self.stopping:
-            a = s.accel_for(0.0, self.h)
-            if s.velocity == 0.0 and a == 0.0:
+            a = s.accel_at(0.0, self.h, x, v)
+            if v == 0.0 and a == 0.0:
                 self.stopping = False
             return a
         if self.profile:
@@ -99,4 +110,4 @@ class AxisChannel:
         self.shaped = self._filter.step(self.limited) if self.shaping else self.limited
         if not self.shaping:
             self._filter.step(self.limited)  # keep history so switching on is smooth later
-        return s.accel_for(self.shaped, self.h)
+        return s.accel_at(self.shaped, self.h, x, v)

@@ -211,7 +211,8 @@ class Runtime:
         if trial.step(np.zeros(6), self.h) != "ok" or not np.all(np.isfinite(trial.y)):
             raise ValueError("config: the simulation of this crane faults at rest")
         servos = crane_servos(c, sim.dp)
-        channels = {n: AxisChannel(n, servos[n], self.h) for n in CHANNELS}
+        channels = {n: AxisChannel(n, servos[n], self.h, self._drive_state(i))
+                    for n, i in DRIVE_INDEX.items()}  # fmt: skip
         return _Crane(c, sim, ms, servos, channels, default_shapers(c))
 
     def _install(self, crane: _Crane, keep_shapers: bool) -> None:
@@ -231,6 +232,15 @@ class Runtime:
             self._publish_shaper(axis)
         if was:
             self.bus.publish(FaultChanged("ok"))
+
+    def _drive_state(self, i: int) -> Callable[[], tuple[float, float]]:
+        """(position, velocity) of drive i, read from the simulator: its one owner."""
+
+        def state() -> tuple[float, float]:
+            v = float(self.sim.dv[i])
+            return float(self.sim.dp[i]), (0.0 if abs(v) < 1e-12 else v)
+
+        return state
 
     def _at(self, c: CraneConfig) -> CraneConfig:
         mid = (self.sim.dp[0], 0.5 * (self.sim.dp[2] + self.sim.dp[3]))
@@ -308,10 +318,7 @@ class Runtime:
                 cable_length_1=float(dp[4]),
                 cable_length_2=float(dp[5]),
             )
-            self.sim = Simulator(here)
-            for name, ch in self.channels.items():
-                ch.servo.position = float(self.sim.dp[DRIVE_INDEX[name]])
-                ch.servo.velocity = 0.0
+            self.sim = Simulator(here)  # the channels read their drives from it
             self.pendant.log("runtime", "steady")
             self._publish()
 
@@ -323,15 +330,14 @@ class Runtime:
         return all(self.channels[ch].idle for ch in SHAPER_AXES[axis])
 
     def moving(self) -> bool:
-        return any(ch.servo.velocity != 0.0 for ch in self.channels.values())
+        return any(ch.state()[1] != 0.0 for ch in self.channels.values())
 
     def drive(self, channel: str) -> DriveState:
         """One drive channel's position, velocity and limits (a copy)."""
         ch = self.channels[channel]
         s = ch.servo
-        return DriveState(
-            s.position, s.velocity, s.lower, s.upper, s.max_velocity, s.max_accel, ch.limited
-        )
+        x, v = ch.state()
+        return DriveState(x, v, s.lower, s.upper, s.max_velocity, s.max_accel, ch.limited)
 
     def pose(self):
         """Hooks, cable tops, laser marks and angles now (plant.geometry.Pose)."""
@@ -457,10 +463,6 @@ class Runtime:
         if self.accel_log is not None:
             self.accel_log.append((self.sim_time, acc[0], acc[2]))
         status = self.sim.step(acc, self.h)
-        for name, ch in self.channels.items():
-            i = DRIVE_INDEX[name]
-            ch.servo.position = float(self.sim.dp[i])
-            ch.servo.velocity = float(self.sim.dv[i])
         self.sim_time += self.h
         self.steps += 1
         if self.observers and self.steps % self._observe_every == 0:
@@ -485,28 +487,26 @@ class Runtime:
         are checked on where the axes would stop if braked after this step.
         """
         c, h = self.config, self.h
-        sv = self.servos
+        x, v = self.sim.dp, self.sim.dv
         names = ("trolley_1", "trolley_2", "hoist_1", "hoist_2")
         idx = (2, 3, 4, 5)
 
         def stop_pos(name: str, i: int) -> float:
-            s = sv[name]
-            v1 = s.velocity + acc[i] * h
-            x1 = s.position + s.velocity * h + 0.5 * acc[i] * h * h
-            return x1 + v1 * abs(v1) / (2 * s.max_accel) + v1 * h
+            v1 = v[i] + acc[i] * h
+            x1 = x[i] + v[i] * h + 0.5 * acc[i] * h * h
+            return x1 + v1 * abs(v1) / (2 * self.servos[name].max_accel) + v1 * h
 
         y1, y2, l1, l2 = (stop_pos(n, i) for n, i in zip(names, idx))
-        now_reach = abs(sv["trolley_2"].position - sv["trolley_1"].position - c.payload_length) / (
-            sv["hoist_1"].position + sv["hoist_2"].position
-        )
+        now_reach = abs(x[3] - x[2] - c.payload_length) / (x[4] + x[5])
         reach = abs(y2 - y1 - c.payload_length) / (l1 + l2)
         too_close = y2 - y1 < c.limits.min_trolley_separation and (
-            sv["trolley_2"].velocity - sv["trolley_1"].velocity + (acc[3] - acc[2]) * h < 0
+            v[3] - v[2] + (acc[3] - acc[2]) * h < 0
         )
         if too_close or (reach > REACH_MAX and reach > now_reach):
             for n, i in zip(names, idx):
-                s = sv[n]
-                acc[i] = max(-s.max_accel, min(s.max_accel, -s.velocity / h))
+                a_max = self.servos[n].max_accel
+                acc[i] = max(-a_max, min(a_max, -v[i] / h))
+                self.channels[n].brake()  # the channel learns it was stopped
 
     def advance(self, seconds: float) -> None:
         """Step the physics by `seconds` of simulated time at once (tests, headless)."""
@@ -613,8 +613,8 @@ class Runtime:
         axes = {}
         for name, ch in self.channels.items():
             axes[name] = {
-                "position": ch.servo.position,
-                "velocity": ch.servo.velocity,
+                "position": ch.state()[0],
+                "velocity": ch.state()[1],
                 "shaping": None if blind else ch.shaping,
             }
         return Snapshot(
