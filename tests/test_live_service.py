@@ -226,3 +226,11 @@ def test_snapshot_is_one_immutable_value_serialized_once(client):
     for i in (1, 2):
         d = np.subtract(snap.hooks[f"hook{i}"], snap.trolleys[f"trolley{i}"])
         assert np.linalg.norm(d) == pytest.approx(client.rt.config.cable_length_1)
+
+
+def test_rest_imports_no_command_line_module():
+    """Routers call services; argument parsing and printing stay in app/cli."""
+    for path in (APP / "api").glob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.module:
+                assert not node.module.startswith("app.cli"), f"{path.name}: {node.module}"
