@@ -10,6 +10,7 @@ included mode.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Annotated
 
 import numpy as np
 from pydantic import BaseModel, Field, create_model
@@ -20,6 +21,7 @@ from shapers import (
     SHAPER_TYPES,
     ImpulseSequence,
     TargetMode,
+    check_size,
     insensitivity,
     residual_vibration,
     si_ranges,
@@ -35,7 +37,7 @@ DESIGN_TYPES = list(SHAPER_TYPES)
 class ModeSpec(BaseModel):
     """A design target at the edge (REST, panel): shapers.TargetMode plus an include flag."""
 
-    frequency_hz: float = Field(gt=0, le=50)
+    frequency_hz: float = Field(ge=0.01, le=50)
     damping_ratio: float = Field(0.0, ge=0, lt=1)
     include: bool = True
     role: str = Field("suppress", pattern="^(suppress|amplify)$")
@@ -43,8 +45,12 @@ class ModeSpec(BaseModel):
 
 class MoveSpec(BaseModel):
     distance: float = Field(gt=0, le=10)
-    accel: float = Field(1.0, gt=0, le=10)
-    v_max: float = Field(0.33, gt=0, le=5)
+    accel: float = Field(1.0, ge=0.01, le=10)
+    v_max: float = Field(0.33, ge=0.01, le=5)
+
+
+Hz = Annotated[float, Field(ge=0.01, le=50)]
+Damping = Annotated[float, Field(ge=0, lt=1)]
 
 
 def _param_fields() -> dict:
@@ -64,7 +70,7 @@ def _param_fields() -> dict:
 class _DesignBase(BaseModel):
     type: str = Field(pattern="^(" + "|".join(DESIGN_TYPES) + ")$")
     modes: list[ModeSpec] = Field(min_length=1, max_length=8)
-    ranges: list[tuple[float, float, float]] | None = Field(
+    ranges: list[tuple[Hz, Hz, Damping]] | None = Field(
         None,
         max_length=8,
         description="SI: explicit (f_low, f_high, damping_ratio) bands instead of the modes",
@@ -171,7 +177,7 @@ def design(req: BaseModel) -> DesignResult:
         raise ValueError("modes: include at least one mode")
     st = SHAPER_TYPES[req.type]
     params = request_params(req)
-    seq = st.design(targets, params)
+    seq = check_size(st.design(targets, params), "a designed shaper")
     extra: dict = {}
     if st.roles:  # SMA reports its initial guess and the V_a it aimed for
         amp = next(m for m in targets if m.role == "amplify")

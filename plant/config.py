@@ -29,6 +29,24 @@ class AxisLimits:
     min_trolley_separation: float = 1.65  # m (Table 1.1)
 
 
+# How far the rated limits above may be raised. A bound keeps every command physically
+# sound: a hoist lowering at hoist_accel < g / 2 never commands a slack cable (the
+# static tension m (g - a) keeps half its weight, the margin for swing and the
+# plate's load sharing); bridge and trolley at g / 2 tilt the load at most
+# atan(1/2) = 26.6 deg in steady acceleration; speeds are those of fast industrial
+# bridge cranes (about 2 m/s travel, 1 m/s hoisting).
+LIMIT_BOUNDS = {
+    "max_accel": 0.5 * 9.81,
+    "max_velocity": 2.0,
+    "hoist_speed": 1.0,
+    "hoist_accel": 0.5 * 9.81,
+    "cable_max": 10.0,
+    "workspace_x": 100.0,
+    "workspace_y": 100.0,
+    "min_trolley_separation": 10.0,
+}
+
+
 @dataclass(frozen=True)
 class CraneConfig:
     """Crane, payload and drives. Lengths m, masses kg, damping per Table 4.1.
@@ -118,6 +136,9 @@ def validate(c: CraneConfig) -> None:
         v = getattr(lim, f.name)
         if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or v <= 0:
             raise _field_error(f.name, f"must be a positive number, got {v!r}")
+        top = LIMIT_BOUNDS.get(f.name)
+        if top is not None and v > top:
+            raise _field_error(f.name, f"{v:g} is above the physically sound bound {top:g}")
     for name in ("payload_mass", "hook_mass_1", "hook_mass_2", "payload_length", "payload_width"):
         if getattr(c, name) <= 0:
             raise _field_error(name, f"must be positive, got {getattr(c, name)!r}")
@@ -128,8 +149,10 @@ def validate(c: CraneConfig) -> None:
     for name in ("cable_damping_1", "cable_damping_2", "payload_drag"):
         if getattr(c, name) < 0:
             raise _field_error(name, "must be >= 0")
-    if c.gravity <= 0:
-        raise _field_error("gravity", "must be positive")
+    if not 1.5 <= c.gravity <= 30:  # the Moon's 1.62 to well past Jupiter's 24.8 m/s^2
+        raise _field_error("gravity", f"must be within 1.5-30 m/s^2, got {c.gravity:g}")
+    if lim.hoist_accel >= 0.5 * c.gravity:
+        raise _field_error("hoist_accel", "must stay below g/2 so no command slackens a cable")
     if lim.cable_min >= lim.cable_max:
         raise _field_error("cable_min", "must be below cable_max")
     for name in ("cable_length_1", "cable_length_2"):

@@ -13,9 +13,12 @@ from .closed_form import (
     zvdd_shaper,
 )
 from .registry import (
+    MAX_DURATION_S,
+    MAX_SPEC_IMPULSES,
     SHAPER_TYPES,
     Param,
     ShaperType,
+    check_size,
     describe,
     design_shaper,
     parse_design,
@@ -39,6 +42,9 @@ from .trapezoid import (
 from .vibration import insensitivity, residual_vibration, sensitivity_curve
 
 __all__ = [
+    "MAX_DURATION_S",
+    "MAX_SPEC_IMPULSES",
+    "check_size",
     "SHAPER_TYPES",
     "FrequencyRange",
     "ImpulseSequence",

@@ -327,6 +327,16 @@ def _parse_move(rest: str) -> ImpulseSequence:
 
 MAX_SPEC_CHARS = 4000
 MAX_SPEC_IMPULSES = 1000  # after every convolution: '*' multiplies impulse counts
+MAX_DURATION_S = 120.0  # longer than any crane move's shaping needs
+
+
+def check_size(seq: ImpulseSequence, what: str = "a shaper") -> ImpulseSequence:
+    """ValueError unless seq has at most MAX_SPEC_IMPULSES impulses and MAX_DURATION_S."""
+    if seq.n > MAX_SPEC_IMPULSES:
+        raise ValueError(f"{what} has at most {MAX_SPEC_IMPULSES} impulses, got {seq.n}")
+    if seq.duration > MAX_DURATION_S:
+        raise ValueError(f"{what} lasts at most {MAX_DURATION_S:g} s, got {seq.duration:.3g} s")
+    return seq
 
 
 def parse_spec(spec: str) -> ImpulseSequence:
@@ -347,9 +357,7 @@ def parse_spec(spec: str) -> ImpulseSequence:
             part = st.design(modes, params)
         if out.n * part.n > MAX_SPEC_IMPULSES**2:
             raise ValueError(f"a spec makes at most {MAX_SPEC_IMPULSES} impulses")
-        out = out.convolve(part)
-        if out.n > MAX_SPEC_IMPULSES:
-            raise ValueError(f"a spec makes at most {MAX_SPEC_IMPULSES} impulses, got {out.n}")
+        out = check_size(out.convolve(part), "a spec")
     return out
 
 

@@ -20,6 +20,7 @@ from scipy.optimize import linprog, minimize
 from .sequence import ImpulseSequence
 from .vibration import TWO_PI, residual_vibration
 
+MIN_FREQUENCY_HZ = 1e-3  # a 1000 s period: far below any crane mode, far above underflow
 GRID_POINTS = 60
 POLYGON_SIDES = 16
 DENSE_POINTS = 2000
@@ -37,9 +38,10 @@ class FrequencyRange:
     def __post_init__(self) -> None:
         if not (np.isfinite(self.f_low) and np.isfinite(self.f_high)):
             raise ValueError("range frequencies must be finite")
-        if not 0 < self.f_low <= self.f_high:
+        if not MIN_FREQUENCY_HZ <= self.f_low <= self.f_high:
             raise ValueError(
-                f"a range needs 0 < f_low <= f_high, got {self.f_low:g}:{self.f_high:g} Hz"
+                f"a range needs {MIN_FREQUENCY_HZ:g} <= f_low <= f_high, "
+                f"got {self.f_low:g}:{self.f_high:g} Hz"
             )
         if not 0 <= self.zeta < 1:
             raise ValueError(f"range damping must satisfy 0 <= zeta < 1, got {self.zeta!r}")

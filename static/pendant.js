@@ -1,11 +1,23 @@
 // Stand-alone pendant: real press and release over the websocket (/api/stream).
-// Each pointer or key holds its own press; the server releases everything this page
-// holds when the connection drops (dead man), and the page releases on blur.
+// Each pointer or key holds its own press. Every hold has a lease on the server: it
+// lapses 0.5 s after this page's last message, so while anything is held the page
+// sends a heartbeat every 100 ms. The page watches the link from its side too: the
+// server sends a snapshot at least every 100 ms, and after 0.3 s without one the
+// link turns red and the page lets go of everything (a stalled link is a release).
 "use strict";
 
 const $ = (id) => document.getElementById(id);
+const HEARTBEAT_MS = 100;
+const STALE_MS = 300;
 let ws = null;
+let lastSnapshot = 0; // performance.now() of the last server snapshot
 const active = new Map(); // pointerId or key -> {axis, direction, unit}
+// a page opened with ?token=... shows it to the websocket too
+const TOKEN = new URLSearchParams(location.search).get("token");
+
+function linkFresh() {
+  return ws && ws.readyState === WebSocket.OPEN && performance.now() - lastSnapshot <= STALE_MS;
+}
 
 function unitFor(axis) {
   if (axis === "bridge") return "both";
@@ -18,7 +30,7 @@ function send(msg) {
 }
 
 function press(id, axis, direction) {
-  if (active.has(id)) return;
+  if (active.has(id) || !linkFresh()) return; // no driving over a stale link
   const cmd = { axis, direction, unit: unitFor(axis) };
   active.set(id, cmd);
   send({ type: "press", ...cmd });
@@ -94,18 +106,46 @@ function show(s) {
   document.body.classList.toggle("stopped", !!s.estop);
 }
 
+function dropHolds() {
+  active.clear();
+  document.querySelectorAll("button.jog.held").forEach((b) => b.classList.remove("held"));
+}
+
+// heartbeat: the server's lease on our holds lasts 0.5 s past our last message
+setInterval(() => {
+  if (active.size && linkFresh()) send({ type: "heartbeat" });
+}, HEARTBEAT_MS);
+
+// the link's age, every 50 ms; stale -> red and stop
+setInterval(() => {
+  const link = $("link");
+  if (!ws || ws.readyState !== WebSocket.OPEN) return;
+  const age = Math.round(performance.now() - lastSnapshot);
+  const stale = age > STALE_MS;
+  link.textContent = stale ? `link lost: no update for ${age} ms` : `link ${age} ms`;
+  link.className = stale ? "bad" : "ok";
+  link.dataset.age = String(age);
+  if (stale && active.size) {
+    for (const id of [...active.keys()]) release(id); // reaches the server if it still can
+    dropHolds();
+  }
+}, 50);
+
 function connect() {
   const proto = location.protocol === "https:" ? "wss" : "ws";
-  ws = new WebSocket(`${proto}://${location.host}/api/stream`);
-  ws.onopen = () => { $("link").textContent = "connected"; $("link").className = "ok"; };
+  const q = TOKEN ? `?token=${encodeURIComponent(TOKEN)}` : "";
+  ws = new WebSocket(`${proto}://${location.host}/api/stream${q}`);
   ws.onmessage = (e) => {
     const m = JSON.parse(e.data);
-    if (m.type === "snapshot") show(m.data);
+    if (m.type === "snapshot") {
+      lastSnapshot = performance.now();
+      show(m.data);
+    }
   };
   ws.onclose = () => {
     $("link").textContent = "disconnected: retrying";
     $("link").className = "bad";
-    active.clear(); // the server already released our holds
+    dropHolds(); // the server already released our holds
     setTimeout(connect, 1000);
   };
 }

@@ -23,7 +23,7 @@ def test_held_button_runs_bridge_at_commanded_velocity_within_limits():
     rt = Runtime()
     rt.set_shaper("bridge", None, None, enabled=False)
     x0 = rt.snapshot()["axes"]["bridge"]["position"]
-    rt.pendant.press("bridge", +1, source="test")
+    rt.pendant.press("bridge", +1, source="test", hold_s=60)
     snaps = run(rt, 4.0)
     v = np.array([s["axes"]["bridge"]["velocity"] for s in snaps])
     t = np.array([s["time"] for s in snaps])
@@ -69,8 +69,8 @@ def test_viser_tick_gap_is_a_release():
 
 def test_estop_stops_all_axes_within_decel_limit_and_latches():
     rt = Runtime()
-    rt.pendant.press("bridge", +1, source="test")
-    rt.pendant.press("trolley", +1, source="test")
+    rt.pendant.press("bridge", +1, source="test", hold_s=60)
+    rt.pendant.press("trolley", +1, source="test", hold_s=60)
     run(rt, 5.0)
     v0 = rt.snapshot()["axes"]["bridge"]["velocity"]
     assert v0 == pytest.approx(V)
@@ -83,11 +83,11 @@ def test_estop_stops_all_axes_within_decel_limit_and_latches():
     assert stop_time == pytest.approx(V / A, abs=0.003)
     assert np.all(np.abs(np.diff(vb)) <= A * 0.001 + 1e-12)
     assert vt[-1] == 0.0
-    assert rt.pendant.press("bridge", +1, source="test") is False  # latched
+    assert rt.pendant.press("bridge", +1, source="test", hold_s=60) is False  # latched
     run(rt, 1.0)
     assert rt.snapshot()["axes"]["bridge"]["velocity"] == 0.0
     rt.pendant.reset("test")
-    assert rt.pendant.press("bridge", +1, source="test") is True
+    assert rt.pendant.press("bridge", +1, source="test", hold_s=60) is True
     run(rt, 1.0)
     assert rt.snapshot()["axes"]["bridge"]["velocity"] > 0
 
@@ -97,7 +97,7 @@ def test_fixed_step_push_moves_exactly_lx():
     rt.pendant.set_mode("step")
     rt.pendant.set_steps(step_x=1.3)
     x0 = rt.snapshot()["axes"]["bridge"]["position"]
-    rt.pendant.press("bridge", +1, source="test")  # a push in step mode
+    rt.pendant.press("bridge", +1, source="test", hold_s=60)  # a push in step mode
     run(rt, 12.0, every=0.1)
     assert rt.at_rest()
     assert rt.snapshot()["axes"]["bridge"]["position"] - x0 == pytest.approx(1.3, abs=1e-6)
@@ -110,7 +110,7 @@ def test_fixed_step_push_moves_exactly_lx():
 def residual_sway(shaped: bool) -> float:
     rt = Runtime()
     rt.set_shaper("bridge", None, None, enabled=shaped)
-    rt.pendant.press("bridge", +1, source="test")
+    rt.pendant.press("bridge", +1, source="test", hold_s=60)
     run(rt, 3.0, every=0.05)
     rt.pendant.release()
     run(rt, 5.0, every=0.05)  # the shaped stop finishes inside this
@@ -127,7 +127,7 @@ def test_shaped_jog_leaves_less_sway():
 
 def test_fault_stops_and_is_reported_not_raised():
     rt = Runtime()
-    rt.pendant.press("bridge", +1, source="test")
+    rt.pendant.press("bridge", +1, source="test", hold_s=60)
     run(rt, 1.0)
     rt.sim.y[7] = np.nan  # a numerical fault inside the plant
     run(rt, 0.5)
@@ -145,7 +145,7 @@ def test_at_rest_waits_for_a_negative_impulse_shaper_to_finish():
 
     rt = Runtime()
     rt.set_shaper("bridge", ImpulseSequence([0.0, 1.5, 3.0], [1.0, -1.0, 1.0]), None, True)
-    rt.pendant.press("bridge", +1, source="test")
+    rt.pendant.press("bridge", +1, source="test", hold_s=60)
     rt.advance(0.2)  # a short jog: the three pulses do not overlap, silence between them
     rt.pendant.release(source="test")
     rested_at = None
@@ -164,7 +164,7 @@ def test_switching_shaping_on_at_rest_never_moves_the_crane():
     # switched on at rest, that stale history must not replay as motion
     rt = Runtime()
     rt.set_shaper("bridge", None, None, False)
-    rt.pendant.press("bridge", +1, source="test")
+    rt.pendant.press("bridge", +1, source="test", hold_s=60)
     rt.advance(2.0)
     rt.pendant.release(source="test")
     rt.advance(0.5)
@@ -190,7 +190,7 @@ def test_custom_shaper_survives_reset():
 
 def test_config_changes_only_at_rest():
     rt = Runtime()
-    rt.pendant.press("bridge", +1, source="test")
+    rt.pendant.press("bridge", +1, source="test", hold_s=60)
     run(rt, 0.5)
     with pytest.raises(ConflictError):
         rt.set_config(rt.config.replace(cable_length_1=1.0, cable_length_2=1.0))
@@ -219,7 +219,7 @@ def test_thread_keeps_wall_clock():
 
 def test_min_trolley_separation_and_hoist_limits_hold():
     rt = Runtime()
-    rt.pendant.press("trolley", +1, unit=1, source="test")  # trolley 1 toward trolley 2
+    rt.pendant.press("trolley", +1, unit=1, source="test", hold_s=60)  # trolley 1 toward trolley 2
     run(rt, 8.0, every=0.05)
     a = rt.snapshot()["axes"]
     assert a["trolley_2"]["position"] - a["trolley_1"]["position"] >= 1.65 - 1e-9
@@ -231,7 +231,7 @@ def test_min_trolley_separation_and_hoist_limits_hold():
     assert rt.axis_idle("trolley")
     # trolleys 0.65 m closer than the payload is long: hoisting up splays the cables,
     # and the reach guard stops it before the four-bar locks
-    rt.pendant.press("hoist", +1, unit="both", source="test")
+    rt.pendant.press("hoist", +1, unit="both", source="test", hold_s=60)
     run(rt, 20.0, every=0.1)
     a = rt.snapshot()["axes"]
     sep = a["trolley_2"]["position"] - a["trolley_1"]["position"]
@@ -243,14 +243,14 @@ def test_min_trolley_separation_and_hoist_limits_hold():
 
 def test_hoist_stops_at_cable_minimum():
     rt = Runtime()
-    rt.pendant.press("hoist", +1, unit="both", source="test")  # up: cables shorten
+    rt.pendant.press("hoist", +1, unit="both", source="test", hold_s=60)  # up: cables shorten
     run(rt, 16.0, every=0.1)
     a = rt.snapshot()["axes"]
     lo = rt.config.limits.cable_min
     assert lo - 1e-9 <= a["hoist_1"]["position"] <= lo + 1e-3
     assert a["hoist_1"]["velocity"] == 0.0
     rt.pendant.release()
-    rt.pendant.press("hoist", -1, unit=2, source="test")  # lower hoist 2 only
+    rt.pendant.press("hoist", -1, unit=2, source="test", hold_s=60)  # lower hoist 2 only
     run(rt, 3.0, every=0.1)
     a = rt.snapshot()["axes"]
     assert a["hoist_2"]["position"] > a["hoist_1"]["position"] + 0.2

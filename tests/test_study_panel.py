@@ -36,7 +36,7 @@ def test_session_trial_runs_and_is_stored(panel):
     rt = panel.rt
     assert rt.config.payload_length == 2.4 and rt.config.damping  # the study crane
     assert rt.pendant.mode == "step"
-    rt.pendant.press("bridge", 1, source="viser:test")  # the participant pushes once
+    rt.pendant.press("bridge", 1, source="viser:test", hold_s=60)  # the participant pushes once
     while panel.session.monitor.state != "done" and rt.sim_time < 120:
         rt.advance(0.5)
     redrawn(panel)
@@ -50,7 +50,7 @@ def test_session_trial_runs_and_is_stored(panel):
 def test_abort_marks_trial_aborted(panel):
     panel._new_session()
     panel._start_trial()
-    panel.rt.pendant.press("bridge", 1, source="viser:test")
+    panel.rt.pendant.press("bridge", 1, source="viser:test", hold_s=60)
     panel.rt.advance(1.0)
     panel._abort()
     rows = panel.store.trials(panel.session.study_id)

@@ -136,7 +136,7 @@ def test_reset_or_new_configuration_mid_run_aborts(action):
 
 def test_refuses_a_moving_or_stopped_crane_and_bad_settings():
     rt = Runtime()
-    rt.pendant.press("bridge", 1, source="test")
+    rt.pendant.press("bridge", 1, source="test", hold_s=60)
     rt.advance(0.5)
     with pytest.raises(ConflictError, match="at rest"):
         LiveIdentification(rt, LiveSettings()).start()
@@ -164,7 +164,7 @@ def test_refuses_a_moving_or_stopped_crane_and_bad_settings():
 def test_steady_puts_the_load_at_equilibrium_in_place():
     rt = Runtime()
     rt.set_shaper("bridge", None, None, False)
-    rt.pendant.press("bridge", 1, source="test")
+    rt.pendant.press("bridge", 1, source="test", hold_s=60)
     rt.advance(2.0)
     rt.pendant.release(source="test")
     swing = []

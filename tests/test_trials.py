@@ -106,7 +106,7 @@ def test_ready_until_first_motion_then_completion_rule():
     for _ in range(50):
         rt.advance(0.02)
         assert mon.update() == "ready"  # nobody touched anything
-    rt.pendant.press("bridge", 1, source="test")  # one fixed step of exactly 1.0 m
+    rt.pendant.press("bridge", 1, source="test", hold_s=60)  # one fixed step of exactly 1.0 m
     while mon.update() in ("ready", "running") and rt.sim_time < 60:
         rt.advance(0.02)
     assert mon.state == "done"
@@ -121,7 +121,7 @@ def test_ready_until_first_motion_then_completion_rule():
 
 def test_marks_leaving_target_restart_the_settle_clock():
     rt, mon = new_trial(mode="step", shaped=False)
-    rt.pendant.press("bridge", 1, source="test")
+    rt.pendant.press("bridge", 1, source="test", hold_s=60)
     entries = 0
     was_in = False
     while mon.update() in ("ready", "running") and rt.sim_time < 120:
@@ -135,7 +135,7 @@ def test_marks_leaving_target_restart_the_settle_clock():
 
 def test_abort_and_restart_marks_open_trial_aborted(tmp_path):
     rt, mon = new_trial(tmp_path)
-    rt.pendant.press("bridge", 1, source="test")
+    rt.pendant.press("bridge", 1, source="test", hold_s=60)
     rt.advance(0.5)
     mon.update()
     assert mon.state == "running"
@@ -147,7 +147,7 @@ def test_abort_and_restart_marks_open_trial_aborted(tmp_path):
     assert t["status"] == "aborted" and t["details"]["reason"] == "server restart"
     # an explicit abort records the reason and the events so far
     rt2, mon2 = new_trial(tmp_path)
-    rt2.pendant.press("bridge", 1, source="test")
+    rt2.pendant.press("bridge", 1, source="test", hold_s=60)
     rt2.advance(0.3)
     mon2.update()
     mon2.abort("experimenter stopped it")
@@ -165,7 +165,7 @@ def test_collision_counted_once_per_episode():
     # an obstacle right in the payload's path, low enough for the plate to strike
     x = rt.sim.y[0] + 0.8
     mon.posts = [Box(x, x + 0.2, 3.0, 5.5, 0.0, 2.5)]
-    rt.pendant.press("bridge", 1, source="test")
+    rt.pendant.press("bridge", 1, source="test", hold_s=60)
     for _ in range(300):
         rt.advance(0.02)
         mon.update()

@@ -4,12 +4,17 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from fastapi import FastAPI
-from fastapi.responses import FileResponse
+from fastapi import FastAPI, Request
+from fastapi.encoders import jsonable_encoder
+from fastapi.exceptions import RequestValidationError
+from fastapi.responses import FileResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
 
 from app import __version__
+from app.access import AccessGuard, AccessPolicy
 from app.api import crane, design, identify, moves, pendant, shapers, stream, study, trials
+from app.design_jobs import DesignRunner
+from app.jsonsafe import json_safe
 from app.live.runtime import Runtime
 from app.storage import Store
 from app.study.session import StudySlot
@@ -18,14 +23,22 @@ from app.sysid.live import LiveRuns
 STATIC = Path(__file__).resolve().parents[2] / "static"
 
 
+def _short_int(n: int) -> int | str:
+    return n if abs(n) < 2**63 else f"{str(n)[:12]}... ({len(str(abs(n)))} digits)"
+
+
 def create_app(
     runtime: Runtime | None = None,
     viser_url: str | None = None,
     store: Store | None = None,
     sysid: LiveRuns | None = None,
     study_slot: StudySlot | None = None,
+    access: AccessPolicy | None = None,
 ) -> FastAPI:
-    """Build the REST app around a runtime and a store (fresh ones by default)."""
+    """Build the REST app around a runtime and a store (fresh ones by default).
+
+    `access` says who may drive: origins, loopback host names, a token (app.access).
+    """
     app = FastAPI(
         title="dualhoist",
         version=__version__,
@@ -36,8 +49,16 @@ def create_app(
     app.state.sysid = sysid or LiveRuns(app.state.runtime)  # shared with the viser panel
     app.state.store = store or Store("data")
     app.state.store.abort_running()  # trials a killed server left open
+    app.state.designs = DesignRunner()  # designs run in child processes, on a budget
     # the one study session, shared with the viser Study tab
     app.state.study = study_slot or StudySlot(app.state.runtime, app.state.store)
+
+    @app.exception_handler(RequestValidationError)
+    async def invalid(request: Request, exc: RequestValidationError) -> JSONResponse:
+        # FastAPI quotes the bad input back; NaN, Infinity or a 400-digit number would
+        # make that reply itself unserializable (a 500): quote them as null / text
+        detail = json_safe(jsonable_encoder(exc.errors(), custom_encoder={int: _short_int}))
+        return JSONResponse({"detail": detail}, status_code=422)
 
     @app.get("/api/health", tags=["crane"])
     def health() -> dict:
@@ -61,6 +82,7 @@ def create_app(
         identify.router,
     ):
         app.include_router(r)
+    app.add_middleware(AccessGuard, policy=access or AccessPolicy())
     if STATIC.is_dir():
         app.mount("/static", StaticFiles(directory=STATIC), name="static")
 

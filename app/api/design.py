@@ -9,7 +9,7 @@ from fastapi import APIRouter, Depends, HTTPException, Request
 from fastapi.concurrency import run_in_threadpool
 from pydantic import ValidationError
 
-from app.api.deps import RuntimeDep, config_error, field_error
+from app.api.deps import DesignsDep, RuntimeDep, budget_error, config_error, field_error
 from app.api.schemas import (
     ApplyRequest,
     EvaluateRequest,
@@ -20,12 +20,12 @@ from app.api.schemas import (
 from app.design import (
     DesignRequest,
     ModeSpec,
-    design,
     design_modes,
     metrics,
     robustness,
     try_move,
 )
+from app.design_jobs import DesignBudgetError, DesignBusyError, DesignRunner
 from app.live.runtime import ConflictError
 from app.storage import Store
 from shapers import ImpulseSequence
@@ -51,15 +51,18 @@ def _sequence(body) -> ImpulseSequence:
         raise field_error("times", str(exc)) from None
 
 
-async def run_design(req: DesignRequest, rt) -> dict:
+async def run_design(req: DesignRequest, rt, designs: DesignRunner) -> dict:
+    """The design in its own process (time budget, GIL untouched), then its curves."""
     try:
-        res = await run_in_threadpool(design, req)
+        res = await run_in_threadpool(designs.run, req)
+        return await run_in_threadpool(res.to_dict, _plant_modes(rt))
     except ValueError as exc:
         # the optimizers explain themselves: "SI infeasible: ...", "modes: ..."
         text = str(exc)
         field = text.split(":")[0] if text.split(":")[0] in DesignRequest.model_fields else "type"
         raise field_error(field, text) from None
-    return res.to_dict(_plant_modes(rt))
+    except (DesignBudgetError, DesignBusyError) as exc:
+        raise budget_error(exc, "modes") from None
 
 
 @router.get("/api/design/modes/{axis}")
@@ -81,8 +84,10 @@ def panel_state(request: Request) -> dict:
 
 
 @router.post("/api/design")
-async def post_design(req: DesignRequest, rt: RuntimeDep) -> dict:
-    return await run_design(req, rt)
+async def post_design(req: DesignRequest, rt: RuntimeDep, designs: DesignsDep) -> dict:
+    """Design a shaper. Bounded: at most 8 modes or ranges, 5000 curve points, and a
+    10 s time budget past which the design is cancelled (422); 503 when busy."""
+    return await run_design(req, rt, designs)
 
 
 @router.post("/api/design/evaluate")
@@ -138,13 +143,15 @@ def list_designs(store: StoreDep) -> dict:
 
 
 @router.post("/api/designs")
-async def save_design(body: SaveDesignRequest, rt: RuntimeDep, store: StoreDep) -> dict:
+async def save_design(
+    body: SaveDesignRequest, rt: RuntimeDep, store: StoreDep, designs: DesignsDep
+) -> dict:
     try:
         req = DesignRequest(**body.request)
     except ValidationError as exc:
         err = exc.errors()[0]
         raise field_error(str(err["loc"][-1]) if err["loc"] else "request", err["msg"]) from None
-    result = await run_design(req, rt)
+    result = await run_design(req, rt, designs)
     store.save_design(
         body.name, req.model_dump(), result["times"], result["amplitudes"], result["spec"]
     )

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
-from fastapi import APIRouter
+from typing import Annotated
 
-from app.api.deps import RuntimeDep, field_error
+from fastapi import APIRouter, Query
+
+from app.api.deps import RuntimeDep
 from app.api.schemas import PendantSettings, PressRequest, ReleaseRequest, StepRequest
 
 router = APIRouter(prefix="/api/pendant", tags=["pendant"])
@@ -25,6 +27,7 @@ def pendant_settings(body: PendantSettings, rt: RuntimeDep) -> dict:
 
 @router.post("/press")
 def press(body: PressRequest, rt: RuntimeDep) -> dict:
+    """Hold an axis for a lease of hold_s (default 0.5 s); repeat the press to keep it."""
     accepted = rt.pendant.press(
         body.axis, body.direction, body.unit, source="rest", hold_s=body.hold_s
     )
@@ -57,8 +60,13 @@ def reset(rt: RuntimeDep) -> dict:
 
 
 @router.get("/events")
-def events(rt: RuntimeDep, since: int = 0) -> dict:
-    if since < 0:
-        raise field_error("since", "must be >= 0")
-    evs = rt.pendant.events[since:]
-    return {"since": since, "next": since + len(evs), "events": [e.to_dict() for e in evs]}
+def events(rt: RuntimeDep, since: Annotated[int, Query(ge=0, le=2**53)] = 0) -> dict:
+    """The log from entry `since` on. Memory keeps the latest 10,000 entries: `since`
+    in the reply is where the kept part starts when older ones were dropped."""
+    start, evs = rt.pendant.events.since(since)
+    return {
+        "since": start,
+        "next": start + len(evs),
+        "dropped": max(0, start - since),
+        "events": [e.to_dict() for e in evs],
+    }

@@ -6,13 +6,21 @@ from typing import Literal
 
 from pydantic import BaseModel, Field
 
+from app.live.pendant import MAX_HOLD_S, REST_LEASE_S
+from shapers import MAX_DURATION_S, MAX_SPEC_IMPULSES
+from shapers.registry import MAX_SPEC_CHARS
+
 
 class PressRequest(BaseModel):
     axis: Literal["bridge", "trolley", "hoist"]
     direction: Literal[1, -1]
     unit: Literal[1, 2, "both"] = "both"
     hold_s: float | None = Field(
-        None, gt=0, lt=3600, description="release automatically after this many seconds"
+        None,
+        gt=0,
+        le=MAX_HOLD_S,
+        description=f"the hold's lease, wall-clock s: it stops by itself this long after the "
+        f"last press unless the same press is repeated (default {REST_LEASE_S:g} s)",
     )
 
 
@@ -33,26 +41,38 @@ class PendantSettings(BaseModel):
     step_y: float | None = Field(None, gt=0, le=8.5, description="fixed-step trolley distance, m")
 
 
+SPEC = Field(
+    None,
+    max_length=MAX_SPEC_CHARS,
+    description="compact spec, e.g. 'zv:0.41' or 'zv:0.38*zv:0.79' (no @FILE over REST)",
+)
+
+
 class ShaperUpdate(BaseModel):
-    spec: str | None = Field(None, description="compact spec, e.g. 'zv:0.41' or 'zv:0.38*zv:0.79'")
-    times: list[float] | None = Field(None, description="impulse times, s (with amplitudes)")
-    amplitudes: list[float] | None = None
+    spec: str | None = SPEC
+    times: list[float] | None = Field(
+        None,
+        max_length=MAX_SPEC_IMPULSES,
+        description=f"impulse times, s (with amplitudes): at most {MAX_SPEC_IMPULSES} "
+        f"impulses over at most {MAX_DURATION_S:g} s",
+    )
+    amplitudes: list[float] | None = Field(None, max_length=MAX_SPEC_IMPULSES)
     enabled: bool | None = None
 
 
 class MoveRequest(BaseModel):
-    trolley: float = Field(0.0, description="trolley move (both trolleys), m")
-    bridge: float = Field(0.0, description="bridge move, m")
+    trolley: float = Field(0.0, ge=-100, le=100, description="trolley move (both trolleys), m")
+    bridge: float = Field(0.0, ge=-100, le=100, description="bridge move, m")
     pause: float = Field(0.5, ge=0, le=60)
-    trolley_shaper: str | None = None
-    bridge_shaper: str | None = None
+    trolley_shaper: str | None = SPEC
+    bridge_shaper: str | None = SPEC
     duration: float = Field(60.0, gt=0, le=600, description="simulated time after the move, s")
     config: dict | None = Field(None, description="configuration fields to change for this move")
 
 
 class SequenceBody(BaseModel):
-    times: list[float] = Field(min_length=1, max_length=2000)
-    amplitudes: list[float] = Field(min_length=1, max_length=2000)
+    times: list[float] = Field(min_length=1, max_length=MAX_SPEC_IMPULSES)
+    amplitudes: list[float] = Field(min_length=1, max_length=MAX_SPEC_IMPULSES)
 
 
 class EvaluateRequest(SequenceBody):

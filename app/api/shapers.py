@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from fastapi import APIRouter, HTTPException
 
-from app.api.deps import RuntimeDep, field_error
+from app.api.deps import DesignsDep, RuntimeDep, field_error, spec_field
 from app.api.schemas import ShaperUpdate
 from app.live.runtime import SHAPER_AXES, ConflictError
-from shapers import ImpulseSequence, parse_spec
+from shapers import ImpulseSequence
 
 router = APIRouter(prefix="/api/shapers", tags=["shapers"])
 
@@ -29,16 +29,16 @@ def get_shaper(axis: str, rt: RuntimeDep) -> dict:
 
 
 @router.put("/{axis}")
-def put_shaper(axis: str, body: ShaperUpdate, rt: RuntimeDep) -> dict:
+async def put_shaper(axis: str, body: ShaperUpdate, rt: RuntimeDep, designs: DesignsDep) -> dict:
+    """Install a shaper (spec, or times and amplitudes) and/or switch shaping on or off.
+    A live shaper has at most 1000 impulses over at most 120 s; a spec is designed in a
+    child process on the 10 s design budget."""
     _axis(axis)
     seq = None
     if body.spec is not None and body.times is not None:
         raise field_error("spec", "give either spec or times/amplitudes, not both")
     if body.spec is not None:
-        try:
-            seq = parse_spec(body.spec)
-        except ValueError as exc:
-            raise field_error("spec", str(exc)) from None
+        seq = await spec_field(designs, "spec", body.spec)
     elif body.times is not None or body.amplitudes is not None:
         if body.times is None or body.amplitudes is None:
             raise field_error("times", "times and amplitudes go together")

@@ -1,58 +1,94 @@
 """WS /api/stream: snapshots out (~30 Hz), pendant presses and releases in.
 
 Messages in: {"type": "press"|"release"|"step", "axis", "direction", "unit"},
-{"type": "estop"}, {"type": "reset"}. A dropped connection releases its holds.
+{"type": "estop"}, {"type": "reset"}, {"type": "heartbeat"}, {"type": "ping"}.
+Every message renews this client's holds for WS_LEASE_S; a client that goes silent
+(or away) has its holds released: the pendant page sends a heartbeat every 100 ms
+while anything is held. A message that is not a JSON object gets an error reply,
+and the connection stays open. The access guard (app.access) has already
+refused foreign origins and missing tokens before the handshake.
 """
 
 from __future__ import annotations
 
 import asyncio
 import itertools
+import json
 
 from fastapi import APIRouter, WebSocket, WebSocketDisconnect
 
+from app.live.pendant import WS_LEASE_S
 from app.live.runtime import SNAPSHOT_HZ
 
 router = APIRouter(tags=["stream"])
 _ids = itertools.count(1)
+KEEPALIVE_S = 0.1  # the snapshot is sent again at least this often, even when unchanged
+MAX_MESSAGE_CHARS = 4096  # a pendant message is a few dozen characters
+
+
+async def _receive(ws: WebSocket) -> dict | str:
+    """The next message as a dict, or the error text to reply with."""
+    msg = await ws.receive()
+    if msg["type"] == "websocket.disconnect":
+        raise WebSocketDisconnect(msg.get("code", 1000))
+    raw = msg.get("text")
+    if raw is None:
+        return "messages are JSON text, not binary frames"
+    if len(raw) > MAX_MESSAGE_CHARS:
+        return f"message too long ({len(raw)} > {MAX_MESSAGE_CHARS} characters)"
+    try:
+        data = json.loads(raw)
+    except ValueError as exc:
+        return f"not JSON: {exc}"
+    return data if isinstance(data, dict) else "messages are JSON objects"
+
+
+def _act(rt, msg: dict, source: str) -> dict | None:
+    """Carry out one message; the reply to send, if any."""
+    kind = msg.get("type")
+    unit = msg.get("unit", "both")
+    if kind == "press":
+        rt.pendant.press(msg.get("axis"), msg.get("direction"), unit, source, hold_s=WS_LEASE_S)
+    elif kind == "release":
+        rt.pendant.release(msg.get("axis"), unit, source)
+    elif kind == "step":
+        rt.pendant.step(msg.get("axis"), msg.get("direction"), unit, source)
+    elif kind == "estop":
+        rt.pendant.emergency_stop(source)
+    elif kind == "reset":
+        rt.pendant.reset(source)
+    elif kind == "ping":
+        return {"type": "pong"}
+    elif kind != "heartbeat":
+        return {"type": "error", "msg": f"unknown message type {kind!r}"}
+    return None
 
 
 async def _handle(ws: WebSocket, rt, source: str) -> None:
     while True:
-        msg = await ws.receive_json()
-        if not isinstance(msg, dict):
-            await ws.send_json({"type": "error", "msg": "messages are JSON objects"})
+        msg = await _receive(ws)
+        rt.pendant.renew(source)  # any message at all says the client is alive
+        if isinstance(msg, str):
+            await ws.send_json({"type": "error", "msg": msg})
             continue
-        kind = msg.get("type")
         try:
-            if kind == "press":
-                rt.pendant.press(
-                    msg.get("axis"), msg.get("direction"), msg.get("unit", "both"), source
-                )
-            elif kind == "release":
-                rt.pendant.release(msg.get("axis"), msg.get("unit", "both"), source)
-            elif kind == "step":
-                rt.pendant.step(
-                    msg.get("axis"), msg.get("direction"), msg.get("unit", "both"), source
-                )
-            elif kind == "estop":
-                rt.pendant.emergency_stop(source)
-            elif kind == "reset":
-                rt.pendant.reset(source)
-            elif kind == "ping":
-                await ws.send_json({"type": "pong"})
-            else:
-                await ws.send_json({"type": "error", "msg": f"unknown message type {kind!r}"})
-        except ValueError as exc:
-            await ws.send_json({"type": "error", "msg": str(exc)})
+            reply = _act(rt, msg, source)
+        except (ValueError, TypeError) as exc:
+            reply = {"type": "error", "msg": str(exc)}
+        if reply is not None:
+            await ws.send_json(reply)
 
 
 async def _pump(ws: WebSocket, rt) -> None:
-    last = -1
+    last, sent = -1, 0.0
+    loop = asyncio.get_running_loop()
     while True:
         seq = rt.snapshot_seq
-        if seq != last:
-            last = seq
+        now = loop.time()
+        # a fresh snapshot when there is one, the same one as a keep-alive otherwise:
+        # the page judges the link by the age of the last message
+        if seq != last or now - sent >= KEEPALIVE_S:
+            last, sent = seq, now
             # one JSON text per snapshot for every client (not one encoding each)
             await ws.send_text('{"type": "snapshot", "data": ' + rt.snapshot().json + "}")
         await asyncio.sleep(1.0 / SNAPSHOT_HZ)

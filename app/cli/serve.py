@@ -7,7 +7,14 @@ from pathlib import Path
 
 EPILOG = """Open the 3D scene (viser URL) to drive the crane with its pendant panel; the
 stand-alone pendant page is at API_URL/static/pendant.html; REST docs at API_URL/docs.
-Ports 0 pick free ports."""
+Ports 0 pick free ports.
+
+Who may drive: requests that change state and websockets are taken from the page's
+own origin, from origins given with --allow-origin, and from clients that send no
+Origin (curl, scripts). Off loopback (--host 0.0.0.0) a token is required: --token,
+$DUALHOIST_TOKEN, or one generated and printed in the URLs. The 3D scene (viser) has
+no authentication of its own, so with a token it stays on 127.0.0.1: reach it through
+a tunnel, e.g. ssh -L 8080:127.0.0.1:8080 you@crane-host."""
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -27,12 +34,47 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "--rate", type=float, default=1000.0, help="physics steps per second (default 1000)"
     )
     p.add_argument("--preset", default="nominal", choices=["nominal", "study"], help="crane setup")
+    p.add_argument(
+        "--allow-origin",
+        action="append",
+        default=[],
+        metavar="ORIGIN",
+        help="another web origin allowed to drive, e.g. http://lab-pc:3000 (repeatable)",
+    )
+    p.add_argument(
+        "--token",
+        default=None,
+        help="token every client must show (default $DUALHOIST_TOKEN; generated off loopback)",
+    )
     p.set_defaults(func=run)
 
 
+def _listen(host: str, port: int):
+    """The API's listening socket. Made as an IPPROTO_TCP socket with TCP_NODELAY:
+    asyncio sets TCP_NODELAY only on connections whose socket says IPPROTO_TCP, and
+    without it every kept-alive request waited ~40 ms for a delayed ACK (Nagle)."""
+    import socket
+
+    try:
+        family = socket.getaddrinfo(host, port, type=socket.SOCK_STREAM)[0][0]
+    except socket.gaierror as exc:
+        raise ValueError(f"--host {host}: {exc.strerror}") from None
+    sock = socket.socket(family, socket.SOCK_STREAM, socket.IPPROTO_TCP)
+    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+    sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+    try:
+        sock.bind((host, port))
+    except OSError as exc:
+        raise ValueError(f"--api-port {port}: {exc.strerror}") from None
+    return sock
+
+
 def run(args: argparse.Namespace) -> int:
+    import os
+
     import uvicorn
 
+    from app.access import TOKEN_ENV, policy_for
     from app.api import create_app
     from app.live.runtime import Runtime
     from app.study.session import StudySlot
@@ -43,6 +85,12 @@ def run(args: argparse.Namespace) -> int:
     for name in ("api_port", "viser_port"):
         if not 0 <= getattr(args, name) <= 65535:
             raise ValueError(f"--{name.replace('_', '-')} must be 0-65535")
+    try:
+        access = policy_for(args.host, args.token or os.environ.get(TOKEN_ENV), args.allow_origin)
+    except ValueError as exc:
+        raise ValueError(f"--allow-origin: {exc}") from None
+    # viser cannot check a token: when one is required its port stays on loopback
+    viser_host = "127.0.0.1" if access.token else args.host
     Path(args.data_dir).mkdir(parents=True, exist_ok=True)
     from app.storage import Store
 
@@ -54,25 +102,33 @@ def run(args: argparse.Namespace) -> int:
     rt.start()
     sysid = LiveRuns(rt)  # one identification slot for the panel and the API
     study = StudySlot(rt, store)  # one study session for the panel and the API
-    vis = ViserApp(rt, store, host=args.host, port=args.viser_port, sysid=sysid, study=study)
-    viser_url = f"http://{args.host}:{vis.port}"
-    api = create_app(rt, viser_url, store, sysid, study)
+    vis = ViserApp(
+        rt,
+        store,
+        host=viser_host,
+        port=args.viser_port,
+        sysid=sysid,
+        study=study,
+        handshake=access.handshake_ok,
+    )
+    viser_url = f"http://{viser_host}:{vis.port}"
+    api = create_app(rt, viser_url, store, sysid, study, access=access)
     api.state.design_panel = vis.design  # GET /api/design/panel reads it
     config = uvicorn.Config(api, host=args.host, port=args.api_port, log_level="warning")
     server = uvicorn.Server(config)
 
-    import socket
-
-    sock = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-    sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-    try:
-        sock.bind((args.host, args.api_port))
-    except OSError as exc:
-        raise ValueError(f"--api-port {args.api_port}: {exc.strerror}") from None
+    sock = _listen(args.host, args.api_port)
     api_url = f"http://{args.host}:{sock.getsockname()[1]}"
+    q = f"?token={access.token}" if access.token else ""
     print(f"dualhoist 3D scene + pendant: {viser_url}", flush=True)
-    print(f"dualhoist REST API:           {api_url}/docs", flush=True)
-    print(f"dualhoist stand-alone pendant: {api_url}/static/pendant.html", flush=True)
+    print(f"dualhoist REST API:           {api_url}/docs{q}", flush=True)
+    print(f"dualhoist stand-alone pendant: {api_url}/static/pendant.html{q}", flush=True)
+    if access.token:
+        print(
+            f"dualhoist: a token is required (Authorization: Bearer TOKEN or ?token=TOKEN);"
+            f" the 3D scene listens on 127.0.0.1 only: ssh -L {vis.port}:127.0.0.1:{vis.port}",
+            flush=True,
+        )
     try:
         server.run(sockets=[sock])
     finally:

@@ -2,23 +2,32 @@
 stand-alone page over a websocket, REST, tests).
 
 Hold-to-run: a direction is commanded while held and released on release, on a
-lost connection, or when a hold's lease runs out (the viser buttons renew theirs
-with every on_hold tick, so a tick gap is a release: the dead man). Fixed-step: a
-push queues a BCB move of a set distance. E-stop latches until reset. Every
-action is logged with wall and simulation time stamps, and counted.
+lost connection, or when the hold's lease runs out. Every hold has a lease on the
+wall clock (whatever the simulation's time scale): the viser buttons renew theirs
+with every on_hold tick (a tick gap is a release), a websocket client with every
+message it sends, a REST client by repeating the press, an in-process driver with
+renew(). A lapsed lease is a release: the axis makes its controlled, shaped stop.
+Fixed-step: a push queues a BCB move of a set distance. E-stop latches until
+reset. Every action is logged with wall and simulation time stamps, and counted;
+the in-memory log is a ring of the latest LOG_KEEP entries (trials keep their own).
 """
 
 from __future__ import annotations
 
+import math
 import threading
 import time
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 AXES = ("bridge", "trolley", "hoist")
 MODES = ("hold", "step")
 DEAD_MAN_GAP_S = 0.3  # a viser hold whose ticks stop for this long is released
+WS_LEASE_S = 0.5  # a websocket hold lives this long past the client's last message
+REST_LEASE_S = 0.5  # a press without hold_s; repeating the press renews it
+MAX_HOLD_S = 60.0  # the longest lease a press may ask for
+LOG_KEEP = 10_000  # pendant log entries kept in memory
 
 
 def drive_axes(axis: str, unit: int | str) -> tuple[str, ...]:
@@ -49,7 +58,53 @@ def check_direction(direction: int) -> int:
 class Hold:
     direction: int
     source: str  # "viser:<client>", "ws:<id>", "rest", "test"
-    expires: float | None  # monotonic time, or None until released
+    lease_s: float  # wall-clock seconds a renewal buys
+    expires: float  # monotonic time the hold lapses unless renewed
+
+
+class EventLog:
+    """The latest `keep` pendant log entries, numbered from 0 for the pendant's life."""
+
+    def __init__(self, keep: int = LOG_KEEP) -> None:
+        self._ring: deque = deque(maxlen=keep)
+        self.total = 0  # entries ever logged; the next one gets this number
+
+    def append(self, ev: PendantEvent) -> None:
+        self._ring.append(ev)
+        self.total += 1
+
+    @property
+    def first(self) -> int:
+        """Number of the oldest entry still kept."""
+        return self.total - len(self._ring)
+
+    def since(self, start: int) -> tuple[int, list[PendantEvent]]:
+        """(number of the first entry returned, entries from `start` on that are kept)."""
+        start = max(int(start), self.first)
+        if start >= self.total:
+            return self.total, []
+        return start, list(self._ring)[start - self.first :]
+
+    def __len__(self) -> int:
+        return self.total
+
+    def __iter__(self):
+        return iter(list(self._ring))
+
+    def __getitem__(self, i: int) -> PendantEvent:
+        """Entry i counted from the newest (i < 0) or by its number (i >= 0)."""
+        return self._ring[i] if i < 0 else self._ring[i - self.first]
+
+
+def check_lease(hold_s: float | None) -> float:
+    """A press's lease: REST_LEASE_S by default, else (0, MAX_HOLD_S] seconds."""
+    if hold_s is None:
+        return REST_LEASE_S
+    if isinstance(hold_s, bool) or not (
+        isinstance(hold_s, int | float) and math.isfinite(hold_s) and 0 < hold_s <= MAX_HOLD_S
+    ):
+        raise ValueError(f"hold_s must be in (0, {MAX_HOLD_S:g}] seconds, got {hold_s!r}")
+    return float(hold_s)
 
 
 @dataclass
@@ -85,7 +140,7 @@ class Pendant:
     step_z: float = 0.1  # m, for the hoists
     estop: bool = False
     holds: dict = field(default_factory=dict)  # (channel, source) -> Hold
-    events: list = field(default_factory=list)
+    events: EventLog = field(default_factory=EventLog)
     counts: Counter = field(default_factory=Counter)
     listeners: list = field(default_factory=list)
     on_change: Callable[[str], None] | None = None  # "mode" / "steps" / "estop" changed
@@ -135,21 +190,37 @@ class Pendant:
         source: str = "rest",
         hold_s: float | None = None,
     ) -> bool:
-        """Start a hold (hold mode) or a fixed-step move (step mode). False if refused."""
+        """Start a hold (hold mode) or a fixed-step move (step mode). False if refused.
+
+        The hold lapses hold_s wall-clock seconds from now (REST_LEASE_S by default,
+        at most MAX_HOLD_S) unless renewed: by the same press again or by renew().
+        """
         channels = drive_axes(axis, unit)
         direction = check_direction(direction)
-        if hold_s is not None and not (hold_s > 0 and hold_s < 3600):
-            raise ValueError("hold_s must be a positive number of seconds (< 3600)")
+        lease = check_lease(hold_s)
         with self._lock:
             if self.estop:
                 return self._refuse(source, axis, direction, unit)
             if self.mode == "step":
                 return self.step(axis, direction, unit, source)
-            expires = None if hold_s is None else self.clock() + hold_s
+            expires = self.clock() + lease
+            renewal = all(
+                (h := self.holds.get((ch, source))) is not None and h.direction == direction
+                for ch in channels
+            )
             for ch in channels:
-                self.holds[(ch, source)] = Hold(direction, source, expires)
-            self.log(source, "press", axis=axis, direction=direction, unit=str(unit))
+                self.holds[(ch, source)] = Hold(direction, source, lease, expires)
+            if not renewal:  # a repeated press renews the lease; it is no new push
+                self.log(source, "press", axis=axis, direction=direction, unit=str(unit))
             return True
+
+    def renew(self, source: str) -> None:
+        """The source is alive: every hold it has gets its full lease again."""
+        now = self.clock()
+        with self._lock:
+            for (_, src), h in self.holds.items():
+                if src == source:
+                    h.expires = now + h.lease_s
 
     def tick(self, axis: str, direction: int, unit: int | str, source: str) -> None:
         """A viser on_hold tick: press on the first, renew the lease on the rest."""
@@ -161,10 +232,10 @@ class Pendant:
                 if not any((ch, source) in self.holds for ch in channels):
                     self.press(axis, direction, unit, source)  # logged as refused
                 return
-            lease = self.clock() + DEAD_MAN_GAP_S
             if not all((ch, source) in self.holds for ch in channels):
                 self.press(axis, direction, unit, source, hold_s=DEAD_MAN_GAP_S)
                 return
+            lease = self.clock() + DEAD_MAN_GAP_S
             for ch in channels:
                 self.holds[(ch, source)].expires = lease
 
@@ -245,9 +316,7 @@ class Pendant:
         """Held direction per channel (expired leases dropped) and new step requests."""
         now = self.clock()
         with self._lock:
-            expired = [
-                k for k, h in self.holds.items() if h.expires is not None and h.expires < now
-            ]
+            expired = [k for k, h in self.holds.items() if h.expires < now]
             for k in expired:
                 del self.holds[k]
             for src in sorted({k[1] for k in expired}):
@@ -272,5 +341,5 @@ class Pendant:
                 "step_y": self.step_y,
                 "button_pushes": self.button_pushes,
                 "counts": dict(self.counts),
-                "events": len(self.events),
+                "events": self.events.total,
             }

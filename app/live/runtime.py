@@ -34,7 +34,15 @@ from app.live.pendant import Pendant, PendantEvent
 from app.live.snapshot import Snapshot
 from plant import CraneConfig, Simulator, axis_modes, modes, nominal
 from plant.drives import crane_servos
-from shapers import ImpulseSequence, TargetMode, design_shaper, to_spec
+from shapers import (
+    MAX_DURATION_S,
+    MAX_SPEC_IMPULSES,
+    ImpulseSequence,
+    TargetMode,
+    check_size,
+    design_shaper,
+    to_spec,
+)
 
 CHANNELS = ("bridge", "trolley_1", "trolley_2", "hoist_1", "hoist_2")
 DRIVE_INDEX = {
@@ -60,8 +68,8 @@ class ConflictError(RuntimeError):
 
 
 # What a live axis shaper may be (issue 13): the physics thread convolves it every step.
-MAX_LIVE_IMPULSES = 1000
-MAX_LIVE_DURATION_S = 120.0
+MAX_LIVE_IMPULSES = MAX_SPEC_IMPULSES
+MAX_LIVE_DURATION_S = MAX_DURATION_S
 
 
 def default_shapers(c: CraneConfig) -> dict[str, tuple[ImpulseSequence, str]]:
@@ -79,12 +87,7 @@ def default_shapers(c: CraneConfig) -> dict[str, tuple[ImpulseSequence, str]]:
 
 def check_live_shaper(seq: ImpulseSequence) -> None:
     """ValueError unless seq can run on a live axis (sum 1, bounded size and length)."""
-    if seq.n > MAX_LIVE_IMPULSES:
-        raise ValueError(f"a live shaper has at most {MAX_LIVE_IMPULSES} impulses, got {seq.n}")
-    if seq.duration > MAX_LIVE_DURATION_S:
-        raise ValueError(
-            f"a live shaper lasts at most {MAX_LIVE_DURATION_S:g} s, got {seq.duration:.3g} s"
-        )
+    check_size(seq, "a live shaper")
     if abs(seq.gain - 1.0) > 1e-9:
         raise ValueError("a shaper for a live axis must have amplitudes summing to 1")
 
@@ -169,11 +172,12 @@ class Runtime:
         self.pendant.log(source, action, **kw)
 
     def pendant_log_length(self) -> int:
-        return len(self.pendant.events)
+        """Entries ever logged (the number the next one gets)."""
+        return self.pendant.events.total
 
     def pendant_log(self, start: int = 0) -> list[PendantEvent]:
-        """The pendant's log from entry `start` on (a copy)."""
-        return list(self.pendant.events[start:])
+        """The pendant's log from entry `start` on, as far as the ring still keeps it."""
+        return self.pendant.events.since(start)[1]
 
     def _pendant_changed(self, what: str) -> None:
         p = self.pendant

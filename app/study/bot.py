@@ -46,6 +46,7 @@ class OperatorBot:
                 mon.abort("bot gave up: time limit")
                 break
             rt.advance(TICK_S)
+            p.renew("bot")  # the bot's hold has a lease like any other driver's
             if rt.sim_time < next_decision:
                 continue
             next_decision = rt.sim_time + self.reaction_s

@@ -63,7 +63,9 @@ class TrialMonitor:
         self.posts = self.course.posts(self.spec.distance)
         self.target = self.course.target(self.spec.distance)
         self._outline = plate_outline(self.rt.config)
-        self._events_from = self.rt.pendant_log_length()
+        # the trial keeps its own full log (the pendant's in-memory log is a ring)
+        self._events: list = []
+        self._unsubscribe = self.rt.subscribe_pendant(self._events.append)
         self._last_xy: np.ndarray | None = None
 
     # -- geometry of the present state ----------------------------------------------------
@@ -143,9 +145,10 @@ class TrialMonitor:
         }
 
     def events(self) -> list[dict]:
-        return [e.to_dict() for e in self.rt.pendant_log(self._events_from)]
+        return [e.to_dict() for e in list(self._events)]
 
     def _finish(self, status: str, reason: str = "") -> None:
+        self._unsubscribe()
         self.state = status
         self.rt.trial_state(status)
         evs = self.events()

@@ -369,6 +369,7 @@ class LiveIdentification:
         rt = self.rt
         start = time.monotonic()
         while not until():
+            rt.pendant.renew(SOURCE)  # a hung identification lets its hold lapse
             if may_abort and self._abort:
                 raise IdentificationAbortedError(self._abort)
             if may_abort and rt.fault:

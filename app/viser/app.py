@@ -8,6 +8,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import viser
 
+from app.access import AccessPolicy
 from app.live.runtime import Runtime
 from app.storage import Store
 from app.study.session import StudySlot
@@ -15,6 +16,7 @@ from app.sysid.live import LiveRuns
 from app.viser.design_panel import DesignPanel
 from app.viser.drive_panel import ControlPanel
 from app.viser.identify_panel import IdentifyPanel
+from app.viser.origin_gate import HandshakeCheck, origin_checked
 from app.viser.scene import CraneScene
 from app.viser.study_panel import StudyPanel
 
@@ -31,9 +33,12 @@ class ViserApp:
         port: int = 8080,
         sysid: LiveRuns | None = None,
         study: StudySlot | None = None,
+        handshake: HandshakeCheck | None = None,
     ) -> None:
         self.rt = rt
-        self.server = viser.ViserServer(host=host, port=port, label="dualhoist")
+        # a foreign page must not reach the pendant buttons through viser's websocket
+        with origin_checked(handshake or AccessPolicy().handshake_ok):
+            self.server = viser.ViserServer(host=host, port=port, label="dualhoist")
         self.scene = CraneScene(self.server, rt.config)
         self.server.gui.configure_theme(control_width="large")
         # one bounded pool for the panels' slow jobs (robustness, try it, study redraws)
