@@ -7,6 +7,7 @@ nothing that was acknowledged.
 from __future__ import annotations
 
 import json
+import os
 import sqlite3
 import threading
 import time
@@ -71,11 +72,45 @@ MIGRATIONS = [
     CREATE INDEX trials_by_study ON trials(study_id);
     CREATE INDEX events_by_trial ON events(trial_id);
     """,
+    """
+    ALTER TABLE trials ADD COLUMN owner TEXT;  -- 'pid:start ticks' of the process running it
+    """,
 ]
 
 
+def _process_start(pid: int) -> str | None:
+    """The process's start time in clock ticks since boot (/proc), None if it is gone."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[19]
+    except (OSError, IndexError):
+        return None
+
+
+def _owner_alive(owner: str | None) -> bool:
+    """Is the process that wrote 'pid:start' still the same live process?"""
+    if not owner:
+        return False
+    pid, _, start = owner.partition(":")
+    try:
+        pid_n = int(pid)
+        os.kill(pid_n, 0)
+    except (ValueError, ProcessLookupError):
+        return False
+    except PermissionError:
+        pass  # alive, another user's
+    return start in ("", _process_start(pid_n))  # a reused pid has another start time
+
+
+OWNER = f"{os.getpid()}:{_process_start(os.getpid()) or ''}"
+
+
 class Store:
-    """Thread-safe access to the project's SQLite file."""
+    """Thread-safe access to the project's SQLite file.
+
+    Opening it marks the trials left `running` by a process that is gone as aborted,
+    whichever command opens it (serve, study run, report, ...).
+    """
 
     def __init__(self, data_dir: str | Path) -> None:
         self.dir = Path(data_dir)
@@ -88,6 +123,7 @@ class Store:
         self._db.execute("PRAGMA synchronous=NORMAL")
         self._db.execute("PRAGMA foreign_keys=ON")
         self._migrate()
+        self.aborted_at_open = self.abort_stale()
 
     def _migrate(self) -> None:
         with self._lock:
@@ -176,7 +212,9 @@ class Store:
             "pendant_mode",
             "distance_m",
             "payload_mass",
+            "owner",
         )
+        row = {**row, "owner": OWNER}
         with self._lock:
             self._db.execute(
                 "INSERT OR IGNORE INTO participants VALUES (?, ?, '')",
@@ -227,15 +265,19 @@ class Store:
             )
             self._db.execute("COMMIT")
 
-    def abort_running(self) -> int:
-        """Mark trials left running by a dead server as aborted; returns how many."""
+    def abort_stale(self) -> int:
+        """Mark trials whose process is gone (killed mid-trial) aborted; returns how many."""
         with self._lock:
-            cur = self._db.execute(
-                "UPDATE trials SET status='aborted',"
-                " details=json_object('reason', 'server restart')"
-                " WHERE status='running'"
-            )
-            return cur.rowcount
+            rows = self._db.execute("SELECT id, owner FROM trials WHERE status='running'")
+            stale = [r["id"] for r in rows.fetchall() if not _owner_alive(r["owner"])]
+            for trial_id in stale:
+                self._db.execute(
+                    "UPDATE trials SET status='aborted',"
+                    " details=json_object('reason', 'its process stopped mid-trial')"
+                    " WHERE id=? AND status='running'",
+                    (trial_id,),
+                )
+            return len(stale)
 
     def trials(self, study_id: int | None = None) -> list[dict]:
         q, args = "SELECT * FROM trials", ()

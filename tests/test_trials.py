@@ -376,12 +376,35 @@ def test_killed_process_loses_no_finished_trial(tmp_path):
     os.kill(proc.pid, signal.SIGKILL)  # no shutdown, no cleanup
     proc.wait()
     assert len(done) >= 2
-    store = Store(tmp_path)  # "restart"
-    store.abort_running()
+    store = Store(tmp_path)  # any command that opens the store cleans up after the kill
     rows = store.trials()
     kept = {t["id"] for t in rows if t["status"] == "done"}
     assert {t["id"] for t in done} <= kept  # every trial finished before the kill is there
     assert all(t["status"] in ("done", "aborted") for t in rows)
+    assert store.aborted_at_open == sum(t["status"] == "aborted" for t in rows) >= 1
     for t in rows:
         if t["status"] == "done":
             assert t["completion_time_s"] > 0 and store.events(t["id"])
+
+
+def test_opening_the_store_leaves_a_live_process_trial_running(tmp_path):
+    # this process owns the trial: another open (a report, a second command) must not
+    # abort it; a trial whose owner pid is gone is aborted by the same open
+    import os
+
+    a = Store(tmp_path)
+    row = {"study_id": None, "participant_id": "p1", "number": 1, "practice": 0,
+           "status": "running", "started": 0.0, "setting": "shaped", "pendant_mode": "hold",
+           "distance_m": 1.0, "payload_mass": 7.0}  # fmt: skip
+    mine = a.start_trial(row)
+    dead = a.start_trial(row)
+    gone = subprocess.Popen([sys.executable, "-c", "pass"])
+    gone.wait()  # a pid that no longer runs
+    import sqlite3
+
+    with sqlite3.connect(a.path) as db:  # as another process would have written it
+        db.execute("UPDATE trials SET owner=? WHERE id=?", (f"{gone.pid}:1", dead))
+    b = Store(tmp_path)
+    status = {t["id"]: t["status"] for t in b.trials()}
+    assert status == {mine: "running", dead: "aborted"} and b.aborted_at_open == 1
+    assert os.getpid() == int(b.trials()[0]["owner"].split(":")[0])

@@ -13,6 +13,7 @@ from fastapi.staticfiles import StaticFiles
 from app import __version__
 from app.access import AccessGuard, AccessPolicy
 from app.api import crane, design, identify, moves, pendant, shapers, stream, study, trials
+from app.api.body_limit import BodyLimit
 from app.design_jobs import DesignRunner
 from app.jsonsafe import json_safe
 from app.live.runtime import Runtime
@@ -48,7 +49,6 @@ def create_app(
     app.state.viser_url = viser_url
     app.state.sysid = sysid or LiveRuns(app.state.runtime)  # shared with the viser panel
     app.state.store = store or Store("data")
-    app.state.store.abort_running()  # trials a killed server left open
     app.state.designs = DesignRunner()  # designs run in child processes, on a budget
     # the one study session, shared with the viser Study tab
     app.state.study = study_slot or StudySlot(app.state.runtime, app.state.store)
@@ -82,6 +82,7 @@ def create_app(
         identify.router,
     ):
         app.include_router(r)
+    app.add_middleware(BodyLimit)  # inner: bodies are read only from allowed clients
     app.add_middleware(AccessGuard, policy=access or AccessPolicy())
     if STATIC.is_dir():
         app.mount("/static", StaticFiles(directory=STATIC), name="static")

@@ -95,9 +95,9 @@ def run(args: argparse.Namespace) -> int:
     from app.storage import Store
 
     store = Store(args.data_dir)
-    n = store.abort_running()
-    if n:
-        print(f"dualhoist: marked {n} trial(s) left running by a stopped server as aborted")
+    if store.aborted_at_open:
+        print(f"dualhoist: marked {store.aborted_at_open} trial(s) left running by a stopped"
+              " process as aborted")  # fmt: skip
     rt = Runtime(preset(args.preset), rate_hz=args.rate)
     rt.start()
     sysid = LiveRuns(rt)  # one identification slot for the panel and the API

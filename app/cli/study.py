@@ -80,6 +80,7 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError("--participants must be 1-200")
     protocol = load_protocol(args.protocol, args.seed)
     store = Store(args.data_dir)
+    _say_aborted(store)
     t0 = time.perf_counter()
     bot = OperatorBot(
         reaction_s=args.reaction, sway_deg=args.sway, noise_s=args.noise, seed=args.seed
@@ -138,6 +139,7 @@ def export(args: argparse.Namespace) -> int:
     from app.storage import Store
 
     store = Store(args.data_dir)
+    _say_aborted(store)
     if not args.trials and not args.events:
         raise ValueError("give --trials FILE and/or --events FILE")
     if args.trials:
@@ -150,3 +152,9 @@ def export(args: argparse.Namespace) -> int:
         write_csv(args.events, rows)
         print(f"{len(rows)} events -> {args.events}")
     return 0
+
+
+def _say_aborted(store) -> None:
+    if store.aborted_at_open:
+        print(f"dualhoist: marked {store.aborted_at_open} trial(s) left running by a stopped"
+              " process as aborted", file=sys.stderr)  # fmt: skip

@@ -8,6 +8,7 @@ import re
 import shutil
 import subprocess
 import sys
+import threading
 import time
 import urllib.request
 from pathlib import Path
@@ -31,26 +32,15 @@ def chromium_path() -> str:
     return path
 
 
-@pytest.fixture(scope="session")
-def server(tmp_path_factory):
-    data = tmp_path_factory.mktemp("data")
+def start_serve(data: Path, *extra: str) -> tuple[subprocess.Popen, dict[str, str]]:
+    """`dualhoist serve` on free ports; its URLs once the API answers."""
     proc = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "app.cli",
-            "serve",
-            "--api-port",
-            "0",
-            "--viser-port",
-            "0",
-            "--data-dir",
-            str(data),
-        ],
+        [sys.executable, "-m", "app.cli", "serve", "--api-port", "0", "--viser-port", "0",
+         "--data-dir", str(data), *extra],
         stdout=subprocess.PIPE,
         stderr=subprocess.STDOUT,
         text=True,
-    )
+    )  # fmt: skip
     urls: dict[str, str] = {}
     deadline = time.time() + 60
     lines = []
@@ -64,24 +54,40 @@ def server(tmp_path_factory):
         m = re.search(r"3D scene \+ pendant: (http://\S+)", line)
         if m:
             urls["viser"] = m.group(1)
-        m = re.search(r"REST API:\s+(http://\S+)/docs", line)
+        m = re.search(r"REST API:\s+(http://\S+)/docs(\?token=(\S+))?", line)
         if m:
-            urls["api"] = m.group(1)
+            urls["api"] = m.group(1).replace("0.0.0.0", "127.0.0.1")
+            if m.group(3):
+                urls["token"] = m.group(3)
     if len(urls) < 2:
         proc.kill()
         pytest.fail("dualhoist serve did not start:\n" + "".join(lines))
+    headers = {"authorization": f"Bearer {urls['token']}"} if "token" in urls else {}
     while time.time() < deadline:  # the API answers before any test talks to it
         try:
-            api(urls, "/api/health")
+            req = urllib.request.Request(urls["api"] + "/api/health", headers=headers)
+            urllib.request.urlopen(req, timeout=5).read()
             break
         except OSError:
             time.sleep(0.2)
-    yield urls
+    # drain the rest of its output so a chatty server never blocks on a full pipe
+    threading.Thread(target=proc.stdout.read, daemon=True).start()
+    return proc, urls
+
+
+def stop_serve(proc: subprocess.Popen) -> None:
     proc.terminate()
     try:
         proc.wait(timeout=10)
     except subprocess.TimeoutExpired:
         proc.kill()
+
+
+@pytest.fixture(scope="session")
+def server(tmp_path_factory):
+    proc, urls = start_serve(tmp_path_factory.mktemp("data"))
+    yield urls
+    stop_serve(proc)
 
 
 def api(server: dict, path: str, body: dict | None = None, method: str | None = None) -> dict:

@@ -1,0 +1,287 @@
+"""The pendant as a safety device, against a real `dualhoist serve` with real clients:
+leases on every hold, no foreign origin, a token off loopback, bounded inputs."""
+
+from __future__ import annotations
+
+import http.client
+import json
+import time
+from urllib.parse import urlsplit
+
+import pytest
+import viser
+import websockets.sync.client as ws_client
+from conftest import start_serve, stop_serve
+from websockets.exceptions import InvalidStatus
+
+from app.live.pendant import REST_LEASE_S, WS_LEASE_S
+
+VISER = f"viser-v{viser.__version__}"  # the subprotocol viser's own page asks for
+
+
+class Api:
+    """One kept-alive HTTP connection to the server."""
+
+    def __init__(self, base: str, token: str | None = None) -> None:
+        u = urlsplit(base)
+        self.host, self.port = u.hostname, u.port
+        self.token = token
+        self.conn = http.client.HTTPConnection(self.host, self.port, timeout=30)
+
+    def call(self, method: str, path: str, body=None, headers: dict | None = None):
+        h = {"content-type": "application/json", **(headers or {})}
+        if self.token:
+            h.setdefault("authorization", f"Bearer {self.token}")
+        data = None if body is None else (body if isinstance(body, bytes) else json.dumps(body))
+        self.conn.request(method, path, body=data, headers=h)
+        r = self.conn.getresponse()
+        raw = r.read()
+        try:
+            return r.status, json.loads(raw)
+        except ValueError:
+            return r.status, raw
+
+    def bridge(self) -> dict:
+        return self.call("GET", "/api/state")[1]["axes"]["bridge"]
+
+
+def wait_for(cond, timeout: float, what: str) -> float:
+    """Poll cond() until true; the time it took. Fails the test on timeout."""
+    t0 = time.monotonic()
+    while not cond():
+        if time.monotonic() - t0 > timeout:
+            pytest.fail(f"timed out after {timeout} s waiting for {what}")
+        time.sleep(0.005)
+    return time.monotonic() - t0
+
+
+@pytest.fixture(scope="module")
+def live(tmp_path_factory):
+    proc, urls = start_serve(tmp_path_factory.mktemp("safety"))
+    yield urls
+    stop_serve(proc)
+
+
+@pytest.fixture
+def api(live):
+    a = Api(live["api"])
+    a.call("POST", "/api/pendant/reset")
+    a.call("POST", "/api/runtime/reset")
+    assert a.call("PUT", "/api/shapers/bridge", {"enabled": False})[0] == 200  # shaping off
+    wait_for(lambda: a.bridge()["velocity"] == 0.0, 10, "the crane at rest")
+    yield a
+    a.call("POST", "/api/pendant/release", {})
+    a.call("PUT", "/api/shapers/bridge", {"enabled": True})
+
+
+def ws_open(url: str, **kw):
+    # a client that stops reading leaves the server's close frame queued behind
+    # snapshots: do not wait the library's default 10 s for it
+    return ws_client.connect(url, close_timeout=0.5, **kw)
+
+
+def ws_url(live: dict, query: str = "") -> str:
+    return live["api"].replace("http://", "ws://") + "/api/stream" + query
+
+
+# -- leases --------------------------------------------------------------------------------
+def test_a_frozen_websocket_client_stops_the_bridge_within_a_second(live, api):
+    # connected but silent: no reads, no writes after the press
+    with ws_open(ws_url(live)) as ws:
+        ws.send(json.dumps({"type": "press", "axis": "bridge", "direction": 1}))
+        t_last = time.monotonic()
+        wait_for(lambda: api.bridge()["velocity"] > 0.1, 2, "the bridge to move")
+        wait_for(lambda: api.bridge()["velocity"] == 0.0, 3, "the bridge to stop")
+        stopped = time.monotonic() - t_last
+        # lease, then the unshaped stop from at most v_max at max_accel
+        cfg = api.call("GET", "/api/config")[1]["limits"]
+        assert stopped <= 1.0
+        assert stopped >= WS_LEASE_S + 0.5 * cfg["max_velocity"] / cfg["max_accel"]
+    events = api.call("GET", "/api/pendant/events")[1]["events"]
+    assert any(e["action"] == "deadman" and "lease" in e["detail"] for e in events)
+
+
+def test_websocket_messages_renew_the_lease(live, api):
+    with ws_open(ws_url(live)) as ws:
+        ws.send(json.dumps({"type": "press", "axis": "bridge", "direction": 1}))
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 3 * WS_LEASE_S:  # heartbeats, as the page sends them
+            ws.send(json.dumps({"type": "heartbeat"}))
+            time.sleep(0.1)
+        assert api.bridge()["velocity"] > 0.3  # still held, at full speed
+        ws.send(json.dumps({"type": "release", "axis": "bridge"}))
+        wait_for(lambda: api.bridge()["velocity"] == 0.0, 2, "the release")
+
+
+def test_a_rest_press_nobody_renews_stops_within_a_second(api):
+    status, _ = api.call("POST", "/api/pendant/press", {"axis": "bridge", "direction": 1})
+    t_press = time.monotonic()
+    assert status == 200
+    wait_for(lambda: api.bridge()["velocity"] > 0.1, 2, "the bridge to move")
+    wait_for(lambda: api.bridge()["velocity"] == 0.0, 3, "the bridge to stop")
+    assert REST_LEASE_S <= time.monotonic() - t_press <= 1.0
+
+
+def test_repeating_a_rest_press_renews_it(api):
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 4 * REST_LEASE_S:
+        api.call("POST", "/api/pendant/press", {"axis": "bridge", "direction": 1})
+        time.sleep(0.2)
+    assert api.bridge()["velocity"] > 0.3
+    pushes = [e for e in api.call("GET", "/api/pendant/events")[1]["events"]
+              if e["action"] == "press" and e["source"] == "rest"]  # fmt: skip
+    assert len(pushes) >= 1 and pushes[-1]["wall_time"] < time.time() - 3 * REST_LEASE_S
+    wait_for(lambda: api.bridge()["velocity"] == 0.0, 3, "the lapse")
+
+
+def test_hold_s_is_capped(api):
+    status, body = api.call(
+        "POST", "/api/pendant/press", {"axis": "bridge", "direction": 1, "hold_s": 61}
+    )
+    assert status == 422 and body["detail"][0]["loc"][-1] == "hold_s"
+
+
+def test_a_malformed_websocket_message_gets_an_error_and_the_link_stays(live):
+    with ws_open(ws_url(live)) as ws:
+        for bad in ("{not json", "[1, 2]", b"\x00\x01binary"):
+            ws.send(bad)
+            while (m := json.loads(ws.recv(timeout=5)))["type"] != "error":
+                pass
+            assert m["msg"]
+        ws.send(json.dumps({"type": "ping"}))
+        while json.loads(ws.recv(timeout=5))["type"] != "pong":
+            pass
+
+
+# -- origins -------------------------------------------------------------------------------
+def test_a_foreign_origin_cannot_reset_an_estop_or_drive(live, api):
+    api.call("POST", "/api/pendant/estop")
+    evil = {"origin": "http://evil.example"}
+    status, body = api.call("POST", "/api/pendant/reset", headers=evil)
+    assert status == 403 and "origin" in body["detail"]
+    assert api.call("GET", "/api/pendant")[1]["estop"] is True
+    # a no-cors fetch from a page says where it comes from even without an Origin
+    status, _ = api.call("POST", "/api/pendant/reset", headers={"sec-fetch-site": "cross-site"})
+    assert status == 403 and api.call("GET", "/api/pendant")[1]["estop"] is True
+    # a page re-pointed at loopback by DNS (rebinding) is no same origin
+    rebound = f"evil.example:{api.port}"
+    headers = {"host": rebound, "origin": f"http://{rebound}"}
+    status, _ = api.call("POST", "/api/pendant/reset", headers=headers)
+    assert status == 403 and api.call("GET", "/api/pendant")[1]["estop"] is True
+    with pytest.raises(InvalidStatus) as refused:
+        ws_open(ws_url(live), origin="http://evil.example")
+    assert refused.value.response.status_code == 403
+    # the page's own origin and scripts without an Origin may
+    own = {"origin": f"http://{api.host}:{api.port}"}
+    assert api.call("POST", "/api/pendant/reset", headers=own)[0] == 200
+    assert api.call("GET", "/api/pendant")[1]["estop"] is False
+
+
+def test_a_foreign_origin_cannot_reach_the_viser_buttons(live):
+    viser = live["viser"].replace("http://", "ws://")
+    with pytest.raises(InvalidStatus) as refused:
+        ws_open(viser, origin="http://evil.example", subprotocols=[VISER])
+    assert refused.value.response.status_code == 403
+    with ws_open(viser, origin=live["viser"], subprotocols=[VISER]) as ws:
+        assert isinstance(ws.recv(timeout=10), bytes)  # the scene streams to its own page
+
+
+# -- bounded inputs ------------------------------------------------------------------------
+OVERSIZED = [
+    ("PUT", "/api/shapers/bridge", json.dumps(
+        {"times": [i * 1e-4 for i in range(1_000_000)], "amplitudes": [1e-6] * 1_000_000}
+    ).encode()),
+    ("PUT", "/api/shapers/bridge", {"times": [0, 100000], "amplitudes": [0.5, 0.5]}),
+    ("PUT", "/api/shapers/bridge", {"times": [0, 1e9], "amplitudes": [0.5, 0.5]}),
+    ("PUT", "/api/shapers/bridge", {"spec": "*".join(f"zv:{0.4 + 0.01 * k:.2f}" for k in range(16))}),
+    ("PUT", "/api/shapers/bridge", {"spec": "@/etc/passwd"}),
+    ("PUT", "/api/shapers/bridge", {"spec": "@/dev/zero"}),
+    ("POST", "/api/design", {"type": "ei3", "points": 5000, "modes": [
+        {"frequency_hz": 0.3 + 0.1 * i} for i in range(8)]}),
+    ("POST", "/api/design", {"type": "si", "modes": [{"frequency_hz": 0.4}], "ranges": [
+        [0.2 + 0.1 * i, 0.25 + 0.1 * i, 0.0] for i in range(30)]}),
+    ("POST", "/api/moves", {"bridge": 1.0, "bridge_shaper": "@/etc/passwd"}),
+    ("PUT", "/api/config", {"limits": {"max_accel": 100, "max_velocity": 5}}),
+    ("PUT", "/api/config", {"limits": {"hoist_accel": 30}}),
+]  # fmt: skip
+
+
+def sim_rate(api: Api, seconds: float) -> float:
+    """Simulated seconds per wall second over a window."""
+    t0, s0 = time.monotonic(), api.call("GET", "/api/health")[1]["sim_time"]
+    time.sleep(seconds)
+    return (api.call("GET", "/api/health")[1]["sim_time"] - s0) / (time.monotonic() - t0)
+
+
+def test_oversized_and_file_reading_uploads_get_a_quick_4xx(api):
+    before_shaper = api.call("GET", "/api/shapers/bridge")[1]
+    before_config = api.call("GET", "/api/config")[1]
+    t_all, s_all = time.monotonic(), api.call("GET", "/api/health")[1]["sim_time"]
+    for method, path, body in OVERSIZED:
+        t0 = time.monotonic()
+        status, reply = api.call(method, path, body)
+        assert 400 <= status < 500, (path, status, str(reply)[:200])
+        assert time.monotonic() - t0 < 2.0, (path, body if len(str(body)) < 200 else "...")
+        assert "root:" not in str(reply)  # nothing of the file comes back
+    rate = (api.call("GET", "/api/health")[1]["sim_time"] - s_all) / (time.monotonic() - t_all)
+    assert rate == pytest.approx(1.0, abs=0.05)  # the physics kept real time throughout
+    assert api.call("GET", "/api/shapers/bridge")[1] == before_shaper
+    assert api.call("GET", "/api/config")[1] == before_config
+
+
+def test_the_physics_keeps_real_time_while_a_design_runs(api):
+    # eight SI modes: seconds of optimizer work, in its own process
+    body = {"type": "si", "modes": [{"frequency_hz": 0.3 + 0.15 * i} for i in range(8)]}
+    import threading
+
+    out = {}
+    other = Api(f"http://{api.host}:{api.port}")
+    th = threading.Thread(target=lambda: out.update(r=other.call("POST", "/api/design", body)))
+    th.start()
+    rate = sim_rate(api, 1.5)
+    th.join(30)
+    assert out["r"][0] in (200, 422)
+    assert rate == pytest.approx(1.0, abs=0.05)
+
+
+# -- a token off loopback ------------------------------------------------------------------
+def listening_addresses(port: int) -> set[str]:
+    """Local addresses a TCP socket listens on at `port` (/proc/net/tcp, IPv4)."""
+    out = set()
+    with open("/proc/net/tcp") as f:
+        for line in f.readlines()[1:]:
+            local, state = line.split()[1], line.split()[3]
+            addr, p = local.split(":")
+            if state == "0A" and int(p, 16) == port:
+                out.add(".".join(str(int(addr[i : i + 2], 16)) for i in (6, 4, 2, 0)))
+    return out
+
+
+def test_off_loopback_no_client_without_the_token_drives_through_any_port(tmp_path):
+    proc, urls = start_serve(tmp_path, "--host", "0.0.0.0")
+    try:
+        token = urls["token"]  # generated and printed in the URLs
+        assert len(token) >= 24
+        anon, authed = Api(urls["api"]), Api(urls["api"], token)
+        press = {"axis": "bridge", "direction": 1, "hold_s": 5}
+        for headers in ({}, {"authorization": "Bearer wrong"}):
+            status, body = anon.call("POST", "/api/pendant/press", press, headers)
+            assert status == 401 and "token" in body["detail"]
+        assert anon.call("GET", "/api/state")[0] == 401
+        with pytest.raises(InvalidStatus) as refused:
+            ws_open(ws_url(urls))
+        assert refused.value.response.status_code == 403
+        assert authed.bridge()["velocity"] == 0.0  # nothing moved
+        # the REST API listens on every interface, the 3D scene (no auth) on loopback only
+        api_port, viser_port = urlsplit(urls["api"]).port, urlsplit(urls["viser"]).port
+        assert listening_addresses(api_port) == {"0.0.0.0"}
+        assert listening_addresses(viser_port) == {"127.0.0.1"}
+        # with the token: header, query or the cookie a ?token= page load sets
+        assert authed.call("POST", "/api/pendant/press", press)[0] == 200
+        wait_for(lambda: authed.bridge()["velocity"] > 0.1, 2, "the bridge to move")
+        authed.call("POST", "/api/pendant/release", {})
+        assert anon.call("GET", f"/api/state?token={token}")[0] == 200
+        with ws_open(ws_url(urls, f"?token={token}")) as ws:
+            assert json.loads(ws.recv(timeout=5))["type"] == "snapshot"
+    finally:
+        stop_serve(proc)
