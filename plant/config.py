@@ -119,14 +119,29 @@ def _field_error(name: str, msg: str) -> ValueError:
     return ValueError(f"{name}: {msg}")
 
 
+def _finite(v: object) -> bool:
+    """A real number float() can hold (a 400-digit integer overflows it)."""
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        return False
+    try:
+        return math.isfinite(float(v))
+    except OverflowError:
+        return False
+
+
+def _show(v: object) -> str:
+    text = repr(v)
+    return text if len(text) <= 40 else f"{text[:20]}... ({len(text)} characters)"
+
+
 def validate(c: CraneConfig) -> None:
     """Raise ValueError naming the first bad field."""
     for f in dataclasses.fields(c):
         v = getattr(c, f.name)
         if f.name in ("payload_shape", "limits", "damping"):
             continue
-        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-            raise _field_error(f.name, f"must be a finite number, got {v!r}")
+        if not _finite(v):
+            raise _field_error(f.name, f"must be a finite number, got {_show(v)}")
     if not isinstance(c.damping, bool):
         raise _field_error("damping", "must be true or false")
     if c.payload_shape not in SHAPES:
@@ -134,8 +149,8 @@ def validate(c: CraneConfig) -> None:
     lim = c.limits
     for f in dataclasses.fields(lim):
         v = getattr(lim, f.name)
-        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) or v <= 0:
-            raise _field_error(f.name, f"must be a positive number, got {v!r}")
+        if not _finite(v) or v <= 0:
+            raise _field_error(f.name, f"must be a positive number, got {_show(v)}")
         top = LIMIT_BOUNDS.get(f.name)
         if top is not None and v > top:
             raise _field_error(f.name, f"{v:g} is above the physically sound bound {top:g}")

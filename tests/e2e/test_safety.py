@@ -187,13 +187,14 @@ def test_a_foreign_origin_cannot_reach_the_viser_buttons(live):
 
 
 # -- bounded inputs ------------------------------------------------------------------------
+SIXTEEN_ZV = "*".join(f"zv:{0.4 + k / 100:.2f}" for k in range(16))  # 2^16 impulses
 OVERSIZED = [
     ("PUT", "/api/shapers/bridge", json.dumps(
         {"times": [i * 1e-4 for i in range(1_000_000)], "amplitudes": [1e-6] * 1_000_000}
     ).encode()),
     ("PUT", "/api/shapers/bridge", {"times": [0, 100000], "amplitudes": [0.5, 0.5]}),
     ("PUT", "/api/shapers/bridge", {"times": [0, 1e9], "amplitudes": [0.5, 0.5]}),
-    ("PUT", "/api/shapers/bridge", {"spec": "*".join(f"zv:{0.4 + 0.01 * k:.2f}" for k in range(16))}),
+    ("PUT", "/api/shapers/bridge", {"spec": SIXTEEN_ZV}),
     ("PUT", "/api/shapers/bridge", {"spec": "@/etc/passwd"}),
     ("PUT", "/api/shapers/bridge", {"spec": "@/dev/zero"}),
     ("POST", "/api/design", {"type": "ei3", "points": 5000, "modes": [
@@ -285,3 +286,29 @@ def test_off_loopback_no_client_without_the_token_drives_through_any_port(tmp_pa
             assert json.loads(ws.recv(timeout=5))["type"] == "snapshot"
     finally:
         stop_serve(proc)
+
+
+# -- no 5xx on what a JSON generator never sends ------------------------------------------
+RAW = [
+    ("POST", "/api/design", b'{"type": "zv", "modes": [{"frequency_hz": NaN}]}', "frequency_hz"),
+    ("POST", "/api/design", b'{"type": "zv", "modes": [{"frequency_hz": Infinity}]}',
+     "frequency_hz"),
+    ("POST", "/api/design", b'{"type": "zv", "modes": [{"frequency_hz": 0.4}], "points": '
+     + b"9" * 400 + b"}", "points"),
+    ("PUT", "/api/shapers/trolley", b'{"times": [0, NaN], "amplitudes": [0.5, 0.5]}', "times"),
+    ("POST", "/api/pendant/press", b'{"axis": "bridge", "direction": 1, "hold_s": NaN}',
+     "hold_s"),
+    ("PUT", "/api/config", b'{"payload_mass": NaN}', "payload_mass"),
+    ("PUT", "/api/config", b'{"payload_mass": 1' + b"0" * 400 + b"}", "payload_mass"),
+    ("GET", "/api/trials/" + "9" * 400 + "/events", None, "trial_id"),
+    ("GET", "/api/trials?study=" + "9" * 30, None, "study"),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize("method,path,raw,field", RAW, ids=[r[3] + str(i) for i, r in
+                                                            enumerate(RAW)])  # fmt: skip
+def test_nan_infinity_and_huge_numbers_get_a_422_naming_the_field(api, method, path, raw, field):
+    status, body = api.call(method, path, raw)
+    assert status == 422, (status, body)
+    assert field in [str(x) for x in body["detail"][0]["loc"]], body
+    json.dumps(body, allow_nan=False)  # the reply is strict JSON
