@@ -255,3 +255,45 @@ def test_hoist_stops_at_cable_minimum():
     a = rt.snapshot()["axes"]
     assert a["hoist_2"]["position"] > a["hoist_1"]["position"] + 0.2
     assert rt.snapshot()["status"] == "ok"
+
+
+def test_every_hold_lapses_on_the_wall_clock_unless_renewed():
+    rt = Runtime()
+    now = [50.0]
+    rt.pendant.clock = lambda: now[0]  # leases run on the wall clock, moved by hand here
+    rt.pendant.press("bridge", +1, source="rest")  # no hold_s: the 0.5 s REST lease
+    rt.pendant.press("trolley", +1, source="ws:3", hold_s=0.5)
+    now[0] += 0.4
+    rt.pendant.press("bridge", +1, source="rest")  # the same press again renews it
+    rt.pendant.renew("ws:3")  # any websocket message does
+    now[0] += 0.4  # 0.8 s after the first presses: both still held
+    run(rt, 0.01)
+    assert rt.pendant.state()["held"] == ["bridge+1", "trolley_1+1", "trolley_2+1"]
+    assert rt.pendant.counts["press:bridge+1"] == 1  # a renewal is no new push
+    now[0] += 0.11  # past both leases: released, logged as the dead man
+    run(rt, 0.01)
+    assert rt.pendant.state()["held"] == []
+    lapsed = [e for e in rt.pendant.events if e.action == "deadman"]
+    assert {e.source for e in lapsed} == {"rest", "ws:3"}
+    with pytest.raises(ValueError, match="hold_s"):
+        rt.pendant.press("bridge", +1, source="rest", hold_s=61)
+
+
+def test_the_in_memory_log_is_a_ring_but_a_trial_keeps_its_whole_log(tmp_path):
+    from app.live.pendant import LOG_KEEP
+    from app.storage import Store
+    from app.study.course import Course
+    from app.study.trials import TrialMonitor, TrialSpec
+
+    rt = Runtime()
+    store = Store(tmp_path)
+    mon = TrialMonitor(rt, Course(), TrialSpec(1.0, True), participant="p1", store=store)
+    n = LOG_KEEP + 2500
+    for _ in range(n):
+        rt.pendant.release("bridge", source="ws:9")  # each one is logged
+    assert rt.pendant_log_length() == n
+    assert len(rt.pendant_log(0)) == LOG_KEEP  # memory holds the latest LOG_KEEP only
+    assert rt.pendant_log(0)[0] is rt.pendant.events[n - LOG_KEEP]
+    mon.abort("test")
+    logged = store.events(mon.trial_id)
+    assert sum(e["action"] == "release" for e in logged) == n  # SQLite has all of it

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+import re
 import time
 
 import pytest
@@ -78,7 +80,7 @@ def test_viser_pendant_hold_moves_bridge(server, browser):
 def test_standalone_pendant_key_moves_bridge(server, browser):
     page = browser.new_page(viewport={"width": 800, "height": 900})
     page.goto(server["api"] + "/static/pendant.html")
-    page.get_by_text("connected").wait_for(timeout=20000)
+    page.locator("#link.ok").wait_for(timeout=20000)
     settle(server)
     x0 = bridge_x(server)
     page.keyboard.down("ArrowLeft")
@@ -95,7 +97,7 @@ def test_standalone_pendant_key_moves_bridge(server, browser):
 def test_standalone_pendant_lost_connection_stops(server, browser):
     page = browser.new_page()
     page.goto(server["api"] + "/static/pendant.html")
-    page.get_by_text("connected").wait_for(timeout=20000)
+    page.locator("#link.ok").wait_for(timeout=20000)
     settle(server)
     page.keyboard.down("ArrowRight")
     time.sleep(1.0)
@@ -222,4 +224,55 @@ def test_viser_page_follows_changes_made_over_rest(server, browser):
     new = api(server, "/api/design/modes/bridge")["modes"][0]["frequency_hz"]
     shows(f"() => ({has_input})('{round(new, 4):g}')")
     page.screenshot(path=str(ARTIFACTS / "design_tab_after_config.png"))
+    page.close()
+
+
+def test_standalone_pendant_stalled_link_turns_red_and_lets_go(server, browser):
+    """Issue 13: the page shows the link's age, and when the server's updates stop
+    reaching it (a stalled link, not a closed one) it turns red and lets go."""
+    page = browser.new_page(viewport={"width": 800, "height": 900})
+    stall = {"on": False}
+    from_page: list[dict] = []
+
+    def route(ws) -> None:  # a proxy between page and server we can stall
+        srv = ws.connect_to_server()
+        srv.on_message(lambda m: None if stall["on"] else ws.send(m))
+
+        def up(m) -> None:
+            from_page.append(json.loads(m))
+            srv.send(m)
+
+        ws.on_message(up)
+
+    page.route_web_socket(re.compile(r".*/api/stream.*"), route)
+    page.goto(server["api"] + "/static/pendant.html")
+    page.wait_for_function(
+        "() => { const l = document.getElementById('link');"
+        " return l.className === 'ok' && /^link \\d+ ms$/.test(l.textContent); }",
+        timeout=20000,
+    )
+    settle(server)
+    x0 = float(page.locator("#x").text_content())
+    plus_x = page.locator("button.jog[data-axis=bridge][data-dir='1']")
+    box = plus_x.bounding_box()
+    page.mouse.move(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
+    page.mouse.down()
+    # held past two leases: the page's heartbeats keep it going (the page shows x)
+    moved = f"() => parseFloat(document.getElementById('x').textContent) > {x0 + 0.3}"
+    page.wait_for_function(moved, timeout=10000)
+    beats = sum(m["type"] == "heartbeat" for m in from_page)
+    assert beats >= 5 and "held" in plus_x.get_attribute("class")
+    stall["on"] = True  # the mouse stays down
+    page.wait_for_function("() => document.getElementById('link').className === 'bad'",
+                           timeout=2000)  # fmt: skip
+    age = int(page.locator("#link").get_attribute("data-age"))
+    assert 300 < age < 1000 and "link lost" in page.locator("#link").text_content()
+    page.wait_for_function("() => !document.querySelector('button.jog.held')", timeout=2000)
+    assert from_page[-1]["type"] == "release" and from_page[-1]["axis"] == "bridge"
+    n = len(from_page)
+    page.wait_for_timeout(400)  # a stale page sends no more heartbeats
+    assert all(m["type"] != "heartbeat" for m in from_page[n:])
+    page.mouse.up()
+    stall["on"] = False
+    settle(server)
     page.close()
