@@ -141,10 +141,11 @@ def test_abort_and_restart_marks_open_trial_aborted(tmp_path):
     assert mon.state == "running"
     store = mon.store
     assert store.trials()[0]["status"] == "running"  # in the file from its start
-    # the server dies here; a new app on the same data directory cleans up
+    # a new app on the same data directory, while the trial's process still runs,
+    # leaves it running (the killed-process test below has the dead owner's case)
     with TestClient(create_app(Runtime(), store=Store(tmp_path))) as c:
         t = c.get("/api/trials").json()["trials"][0]
-    assert t["status"] == "aborted" and t["details"]["reason"] == "server restart"
+    assert t["status"] == "running"
     # an explicit abort records the reason and the events so far
     rt2, mon2 = new_trial(tmp_path)
     rt2.pendant.press("bridge", 1, source="test", hold_s=60)
@@ -382,6 +383,8 @@ def test_killed_process_loses_no_finished_trial(tmp_path):
     assert {t["id"] for t in done} <= kept  # every trial finished before the kill is there
     assert all(t["status"] in ("done", "aborted") for t in rows)
     assert store.aborted_at_open == sum(t["status"] == "aborted" for t in rows) >= 1
+    assert all(t["details"]["reason"] == "its process stopped mid-trial"
+               for t in rows if t["status"] == "aborted")  # fmt: skip
     for t in rows:
         if t["status"] == "done":
             assert t["completion_time_s"] > 0 and store.events(t["id"])

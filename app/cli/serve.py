@@ -49,7 +49,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def _listen(host: str, port: int):
+def listen_socket(host: str, port: int):
     """The API's listening socket. Made as an IPPROTO_TCP socket with TCP_NODELAY:
     asyncio sets TCP_NODELAY only on connections whose socket says IPPROTO_TCP, and
     without it every kept-alive request waited ~40 ms for a delayed ACK (Nagle)."""
@@ -117,7 +117,7 @@ def run(args: argparse.Namespace) -> int:
     config = uvicorn.Config(api, host=args.host, port=args.api_port, log_level="warning")
     server = uvicorn.Server(config)
 
-    sock = _listen(args.host, args.api_port)
+    sock = listen_socket(args.host, args.api_port)
     api_url = f"http://{args.host}:{sock.getsockname()[1]}"
     q = f"?token={access.token}" if access.token else ""
     print(f"dualhoist 3D scene + pendant: {viser_url}", flush=True)

@@ -2,23 +2,22 @@
 press-to-motion latency (REST press -> first drive acceleration)."""
 
 import asyncio
+import http.client
 import json
-import socket
 import threading
 import time
-import urllib.request
 
 import uvicorn
 import websockets
 from conftest import readme_row, table
 
 from app.api import create_app
+from app.cli.serve import listen_socket
 from app.live.runtime import Runtime
 
 
 def serve(rt: Runtime) -> tuple[uvicorn.Server, int]:
-    sock = socket.socket()
-    sock.bind(("127.0.0.1", 0))
+    sock = listen_socket("127.0.0.1", 0)  # the socket `dualhoist serve` listens on
     port = sock.getsockname()[1]
     server = uvicorn.Server(uvicorn.Config(create_app(rt), log_level="warning"))
     threading.Thread(target=server.run, kwargs={"sockets": [sock]}, daemon=True).start()
@@ -37,25 +36,18 @@ async def count_snapshots(port: int, seconds: float) -> int:
     return n
 
 
-def press_latency(port: int, rt: Runtime) -> float:
-    body = json.dumps({"axis": "bridge", "direction": 1}).encode()
-    req = urllib.request.Request(
-        f"http://127.0.0.1:{port}/api/pendant/press",
-        data=body,
-        headers={"content-type": "application/json"},
-    )
+def press_latency(conn: http.client.HTTPConnection, rt: Runtime) -> float:
+    """REST press on a kept-alive connection -> the bridge's first acceleration."""
+    body = json.dumps({"axis": "bridge", "direction": 1})
+    headers = {"content-type": "application/json"}
     t0 = time.perf_counter()
-    urllib.request.urlopen(req).read()
+    conn.request("POST", "/api/pendant/press", body=body, headers=headers)
+    conn.getresponse().read()
     while rt.sim.dv[0] == 0.0:
         time.sleep(0.0001)
     dt = time.perf_counter() - t0
-    urllib.request.urlopen(
-        urllib.request.Request(
-            f"http://127.0.0.1:{port}/api/pendant/release",
-            data=b"{}",
-            headers={"content-type": "application/json"},
-        )
-    ).read()
+    conn.request("POST", "/api/pendant/release", body="{}", headers=headers)
+    conn.getresponse().read()
     return dt
 
 
@@ -70,16 +62,17 @@ def test_bench_live():
         async def two_clients():
             return await asyncio.gather(count_snapshots(port, secs), count_snapshots(port, secs))
 
-        rt.pendant.press("bridge", 1, source="bench")  # measure while moving
+        rt.pendant.press("bridge", 1, source="bench", hold_s=60)  # measure while moving
         counts = asyncio.run(two_clients())
         cpu = rt.cpu_share
         rt.pendant.release()
         time.sleep(5.0)  # let it stop
         lat = []
+        conn = http.client.HTTPConnection("127.0.0.1", port, timeout=10)
         for _ in range(5):
             while not rt.at_rest():
                 time.sleep(0.05)
-            lat.append(press_latency(port, rt))
+            lat.append(press_latency(conn, rt))
             time.sleep(4.0)
         rows = [
             ["physics thread CPU share at 1 kHz (while moving)", f"{100 * cpu:.1f} %"],
@@ -88,7 +81,8 @@ def test_bench_live():
                 f"{counts[0] / secs:.1f} / {counts[1] / secs:.1f} Hz",
             ],
             [
-                "press-to-motion latency (REST press -> first drive accel), median of 5",
+                "press-to-motion (REST press on a kept-alive connection -> first drive "
+                "accel), median of 5",
                 f"{1e3 * sorted(lat)[2]:.1f} ms",
             ],
             ["  min / max", f"{1e3 * min(lat):.1f} / {1e3 * max(lat):.1f} ms"],

@@ -11,7 +11,7 @@ from urllib.parse import urlsplit
 import pytest
 import viser
 import websockets.sync.client as ws_client
-from conftest import start_serve, stop_serve
+from serving import start_serve, stop_serve
 from websockets.exceptions import InvalidStatus
 
 from app.live.pendant import REST_LEASE_S, WS_LEASE_S

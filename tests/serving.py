@@ -1,0 +1,64 @@
+"""A real `dualhoist serve` in a subprocess on free ports, for e2e tests and benches."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+import threading
+import time
+import urllib.request
+from pathlib import Path
+
+import pytest
+
+
+def start_serve(data: Path, *extra: str) -> tuple[subprocess.Popen, dict[str, str]]:
+    """`dualhoist serve` on free ports; its URLs once the API answers."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "app.cli", "serve", "--api-port", "0", "--viser-port", "0",
+         "--data-dir", str(data), *extra],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+    )  # fmt: skip
+    urls: dict[str, str] = {}
+    deadline = time.time() + 60
+    lines = []
+    while time.time() < deadline and len(urls) < 2:
+        line = proc.stdout.readline()
+        if not line:
+            if proc.poll() is not None:
+                break
+            continue
+        lines.append(line)
+        m = re.search(r"3D scene \+ pendant: (http://\S+)", line)
+        if m:
+            urls["viser"] = m.group(1)
+        m = re.search(r"REST API:\s+(http://\S+)/docs(\?token=(\S+))?", line)
+        if m:
+            urls["api"] = m.group(1).replace("0.0.0.0", "127.0.0.1")
+            if m.group(3):
+                urls["token"] = m.group(3)
+    if len(urls) < 2:
+        proc.kill()
+        pytest.fail("dualhoist serve did not start:\n" + "".join(lines))
+    headers = {"authorization": f"Bearer {urls['token']}"} if "token" in urls else {}
+    while time.time() < deadline:  # the API answers before any test talks to it
+        try:
+            req = urllib.request.Request(urls["api"] + "/api/health", headers=headers)
+            urllib.request.urlopen(req, timeout=5).read()
+            break
+        except OSError:
+            time.sleep(0.2)
+    # drain the rest of its output so a chatty server never blocks on a full pipe
+    threading.Thread(target=proc.stdout.read, daemon=True).start()
+    return proc, urls
+
+
+def stop_serve(proc: subprocess.Popen) -> None:
+    proc.terminate()
+    try:
+        proc.wait(timeout=10)
+    except subprocess.TimeoutExpired:
+        proc.kill()
