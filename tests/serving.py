@@ -37,7 +37,8 @@ def start_serve(data: Path, *extra: str) -> tuple[subprocess.Popen, dict[str, st
             urls["viser"] = m.group(1)
         m = re.search(r"REST API:\s+(http://\S+)/docs(\?token=(\S+))?", line)
         if m:
-            urls["api"] = m.group(1).replace("0.0.0.0", "127.0.0.1")
+            # the URL names this machine; the tests talk to it on loopback only
+            urls["api"] = "http://127.0.0.1:" + m.group(1).rsplit(":", 1)[1]
             if m.group(3):
                 urls["token"] = m.group(3)
     if len(urls) < 2:

@@ -23,6 +23,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="run the live crane (3D scene + REST API)",
         description="Start the simulated crane with its viser scene and REST API.",
         epilog=EPILOG,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--host", default="127.0.0.1", help="interface to bind (default 127.0.0.1)")
     p.add_argument("--api-port", type=int, default=8000, help="REST API port (default 8000)")
@@ -47,6 +48,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="token every client must show (default $DUALHOIST_TOKEN; generated off loopback)",
     )
     p.set_defaults(func=run)
+
+
+def _shown_host(host: str) -> str:
+    """The host name to print in URLs: this machine's name for a wildcard bind."""
+    import socket
+
+    return socket.gethostname() if host in ("0.0.0.0", "::", "") else host
 
 
 def listen_socket(host: str, port: int):
@@ -91,6 +99,7 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--allow-origin: {exc}") from None
     # viser cannot check a token: when one is required its port stays on loopback
     viser_host = "127.0.0.1" if access.token else args.host
+    sock = listen_socket(args.host, args.api_port)  # a bad host or busy port fails first
     Path(args.data_dir).mkdir(parents=True, exist_ok=True)
     from app.storage import Store
 
@@ -117,8 +126,7 @@ def run(args: argparse.Namespace) -> int:
     config = uvicorn.Config(api, host=args.host, port=args.api_port, log_level="warning")
     server = uvicorn.Server(config)
 
-    sock = listen_socket(args.host, args.api_port)
-    api_url = f"http://{args.host}:{sock.getsockname()[1]}"
+    api_url = f"http://{_shown_host(args.host)}:{sock.getsockname()[1]}"
     q = f"?token={access.token}" if access.token else ""
     print(f"dualhoist 3D scene + pendant: {viser_url}", flush=True)
     print(f"dualhoist REST API:           {api_url}/docs{q}", flush=True)
