@@ -250,3 +250,18 @@ def test_websocket_stream_press_release_and_dead_man(client):
     # the socket closed with hoist 1 held: the dead man released it
     assert rt.pendant.state()["held"] == []
     assert rt.pendant.events[-1].action == "deadman"
+
+
+def test_drive_limits_rise_only_within_physically_sound_bounds(client):
+    g = client.get("/api/config").json()["gravity"]
+    ok = client.put("/api/config", json={"limits": {"max_accel": 2.0, "max_velocity": 1.0}})
+    assert ok.status_code == 200 and ok.json()["limits"]["max_accel"] == 2.0
+    for limits, field in (
+        ({"max_accel": 0.5 * g + 0.01}, "max_accel"),  # the load would tilt past 26.6 deg
+        ({"max_velocity": 2.5}, "max_velocity"),
+        ({"hoist_accel": 0.5 * g}, "hoist_accel"),  # lowering at g/2 halves the tension
+        ({"hoist_speed": 1.5}, "hoist_speed"),
+    ):
+        before = client.get("/api/config").json()
+        assert field_of(client.put("/api/config", json={"limits": limits})) == field
+        assert client.get("/api/config").json() == before

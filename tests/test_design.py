@@ -184,3 +184,43 @@ def test_try_it_over_rest_shapes_the_move(client):
     assert len(h2["t_s"]) == len(h2["shaped_m"]) == 800
     bad = client.post("/api/design/try", json={**zv, "axis": "trolley", "distance": -1})
     assert bad.status_code == 422
+
+
+def test_a_design_over_its_budget_is_cancelled_and_says_so(client):
+    import multiprocessing
+    import time
+
+    from app.design_jobs import DesignRunner
+
+    eight = [{"frequency_hz": 0.3 + 0.15 * i} for i in range(8)]
+    # the same request on the normal budget needs seconds of SI optimizer work
+    client.app.state.designs = DesignRunner(budget_s=0.3)
+    t0 = time.monotonic()
+    r = client.post("/api/design", json={"type": "si", "modes": eight})
+    assert r.status_code == 422 and "budget" in r.json()["detail"][0]["msg"]
+    assert time.monotonic() - t0 < 2.0
+    assert multiprocessing.active_children() == []  # the design's process is gone
+    # and the runner is free for the next design
+    assert client.post("/api/design", json={"type": "zv", "modes": eight[:1]}).status_code == 200
+
+
+def test_busy_design_workers_answer_503(client):
+    import multiprocessing
+    import threading
+    import time
+
+    from app.design_jobs import DesignRunner
+
+    runner = DesignRunner(budget_s=30, workers=1)
+    client.app.state.designs = runner
+    th = threading.Thread(target=runner.call, args=(time.sleep, 2.0))  # holds the one worker
+    th.start()
+    try:
+        while not multiprocessing.active_children():  # its child runs: the slot is taken
+            time.sleep(0.01)
+        r = client.post("/api/design", json={"type": "zv", "modes": [{"frequency_hz": 0.4}]})
+        assert r.status_code == 503 and r.headers["retry-after"] == "2"
+    finally:
+        th.join(30)
+    zv = {"type": "zv", "modes": [{"frequency_hz": 0.4}]}
+    assert client.post("/api/design", json=zv).status_code == 200  # free again

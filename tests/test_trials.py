@@ -411,3 +411,19 @@ def test_opening_the_store_leaves_a_live_process_trial_running(tmp_path):
     status = {t["id"]: t["status"] for t in b.trials()}
     assert status == {mine: "running", dead: "aborted"} and b.aborted_at_open == 1
     assert os.getpid() == int(b.trials()[0]["owner"].split(":")[0])
+
+
+def test_csv_export_escapes_formula_cells_and_keeps_numbers(tmp_path):
+    # OWASP CSV injection: a cell that starts with = + - @ is text, not a formula
+    store = Store(tmp_path)
+    evil = ['=HYPERLINK("http://x.example","click")', "+1+cmd|' /C calc'!A0", "-2+3", "@SUM(A1)"]
+    for i, pid in enumerate(evil):
+        store.start_trial({"study_id": None, "participant_id": pid, "number": i + 1,
+                           "practice": 0, "status": "running", "started": 0.0,
+                           "setting": "shaped", "pendant_mode": "hold", "distance_m": -1.5,
+                           "payload_mass": 7.0})  # fmt: skip
+    with TestClient(create_app(Runtime(), store=store)) as c:
+        text = c.get("/api/export/trials.csv").text
+    rows = list(csv.DictReader(io.StringIO(text)))
+    assert [r["participant_id"] for r in rows] == ["'" + p for p in evil]
+    assert all(r["distance_m"] == "-1.5" for r in rows)  # a negative number stays a number
