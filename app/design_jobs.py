@@ -73,9 +73,9 @@ class DesignRunner:
         times, amps, spec, extra = self.call(_design_parts, req.model_dump())
         return DesignResult(req, ImpulseSequence(times, amps), spec, extra)
 
-    def call(self, fn: Callable, *args: object) -> object:
-        """fn(*args) in a child, on the budget."""
-        if not self._slots.acquire(blocking=False):
+    def call(self, fn: Callable, *args: object, wait: bool = False) -> object:
+        """fn(*args) in a child, on the budget; `wait` for a free worker, or refuse."""
+        if not self._slots.acquire(blocking=wait):
             raise DesignBusyError(f"{DESIGN_WORKERS} designs are running: try again shortly")
         try:
             return self._call(fn, args)

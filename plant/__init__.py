@@ -6,8 +6,9 @@ Imports numpy, scipy and numba only; nothing here knows about shapers or the web
 from .batch import run_batch
 from .config import AxisLimits, CraneConfig, nominal, preset, study
 from .equilibrium import Equilibrium, equilibrium
-from .modal import Mode, axis_modes, linearize, modes, step_amplitudes
-from .moves import MoveResult, bcb_steps, residuals, simulate_move
+from .modal import Mode, axis_modes, linearize, modes, select_axis_modes, step_amplitudes
+from .mode_map import ModeMap
+from .moves import MoveResult, bcb_steps, cable_length_at, residuals, simulate_move
 from .sim import AXES, Simulator, Trajectory, energy, rest_state, run_segments
 
 __all__ = [
@@ -20,6 +21,8 @@ __all__ = [
     "Simulator",
     "Trajectory",
     "axis_modes",
+    "select_axis_modes",
+    "ModeMap",
     "bcb_steps",
     "energy",
     "equilibrium",
@@ -32,6 +35,7 @@ __all__ = [
     "run_batch",
     "run_segments",
     "simulate_move",
+    "cable_length_at",
     "step_amplitudes",
     "study",
 ]

@@ -196,7 +196,11 @@ def axis_modes(c: CraneConfig, axis: str) -> list[Mode]:
     The trolley mode is the one with the largest theta; the bridge modes are the others
     with a visible phi (the rectangle's twist mode has phi_1 = -phi_2, so it counts).
     """
-    ms = modes(c)
+    return select_axis_modes(modes(c), axis)
+
+
+def select_axis_modes(ms: list[Mode], axis: str) -> list[Mode]:
+    """axis_modes' rule applied to modes already found (a ModeMap's, while hoisting)."""
     trolley = max(ms, key=lambda m: abs(m.theta[0]) + abs(m.theta[1]))
     if axis == "trolley":
         return [trolley]

@@ -8,6 +8,7 @@ the shaper as plain arrays (it does not import the shapers package).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -33,12 +34,24 @@ def bcb_steps(distance: float, accel: float, v_max: float) -> tuple[np.ndarray, 
     return np.array([0.0, ta, ta + tc, 2 * ta + tc]), s * np.array([1.0, -1.0, -1.0, 1.0])
 
 
+# A shaper is an impulse sequence (times, amplitudes), or a schedule: a function of
+# the time a command step is issued (s, from the start of the run) giving the
+# sequence for that step. A schedule is how shaping follows a crane that hoists.
+Sequence2 = tuple[np.ndarray, np.ndarray]
+Shaper = Sequence2 | Callable[[float], Sequence2] | None
+
+
 def shape_steps(
-    times: np.ndarray, jumps: np.ndarray, shaper: tuple[np.ndarray, np.ndarray] | None
+    times: np.ndarray, jumps: np.ndarray, shaper: Shaper, t0: float = 0.0
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Convolve acceleration steps with an impulse sequence (times, amplitudes)."""
+    """Convolve acceleration steps with an impulse sequence (times, amplitudes), or with
+    each step's own sequence from a schedule (steps issued at t0 + times)."""
     if shaper is None or times.size == 0:
         return times, jumps
+    if callable(shaper):
+        parts = [shape_steps(np.array([t]), np.array([j]), shaper(t0 + t)) for t, j in
+                 zip(times, jumps)]  # fmt: skip
+        return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
     st, sa = (np.asarray(x, float) for x in shaper)
     if st.shape != sa.shape or st.ndim != 1 or st.size == 0:
         raise ValueError("shaper must be two equal-length 1-D arrays (times, amplitudes)")
@@ -122,16 +135,19 @@ def simulate_move(
     trolley: float = 0.0,
     bridge: float = 0.0,
     pause: float = 0.5,
-    trolley_shaper: tuple[np.ndarray, np.ndarray] | None = None,
-    bridge_shaper: tuple[np.ndarray, np.ndarray] | None = None,
+    trolley_shaper: Shaper = None,
+    bridge_shaper: Shaper = None,
     duration: float = 60.0,
     h_max: float = DEFAULT_STEP,
     record_every: int = 1,
+    hoist_to: tuple[float | None, float | None] = (None, None),
 ) -> MoveResult:
     """Trolley move (both trolleys), a pause, then the bridge move; `duration` s after.
 
-    Distances in m (signed), pause and duration in s. Residual amplitudes are
-    measured from the end of the last (shaped) command.
+    Distances in m (signed), pause and duration in s. `hoist_to` (cable 1, cable 2; None
+    keeps a cable) hoists from the configured lengths at the hoist limits, starting with
+    the first command. Residual amplitudes are measured from the end of the last
+    (shaped or hoisting) command.
     """
     for name, v in (
         ("trolley", trolley),
@@ -150,14 +166,16 @@ def simulate_move(
     ):
         if abs(d) > room:
             raise ValueError(f"{name}: a {d:g} m move does not fit the {room:g} m travel")
-    cmds = []
+    cmds = hoist_commands(c, hoist_to)
     t_next = 0.0
     if trolley:
-        tt, tj = shape_steps(*bcb_steps(trolley, lim.max_accel, lim.max_velocity), trolley_shaper)
+        steps = bcb_steps(trolley, lim.max_accel, lim.max_velocity)
+        tt, tj = shape_steps(*steps, trolley_shaper, 0.0)
         cmds.append(AxisCommand(TROLLEY, tt, tj, 0.0))
         t_next = cmds[-1].end + pause
     if bridge:
-        bt, bj = shape_steps(*bcb_steps(bridge, lim.max_accel, lim.max_velocity), bridge_shaper)
+        bt, bj = shape_steps(*bcb_steps(bridge, lim.max_accel, lim.max_velocity), bridge_shaper,
+                             t_next)  # fmt: skip
         cmds.append(AxisCommand(BRIDGE, bt, bj, t_next))
     t_end = max([cmd.end for cmd in cmds], default=0.0)
     seg_t, seg_acc = segments(cmds, t_end + duration)
@@ -166,3 +184,31 @@ def simulate_move(
     res.residual_pp_m = residuals(traj, t_end)
     res.max_tension_n = [float(x) for x in traj.tensions.max(axis=0)]
     return res
+
+
+def hoist_commands(c: CraneConfig, hoist_to: tuple[float | None, float | None]) -> list:
+    """BCB hoist moves from the configured cable lengths to the targets, from t = 0."""
+    lim = c.limits
+    out = []
+    for i, (target, start) in enumerate(zip(hoist_to, (c.cable_length_1, c.cable_length_2))):
+        if target is None:
+            continue
+        if not (np.isfinite(target) and lim.cable_min <= target <= lim.cable_max):
+            raise ValueError(
+                f"hoist_to: cable {i + 1} to {target!r} m is outside the hoist range "
+                f"{lim.cable_min:g}-{lim.cable_max:g} m"
+            )
+        ht, hj = bcb_steps(target - start, lim.hoist_accel, lim.hoist_speed)
+        out.append(AxisCommand((HOIST[i],), ht, hj, 0.0))
+    return out
+
+
+def cable_length_at(c: CraneConfig, hoist_to: tuple[float | None, float | None], t: float):
+    """The cable lengths hoist_commands give at time t (the plan a schedule follows)."""
+    lengths = [c.cable_length_1, c.cable_length_2]
+    for cmd in hoist_commands(c, hoist_to):
+        i = HOIST.index(cmd.axes[0])
+        for ts, j in zip(cmd.t0 + cmd.times, cmd.jumps):
+            if t > ts:
+                lengths[i] += 0.5 * j * (t - ts) ** 2  # each acceleration step, integrated
+    return tuple(lengths)

@@ -50,7 +50,15 @@ def put_config(
 
 @router.get("/modes")
 def get_modes(rt: RuntimeDep) -> dict:
-    return {"modes": [m.to_dict() for m in rt.modes]}
+    """The modes at the cable lengths the crane has now: they follow hoisting (`exact`:
+    a modal analysis at these lengths; false while hoisting: the interpolated map)."""
+    f = rt.follower
+    return {
+        "modes": [m.to_dict() for m in f.modes],
+        "cable_lengths": list(f.lengths),
+        "exact": f.exact,
+        "map_ready": f.has_map,  # the interpolant over cable lengths (built at start)
+    }
 
 
 @router.post("/runtime/{action}")

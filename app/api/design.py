@@ -69,7 +69,8 @@ async def run_design(req: DesignRequest, rt, designs: DesignRunner) -> dict:
 def modes_for_axis(axis: str, rt: RuntimeDep) -> dict:
     """The plant modes an axis excites, ready to pre-fill a design request."""
     try:
-        return {"axis": axis, "modes": [m.model_dump() for m in design_modes(rt.config, axis)]}
+        ms = design_modes(rt.current_config(), axis)  # at the cable lengths it has now
+        return {"axis": axis, "modes": [m.model_dump() for m in ms]}
     except ValueError as exc:
         raise HTTPException(404, detail=str(exc)) from None
 

@@ -37,6 +37,13 @@ async def put_shaper(axis: str, body: ShaperUpdate, rt: RuntimeDep, designs: Des
     seq = None
     if body.spec is not None and body.times is not None:
         raise field_error("spec", "give either spec or times/amplitudes, not both")
+    if body.spec is not None and body.spec.strip().lower() == "follow":
+        try:  # back to following the crane's modes
+            return rt.follow_shaper(axis)
+        except ConflictError as exc:
+            raise HTTPException(409, detail=str(exc)) from None
+        except ValueError as exc:
+            raise field_error("spec", str(exc)) from None
     if body.spec is not None:
         seq = await spec_field(designs, "spec", body.spec)
     elif body.times is not None or body.amplitudes is not None:

@@ -9,14 +9,17 @@ import json
 import numpy as np
 
 from app.cli.shaper import read_spec
+from app.follow import follow_design, parse_follow, schedule
 from app.jsonsafe import json_safe
 from plant import CraneConfig, modes, preset, simulate_move
+from plant.moves import Shaper
 
 MOVE_EPILOG = """examples:
   dualhoist move --bridge 1.2 --json
   dualhoist move --bridge 1.2 --bridge-shaper 'zv:0.384*zv:0.454*zv:0.796' --json
   dualhoist move --trolley 0.8 --pause 0.5 --bridge 1.0 --damping --plot hooks.png
   dualhoist move --bridge 1.2 --set payload_mass=70 --csv run.csv
+  dualhoist move --bridge 1.2 --hoist-to 0.7 --bridge-shaper follow --json
 distances in m (signed), times in s. Residuals are peak-to-peak hook displacement
 after the last command, over --duration seconds."""
 
@@ -69,8 +72,23 @@ def add_parsers(sub: argparse._SubParsersAction) -> None:
     v.add_argument("--trolley", type=float, default=0.0, metavar="D", help="trolley move, m")
     v.add_argument("--bridge", type=float, default=0.0, metavar="D", help="bridge move, m")
     v.add_argument("--pause", type=float, default=0.5, metavar="S", help="pause between, s")
-    v.add_argument("--trolley-shaper", metavar="SPEC", help="e.g. zv:0.407")
-    v.add_argument("--bridge-shaper", metavar="SPEC", help="e.g. 'zv:0.384*zv:0.454'")
+    v.add_argument(
+        "--trolley-shaper",
+        metavar="SPEC",
+        help="e.g. zv:0.407, or follow[:TYPE]: designed from the modes the crane has, "
+        "length-scheduled while hoisting",
+    )
+    v.add_argument(
+        "--bridge-shaper", metavar="SPEC", help="e.g. 'zv:0.384*zv:0.454', or follow[:TYPE]"
+    )
+    v.add_argument(
+        "--hoist-to",
+        type=float,
+        metavar="L",
+        help="hoist both cables to L m during the move, from the first command",
+    )
+    v.add_argument("--hoist-to-1", type=float, metavar="L", help="hoist cable 1 only")
+    v.add_argument("--hoist-to-2", type=float, metavar="L", help="hoist cable 2 only")  # fmt: skip
     v.add_argument(
         "--duration",
         type=float,
@@ -136,25 +154,41 @@ def run_modes(args: argparse.Namespace) -> int:
     return 0
 
 
-def _shaper(spec: str | None) -> tuple[np.ndarray, np.ndarray] | None:
+def _shaper(spec: str | None, cfg: CraneConfig, axis: str, hoist_to: tuple) -> Shaper:
     if not spec:
         return None
+    kind = parse_follow(spec)
+    if kind is not None:
+        if hoist_to == (None, None):
+            s = follow_design(cfg, axis, kind)
+            return s.times, s.amplitudes
+        return schedule(cfg, axis, hoist_to, kind)
     s = read_spec(spec)
     return s.times, s.amplitudes
+
+
+def hoist_targets(args: argparse.Namespace) -> tuple[float | None, float | None]:
+    """--hoist-to L for both cables, --hoist-to-1 / -2 for one (which win)."""
+    both = args.hoist_to
+    l1 = args.hoist_to_1 if args.hoist_to_1 is not None else both
+    l2 = args.hoist_to_2 if args.hoist_to_2 is not None else both
+    return l1, l2
 
 
 def run_move(args: argparse.Namespace) -> int:
     cfg = config_from_args(args)
     if args.trolley == 0 and args.bridge == 0:
         raise ValueError("nothing to move: give --trolley D and/or --bridge D")
+    hoist_to = hoist_targets(args)
     res = simulate_move(
         cfg,
         args.trolley,
         args.bridge,
         args.pause,
-        _shaper(args.trolley_shaper),
-        _shaper(args.bridge_shaper),
+        _shaper(args.trolley_shaper, cfg, "trolley", hoist_to),
+        _shaper(args.bridge_shaper, cfg, "bridge", hoist_to),
         args.duration,
+        hoist_to=hoist_to,
     )
     out = res.to_dict()
     tr = res.trajectory

@@ -84,11 +84,12 @@ def run(args: argparse.Namespace) -> int:
 
     from app.access import TOKEN_ENV, policy_for
     from app.api import create_app
+    from app.design_jobs import DesignRunner
     from app.live.runtime import Runtime
     from app.study.session import StudySlot
     from app.sysid.live import LiveRuns
     from app.viser.app import ViserApp
-    from plant import preset
+    from plant import ModeMap, preset
 
     for name in ("api_port", "viser_port"):
         if not 0 <= getattr(args, name) <= 65535:
@@ -107,7 +108,13 @@ def run(args: argparse.Namespace) -> int:
     if store.aborted_at_open:
         print(f"dualhoist: marked {store.aborted_at_open} trial(s) left running by a stopped"
               " process as aborted")  # fmt: skip
-    rt = Runtime(preset(args.preset), rate_hz=args.rate)
+    # each configuration's mode map (modes over cable lengths) is built in a child
+    maps = DesignRunner(budget_s=120.0, workers=1)
+    rt = Runtime(
+        preset(args.preset),
+        rate_hz=args.rate,
+        build_mode_map=lambda c: maps.call(ModeMap.build, c, wait=True),
+    )
     rt.start()
     sysid = LiveRuns(rt)  # one identification slot for the panel and the API
     study = StudySlot(rt, store)  # one study session for the panel and the API

@@ -31,6 +31,15 @@ class ConfigChanged(Event):
 
 
 @dataclass(frozen=True)
+class ModesChanged(Event):
+    """The modes moved with the cable lengths (hoisting), not with a new configuration."""
+
+    modes_hz: tuple[float, ...]
+    cable_lengths: tuple[float, float]
+    exact: bool  # an exact modal analysis (hoists still), or the interpolated map
+
+
+@dataclass(frozen=True)
 class ShaperChanged(Event):
     axis: str
     label: str
@@ -71,6 +80,7 @@ class IdentificationChanged(Event):
 
 KINDS = {
     ConfigChanged: "config",
+    ModesChanged: "modes",
     ShaperChanged: "shaper",
     PendantChanged: "pendant",
     EStopChanged: "estop",

@@ -25,14 +25,24 @@ from app.live.events import (
     EventBus,
     FaultChanged,
     IdentificationChanged,
+    ModesChanged,
     PendantChanged,
     ShaperChanged,
     TrialChanged,
 )
+from app.live.mode_follow import ModeFollower
 from app.live.pendant import MODES as PENDANT_MODES
 from app.live.pendant import Pendant, PendantEvent
 from app.live.snapshot import Snapshot
-from plant import CraneConfig, Simulator, axis_modes, modes, nominal
+from plant import (
+    CraneConfig,
+    ModeMap,
+    Simulator,
+    axis_modes,
+    modes,
+    nominal,
+    select_axis_modes,
+)
 from plant.drives import crane_servos
 from shapers import (
     MAX_DURATION_S,
@@ -120,7 +130,14 @@ class _Crane:
 class Runtime:
     """The live crane. rate_hz physics steps per second of wall clock."""
 
-    def __init__(self, config: CraneConfig | None = None, rate_hz: float = 1000.0) -> None:
+    def __init__(
+        self,
+        config: CraneConfig | None = None,
+        rate_hz: float = 1000.0,
+        build_mode_map: Callable[[CraneConfig], ModeMap] | None = None,
+    ) -> None:
+        """build_mode_map: how to build a configuration's ModeMap (the server builds it
+        in a child process); without one the modes follow hoisting by exact analyses."""
         if not 100 <= rate_hz <= 10000:
             raise ValueError("rate_hz must be within 100-10000")
         self.rate_hz = float(rate_hz)
@@ -147,9 +164,13 @@ class Runtime:
         self.labels: dict[str, str] = {}
         self._seqs: dict[str, ImpulseSequence] = {}
         self.shaping: dict[str, bool] = {"bridge": True, "trolley": True, "hoist": True}
+        # axes whose shaper follows the crane's modes (the defaults do; a custom one not)
+        self.follow: dict[str, bool] = {"bridge": True, "trolley": True, "hoist": False}
+        self._retune: set[str] = set()  # follow axes waiting for rest to be retuned
         self.bus = EventBus()
         self.trial: TrialChanged | None = None  # the trial loaded, if any (blind or not)
         self.pendant.on_change = self._pendant_changed
+        self.follower = ModeFollower(build_mode_map)
         self._install(self._build(config or nominal()), keep_shapers=False)
 
     # -- events ----------------------------------------------------------------------
@@ -220,11 +241,14 @@ class Runtime:
         return _Crane(c, sim, ms, servos, channels, default_shapers(c))
 
     def _install(self, crane: _Crane, keep_shapers: bool) -> None:
-        self.config, self.sim, self.modes = crane.config, crane.sim, crane.modes
+        self.config, self.sim = crane.config, crane.sim
+        self.follower.reset(crane.config, crane.modes)
         self.servos, self.channels = crane.servos, crane.channels
         if not keep_shapers:
             for axis, (seq, label) in crane.defaults.items():
                 self._seqs[axis], self.labels[axis] = seq, label
+                self.follow[axis] = axis != "hoist"
+        self._retune.clear()
         for axis, seq in self._seqs.items():
             for ch in SHAPER_AXES[axis]:
                 self.channels[ch].set_shaper(seq, self.shaping[axis])
@@ -287,6 +311,7 @@ class Runtime:
             for axis, (seq, label) in shapers.items():
                 self._seqs[axis], self.labels[axis] = seq, label
                 self.shaping[axis] = shaped
+                self.follow[axis] = False  # the protocol's shapers, as the study defines
             self.trial = TrialChanged("loaded", blind, "shaped" if shaped else "unshaped")
             self._install(crane, keep_shapers=True)  # its snapshot already knows "blind"
             self.bus.publish(self.trial)
@@ -383,6 +408,7 @@ class Runtime:
             "axis": axis,
             "enabled": self.shaping[axis],
             "spec": self.labels[axis],
+            "follow": self.follow[axis],  # retuned to the modes as the cables change
             **self._seqs[axis].to_dict(),
         }
 
@@ -403,6 +429,8 @@ class Runtime:
                     raise ConflictError(f"the {axis} axis is moving; change its shaper at rest")
                 self.labels[axis] = label or "custom"
                 self._seqs[axis] = seq
+                self.follow[axis] = False  # the user's shaper stays as it is
+                self._retune.discard(axis)
             if enabled is not None:
                 self.shaping[axis] = bool(enabled)
             for ch in SHAPER_AXES[axis]:
@@ -581,8 +609,62 @@ class Runtime:
                     last_pub = now
             time.sleep(0.002)
 
+    # -- the modes as they are now -----------------------------------------------------
+    @property
+    def modes(self) -> list:
+        """The crane's modes at its present cable lengths (they follow hoisting)."""
+        return self.follower.modes
+
+    def cable_lengths(self) -> tuple[float, float]:
+        return float(self.sim.dp[4]), float(self.sim.dp[5])
+
+    def current_config(self) -> CraneConfig:
+        """The configuration with the cable lengths the crane has now."""
+        l1, l2 = self.cable_lengths()
+        lim = self.config.limits
+        clip = lambda v: min(max(v, lim.cable_min), lim.cable_max)  # noqa: E731
+        return self.config.replace(cable_length_1=clip(l1), cable_length_2=clip(l2))
+
+    def _follow_modes(self) -> None:
+        still = all(self.channels[ch].idle for ch in SHAPER_AXES["hoist"])
+        if self.follower.update(*self.cable_lengths(), still):
+            f = self.follower
+            self.bus.publish(
+                ModesChanged(tuple(m.frequency_hz for m in f.modes), f.lengths, f.exact)
+            )
+            if f.exact:  # the hoists stopped at new lengths: retune the follow shapers
+                self._retune |= {a for a, on in self.follow.items() if on}
+        for axis in sorted(self._retune):
+            if self.axis_idle(axis):  # a shaper is swapped at rest only
+                self._retune.discard(axis)
+                self._install_follow(axis)
+
+    def follow_shaper(self, axis: str) -> dict:
+        """Let the axis shaper follow the crane again: a ZV at the axis' modes now."""
+        if axis not in ("bridge", "trolley"):
+            raise ValueError(f"axis: only the bridge and trolley shapers follow, not {axis!r}")
+        with self._lock:
+            if not self.axis_idle(axis):
+                raise ConflictError(f"the {axis} axis is moving; change its shaper at rest")
+            self.follow[axis] = True
+            self._install_follow(axis)
+            return self.shaper(axis)
+
+    def _install_follow(self, axis: str) -> None:
+        targets = [TargetMode(m.frequency_hz, m.damping_ratio)
+                   for m in select_axis_modes(self.follower.modes, axis)]  # fmt: skip
+        if not targets:
+            return
+        seq = design_shaper("zv", targets)
+        self._seqs[axis], self.labels[axis] = seq, to_spec("zv", targets)
+        for ch in SHAPER_AXES[axis]:
+            self.channels[ch].set_shaper(seq, self.shaping[axis])
+        self.pendant.log("runtime", "shaper", axis=axis, detail=f"follow {self.labels[axis]}")
+        self._publish_shaper(axis)
+
     # -- snapshots ---------------------------------------------------------------------
     def _publish(self) -> None:
+        self._follow_modes()
         snap = self._make_snapshot()
         self._snapshot = snap
         self._snap_seq += 1

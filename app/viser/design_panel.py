@@ -145,7 +145,10 @@ class DesignPanel:
         self.changed()
 
     def _on_event(self, ev) -> None:
-        if ev.kind == "config":  # a new crane: its modes fill the design in
+        if ev.kind == "config" or (ev.kind == "modes" and ev.exact):
+            # a new crane, or the same one hoisted to new lengths: its modes now fill
+            # the design in (the map's interpolated modes while hoisting would redraw
+            # 30 times a second; the exact ones come when the hoists stop)
             self.prefill()
             self._visibility()
             self.changed()
@@ -190,7 +193,7 @@ class DesignPanel:
 
     def prefill(self) -> None:
         """Design frequencies from the plant's modes for the chosen axis."""
-        ms = design_modes(self.rt.config, self.axis.value)
+        ms = design_modes(self.rt.current_config(), self.axis.value)
         for i, row in enumerate(self.rows):
             if i < len(ms):
                 row["f"].value = round(ms[i].frequency_hz, 4)
@@ -203,7 +206,7 @@ class DesignPanel:
     def _visibility(self) -> None:
         """Show each type's own parameters only."""
         t = TYPE_OF[self.type.value]
-        n_axis = len(design_modes(self.rt.config, self.axis.value))
+        n_axis = len(design_modes(self.rt.current_config(), self.axis.value))
         for i, row in enumerate(self.rows):
             shown = i < max(n_axis, 1) or bool(row["use"].value)
             row["use"].visible = row["f"].visible = row["zeta"].visible = shown
@@ -301,7 +304,7 @@ class DesignPanel:
                     continue  # a newer change is waiting; skip drawing stale work
                 plant = [
                     (m.frequency_hz, m.damping_ratio)
-                    for m in axis_modes(self.rt.config, self.axis.value)
+                    for m in axis_modes(self.rt.current_config(), self.axis.value)
                 ]
                 self.result = res.to_dict(plant)
                 self.seq = res.shaper

@@ -1,0 +1,90 @@
+"""Issue 12: modes and shapers that follow hoisting; moves that hoist."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from app.live.runtime import Runtime
+from plant import CraneConfig, ModeMap, axis_modes, modes, simulate_move
+from plant.sim import energy
+from shapers import ImpulseSequence, residual_vibration
+
+
+def hoist(rt: Runtime, to: float) -> None:
+    """Hold hoist-up until both cables are at most `to`, then let the crane settle."""
+    rt.pendant.press("hoist", 1, source="test", hold_s=60)
+    while rt.cable_lengths()[0] > to:
+        rt.advance(0.05)
+    rt.pendant.release(source="test")
+    rt.advance(2.0)
+
+
+def test_the_mode_map_matches_exact_analyses():
+    c = CraneConfig()
+    mm = ModeMap.build(c)
+    rng = np.random.default_rng(7)
+    for l1, l2 in [*rng.uniform(0.35, 2.55, (12, 2)), (0.8, 0.8), (2.2, 2.2)]:
+        exact = [m.frequency_hz for m in modes(c.replace(cable_length_1=l1, cable_length_2=l2))]
+        got = [m.frequency_hz for m in mm.at(l1, l2)]
+        assert got == pytest.approx(exact, rel=0.006)
+    node = float(mm.lengths[5])  # at a node the spline passes through the analysis
+    exact = [m.frequency_hz for m in modes(c.replace(cable_length_1=node, cable_length_2=node))]
+    assert [m.frequency_hz for m in mm.at(node, node)] == pytest.approx(exact, rel=1e-9)
+
+
+def test_after_a_hoist_modes_and_follow_shapers_describe_the_crane_as_it_is():
+    rt = Runtime()
+    events = []
+    rt.subscribe(events.append)
+    before = rt.shaper("trolley")["times"]
+    hoist(rt, 0.8)
+    l1, l2 = rt.cable_lengths()
+    now = rt.config.replace(cable_length_1=l1, cable_length_2=l2)
+    assert [m.frequency_hz for m in rt.modes] == pytest.approx(
+        [m.frequency_hz for m in modes(now)], rel=1e-9
+    )
+    assert any(e.kind == "modes" and e.exact for e in events)
+    for axis in ("trolley", "bridge"):
+        sh = rt.shaper(axis)
+        assert sh["follow"]
+        seq = ImpulseSequence(sh["times"], sh["amplitudes"])
+        for m in axis_modes(now, axis):  # every mode of its axis, from its own analysis
+            assert residual_vibration(seq, m.frequency_hz, m.damping_ratio) <= 0.02
+    assert rt.shaper("trolley")["times"] != pytest.approx(before)
+
+
+def test_a_custom_shaper_stays_fixed_through_hoisting():
+    rt = Runtime()
+    custom = ImpulseSequence([0.0, 0.6, 1.3], [0.3, 0.4, 0.3])
+    rt.set_shaper("bridge", custom, "mine", True)
+    hoist(rt, 1.1)
+    sh = rt.shaper("bridge")
+    assert sh["spec"] == "mine" and not sh["follow"]
+    assert sh["times"] == pytest.approx(custom.times) and sh["amplitudes"] == pytest.approx(
+        custom.amplitudes
+    )
+    assert rt.shaper("trolley")["follow"]  # the other axis still follows
+    rt.follow_shaper("bridge")  # until the user asks for follow again
+    assert rt.shaper("bridge")["follow"] and rt.shaper("bridge")["spec"] != "mine"
+
+
+def test_hoisting_at_rest_changes_the_energy_by_m_g_dh():
+    c = CraneConfig()
+    res = simulate_move(c, hoist_to=(1.0, 1.0), duration=3.0)
+    e = energy(c, res.trajectory)
+    mass = c.payload_mass + c.hook_mass_1 + c.hook_mass_2
+    assert res.trajectory.drive_pos[-1, 4:6] == pytest.approx([1.0, 1.0], abs=1e-9)
+    assert e[-1] - e[0] == pytest.approx(mass * c.gravity * (1.5 - 1.0), rel=1e-6)
+
+
+def test_move_hoist_to_is_checked_and_runs_from_the_cli():
+    base = [sys.executable, "-m", "app.cli", "move", "--bridge", "1.0", "--duration", "5"]
+    ok = subprocess.run([*base, "--hoist-to", "1.0", "--bridge-shaper", "follow", "--json"],
+                        capture_output=True, text=True)  # fmt: skip
+    assert ok.returncode == 0 and '"status": "ok"' in ok.stdout
+    bad = subprocess.run([*base, "--hoist-to", "5"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "hoist" in bad.stderr and len(bad.stderr.splitlines()) == 1
