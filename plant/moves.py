@@ -35,8 +35,8 @@ def bcb_steps(distance: float, accel: float, v_max: float) -> tuple[np.ndarray, 
 
 
 # A shaper is an impulse sequence (times, amplitudes), or a schedule: a function of
-# the time a command step is issued (s, from the start of the run) giving the
-# sequence for that step. A schedule is how shaping follows a crane that hoists.
+# the time an acceleration pulse starts (s, from the start of the run) giving the
+# sequence for that pulse. A schedule is how shaping follows a crane that hoists.
 Sequence2 = tuple[np.ndarray, np.ndarray]
 Shaper = Sequence2 | Callable[[float], Sequence2] | None
 
@@ -49,8 +49,11 @@ def shape_steps(
     if shaper is None or times.size == 0:
         return times, jumps
     if callable(shaper):
-        parts = [shape_steps(np.array([t]), np.array([j]), shaper(t0 + t)) for t, j in
-                 zip(times, jumps)]  # fmt: skip
+        # asked once per acceleration pulse (a BCB is two: a step and the step that
+        # ends it). Shaping both steps of a pulse alike keeps its velocity change:
+        # steps shaped by different sequences would leave the axis creeping.
+        parts = [shape_steps(times[i : i + 2], jumps[i : i + 2], shaper(t0 + times[i]))
+                 for i in range(0, times.size, 2)]  # fmt: skip
         return np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts])
     st, sa = (np.asarray(x, float) for x in shaper)
     if st.shape != sa.shape or st.ndim != 1 or st.size == 0:

@@ -64,9 +64,16 @@ class MoveRequest(BaseModel):
     trolley: float = Field(0.0, ge=-100, le=100, description="trolley move (both trolleys), m")
     bridge: float = Field(0.0, ge=-100, le=100, description="bridge move, m")
     pause: float = Field(0.5, ge=0, le=60)
-    trolley_shaper: str | None = SPEC
-    bridge_shaper: str | None = SPEC
+    trolley_shaper: str | None = Field(
+        None, max_length=MAX_SPEC_CHARS, description="a spec, or follow[:TYPE] (see the CLI)"
+    )
+    bridge_shaper: str | None = Field(None, max_length=MAX_SPEC_CHARS)
     duration: float = Field(60.0, gt=0, le=600, description="simulated time after the move, s")
+    hoist_to: float | None = Field(
+        None, ge=0.3, le=2.6, description="hoist both cables to this length during the move, m"
+    )
+    hoist_to_1: float | None = Field(None, ge=0.3, le=2.6, description="cable 1 only, m")
+    hoist_to_2: float | None = Field(None, ge=0.3, le=2.6, description="cable 2 only, m")
     config: dict | None = Field(None, description="configuration fields to change for this move")
 
 

@@ -202,7 +202,9 @@ class ControlPanel:
             else:
                 what = "no shaper"
             state = "on" if sh["enabled"] else "**off**"
-            lines.append(f"- {axis}: {state}: {what}")
+            kind = " (follows the modes)" if sh.get("follow") else (
+                " (custom, fixed)" if len(sh["times"]) > 1 else "")  # fmt: skip
+            lines.append(f"- {axis}: {state}: {what}{kind}")
         self.shaper_text.content = "\n".join(lines)
 
     def update_readout(self, snap: dict) -> None:

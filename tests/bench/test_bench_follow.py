@@ -1,0 +1,37 @@
+"""Issue 12: residual sway of moves made while hoisting from 1.5 m, unshaped, with a
+ZV fixed at the start lengths, and with the length-scheduled follow shaper."""
+
+from conftest import readme_row, table
+
+from app.follow import follow_design, schedule
+from plant import CraneConfig, simulate_move
+
+MOVES = {"bridge": 1.2, "trolley": 1.0}
+
+
+def residual(c: CraneConfig, axis: str, final: float, shaper) -> float:
+    r = simulate_move(c, duration=30.0, hoist_to=(final, final),
+                      **{axis: MOVES[axis], f"{axis}_shaper": shaper})  # fmt: skip
+    return max(r.residual_pp_m[h]["total"] for h in ("hook1", "hook2"))
+
+
+def test_bench_moves_while_hoisting():
+    c = CraneConfig()
+    rows, summary = [], []
+    for axis in ("bridge", "trolley"):
+        fixed = follow_design(c, axis)
+        for final in (1.2, 0.9, 0.6):
+            hoist = (final, final)
+            un = residual(c, axis, final, None)
+            fx = residual(c, axis, final, (fixed.times, fixed.amplitudes))
+            fo = residual(c, axis, final, schedule(c, axis, hoist))
+            rows.append([f"{axis} {MOVES[axis]} m, 1.5 -> {final} m", f"{1e3 * un:.1f}",
+                         f"{1e3 * fx:.1f}", f"{1e3 * fo:.1f}"])  # fmt: skip
+            summary.append(f"{axis[0]}{final}: {1e3 * un:.0f}/{1e3 * fx:.0f}/{1e3 * fo:.0f}")
+    table("residual sway while hoisting (peak-to-peak, mm)",
+          ["move", "unshaped", "ZV fixed at 1.5 m", "follow (scheduled ZV)"], rows)  # fmt: skip
+    readme_row(
+        "moves while hoisting from 1.5 m, residual mm unshaped/fixed ZV/follow "
+        "(b = bridge 1.2 m, t = trolley 1.0 m, to 1.2/0.9/0.6 m)",
+        ", ".join(summary),
+    )
