@@ -88,3 +88,43 @@ def test_move_hoist_to_is_checked_and_runs_from_the_cli():
     assert ok.returncode == 0 and '"status": "ok"' in ok.stdout
     bad = subprocess.run([*base, "--hoist-to", "5"], capture_output=True, text=True)
     assert bad.returncode == 2 and "hoist" in bad.stderr and len(bad.stderr.splitlines()) == 1
+
+
+def test_follow_schedules_the_trolley_shaper_along_the_hoist():
+    """A trolley move while hoisting 1.5 -> 0.7 m. Bounds from the pendulum itself:
+    - a ZV fixed at the start frequency f0, met by a pulse whose window midpoint sees
+      the frequency f, leaves |cos(pi f / 2 f0)| of that pulse's sway;
+    - the scheduled ZV meets the midpoint frequency, and what it leaves comes from the
+      swing growing while the cable shortens between its two impulses (amplitude
+      ~ L^-3/4, the adiabatic invariant E/w): at most (3/8) dL / L of the sway, dL the
+      hoisting over the window."""
+    from app.follow import follow_design, schedule
+    from plant import cable_length_at
+
+    c, hoist = CraneConfig(), (0.7, 0.7)
+
+    def res(shaper) -> float:
+        r = simulate_move(c, trolley=1.0, duration=30.0, hoist_to=hoist, trolley_shaper=shaper)
+        return r.residual_pp_m["hook1"]["total"]
+
+    fixed = follow_design(c, "trolley")
+    unshaped, fx, fo = (
+        res(None),
+        res((fixed.times, fixed.amplitudes)),
+        res(schedule(c, "trolley", hoist)),
+    )
+    f0 = axis_modes(c, "trolley")[0].frequency_hz
+    lim = c.limits
+    ta = lim.max_velocity / lim.max_accel
+    pulses = (0.0, 1.0 / lim.max_velocity)  # the BCB's accel and decel pulses start
+    v_fixed, grow = [], []
+    for s in pulses:
+        l_mid = cable_length_at(c, hoist, s + ta / 2 + fixed.duration / 2)[0]
+        at = c.replace(cable_length_1=l_mid, cable_length_2=l_mid)
+        f = axis_modes(at, "trolley")[0].frequency_hz
+        v_fixed.append(abs(np.cos(np.pi * f / (2 * f0))))
+        tau = 1 / (2 * f)
+        grow.append(3 / 8 * lim.hoist_speed * tau / l_mid)
+    assert fx >= 0.5 * max(v_fixed) * unshaped  # the fixed ZV is mismatched, as predicted
+    assert fo <= max(grow) * unshaped  # the scheduled one leaves only the growth term
+    assert fo <= 0.25 * fx
