@@ -3,7 +3,8 @@
 Writes PNG figures, CSV data and summary.md into --out: residual amplitude vs move
 distance (trolley and bridge, unshaped and shaped, undamped and damped), L-shaped moves,
 modal coupling after single-mode releases, modes vs payload mass / width / width ratio
-(modal analysis beside the identification procedure) and mode shapes. --quick uses
+(modal analysis beside the identification procedure), mode shapes, and moves made while
+hoisting (unshaped, fixed ZV, length-scheduled follow). --quick uses
 coarser grids and shorter records.
 """
 
@@ -20,6 +21,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from app.report_hoisting import residual_while_hoisting, schedule_figure  # noqa: E402
 from app.sysid.procedure import identify_amplitudes, identify_frequencies  # noqa: E402
 from plant import (  # noqa: E402
     axis_modes,
@@ -376,6 +378,9 @@ def build_report(out_dir: str | Path, quick: bool = False) -> dict:
         "modes": modes_vs_parameters(out, quick),
     }
     shapes = mode_shapes(out)
+    bar = Progress("moves while hoisting", 2 * (5 if quick else 11))
+    res["hoisting"] = residual_while_hoisting(out, quick, bar.step)
+    schedule_figure(out / "hoisting_schedule.png")
     res["elapsed_s"] = time.perf_counter() - t0
     lines = [
         "# dualhoist report: thesis chapter 4 from the model",
@@ -417,6 +422,16 @@ def build_report(out_dir: str | Path, quick: bool = False) -> dict:
         "model (deg, hook 1 / 2) | identified |",
         "|---|---|---|---|---|---|---|---|---|",
         *res["modes"]["table"],
+        "",
+        "## Moves while hoisting from 1.5 m (residual_while_hoisting.png)",
+        "- trolley: follow (length-scheduled ZV) over a ZV fixed at 1.5 m, worst final "
+        "length: "
+        + (
+            "-"
+            if res["hoisting"]["trolley_follow_over_fixed_max"] is None
+            else f"{res['hoisting']['trolley_follow_over_fixed_max']:.2f}"
+        ),
+        "- how the impulses are timed: hoisting_schedule.png",
         "",
         "## Mode shapes (nominal)",
         "",

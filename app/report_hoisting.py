@@ -56,8 +56,9 @@ def residual_while_hoisting(out: Path, quick: bool, progress=None) -> dict:
         ):
             ax.semilogy(x, [1e3 * max(r[k], 1e-4) for r in sel], style, label=label)
         ax.axvline(START_M, color="0.7", lw=0.8)
-        ax.set(xlabel="final cable length (m), start 1.5 m",
-               ylabel="residual p-p (mm)", title=f"{axis} {MOVES[axis]} m while hoisting")  # fmt: skip
+        title = f"{axis} {MOVES[axis]} m while hoisting"
+        ax.set(xlabel="final cable length (m), start 1.5 m", ylabel="residual p-p (mm)",
+               title=title)  # fmt: skip
         ax.grid(alpha=0.3, which="both")
     axes[0].legend()
     fig.savefig(out / "residual_while_hoisting.png", dpi=100)

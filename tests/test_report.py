@@ -7,7 +7,8 @@ import sys
 import numpy as np
 import pytest
 
-FILES = ["residual_vs_distance", "l_shaped", "modal_coupling", "modes_vs_parameters", "mode_shapes"]
+FILES = ["residual_vs_distance", "l_shaped", "modal_coupling", "modes_vs_parameters", "mode_shapes",
+         "residual_while_hoisting"]  # fmt: skip
 
 
 def test_report_quick_writes_everything(tmp_path):
@@ -46,3 +47,17 @@ def test_report_quick_writes_everything(tmp_path):
     f = [float(r["modal_hz"]) for r in rows]
     assert min(abs(x - np.sqrt(9.81 / 1.5) / (2 * np.pi)) for x in f) > 1e-3
     assert "modes vs parameters" in p.stderr  # progress bars
+    assert (tmp_path / "hoisting_schedule.png").read_bytes()[:4] == b"\x89PNG"
+    # moves while hoisting: with no hoisting (final = start) follow is the fixed ZV, so
+    # both leave the same; the unshaped move leaves what a move without hoist_to leaves
+    from plant import nominal, simulate_move
+
+    hoisting = list(csv.DictReader((tmp_path / "residual_while_hoisting.csv").open()))
+    assert {r["axis"] for r in hoisting} == {"bridge", "trolley"}
+    for r in hoisting:
+        if float(r["final_cable_m"]) == 1.5:
+            assert float(r["follow_m"]) == pytest.approx(float(r["fixed_zv_m"]), rel=1e-9)
+            d = 1.2 if r["axis"] == "bridge" else 1.0
+            plain = simulate_move(nominal(), duration=30.0, **{r["axis"]: d}).residual_pp_m
+            top = max(plain[h]["total"] for h in ("hook1", "hook2"))
+            assert float(r["unshaped_m"]) == pytest.approx(top, rel=1e-9)
