@@ -32,12 +32,34 @@ class StreamingShaper:
         self._buf = [0.0] * self._size
         self._k = 0
         self._last_nonzero = -self._size  # index of the newest non-zero sample
+        self._total = 0.0  # running sum of every sample: pending() takes window sums
+        self._sums = [0.0] * self._size  # the running sum after each buffered sample
 
     def reset(self) -> None:
         """Forget the history (as if every earlier sample were 0)."""
         self._buf = [0.0] * self._size
         self._k = 0
         self._last_nonzero = -self._size
+        self._total = 0.0
+        self._sums = [0.0] * self._size
+
+    def _window(self, n: int) -> float:
+        """Sum of the newest n samples pushed (fewer if fewer were)."""
+        k, size = self._k, self._size
+        if n <= 0 or k == 0:
+            return 0.0
+        if n >= k:
+            return self._total
+        return self._total - self._sums[(k - 1 - n) % size]
+
+    def pending(self, future_sum: float = 0.0) -> float:
+        """The sum of every output still to come, if the inputs from now on sum to
+        future_sum (and end): each impulse has yet to act on the newest samples its
+        delay spans. Times dt, it is the distance a velocity command still covers."""
+        out = 0.0
+        for m, w0, w1 in self._taps:
+            out += w0 * self._window(m) + w1 * self._window(m + 1)
+        return out + self.seq.gain * future_sum
 
     @property
     def quiet(self) -> bool:
@@ -55,6 +77,8 @@ class StreamingShaper:
         size = self._size
         buf = self._buf
         buf[k % size] = u
+        self._total += u
+        self._sums[k % size] = self._total
         if u != 0.0:
             self._last_nonzero = k
         out = 0.0

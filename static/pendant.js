@@ -94,6 +94,14 @@ function show(s) {
   const a = s.axes;
   $("mode").textContent = s.pendant.mode;
   $("x").textContent = a.bridge.position.toFixed(2);
+  // where the bridge and trolleys stop if let go now (shaped axes coast for seconds)
+  const known = [a.bridge, a.trolley_1, a.trolley_2].every((d) => d.stop_at != null);
+  const mid = (k) => 0.5 * (a.trolley_1[k] + a.trolley_2[k]);
+  const moving = known && (Math.abs(a.bridge.stop_at - a.bridge.position) > 0.005 ||
+    Math.abs(mid("stop_at") - mid("position")) > 0.005);
+  $("stop").textContent = moving
+    ? `stops at x ${a.bridge.stop_at.toFixed(2)} m, y ${mid("stop_at").toFixed(2)} m` : "";
+  $("stop").dataset.x = known ? String(a.bridge.stop_at) : "";
   $("y").textContent = a.trolley_1.position.toFixed(2) + " / " + a.trolley_2.position.toFixed(2);
   $("l").textContent = a.hoist_1.position.toFixed(2) + " / " + a.hoist_2.position.toFixed(2);
   const g = s.angles_deg;

@@ -128,3 +128,31 @@ def test_follow_schedules_the_trolley_shaper_along_the_hoist():
     assert fx >= 0.5 * max(v_fixed) * unshaped  # the fixed ZV is mismatched, as predicted
     assert fo <= max(grow) * unshaped  # the scheduled one leaves only the growth term
     assert fo <= 0.25 * fx
+
+
+def test_the_scene_shows_a_ghost_where_the_crane_will_stop():
+    import viser
+
+    from app.viser.scene import CraneScene
+
+    server = viser.ViserServer(port=0, verbose=False)
+    try:
+        rt = Runtime()
+        scene = CraneScene(server, rt.config)
+        rest_mark = np.array(rt.snapshot()["laser"][0])
+        x0 = rt.drive("bridge").position
+        rt.pendant.press("bridge", 1, source="test", hold_s=60)
+        rt.advance(1.5)
+        rt.pendant.release(source="test")
+        rt.advance(0.3)  # coasting through the bridge shaper
+        scene.update(rt.snapshot())
+        ghost = np.array(scene.ghost_marks[0].position)
+        assert scene.ghost_marks[0].visible and scene.ghost_outline.visible
+        rt.advance(8.0)
+        final = rt.drive("bridge").position
+        # the ghost mark is the mark at rest, moved to where the bridge ended
+        assert ghost[:2] == pytest.approx(rest_mark + [final - x0, 0.0], abs=1e-6)
+        scene.update(rt.snapshot())
+        assert not scene.ghost_marks[0].visible  # at rest: no ghost
+    finally:
+        server.stop()

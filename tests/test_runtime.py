@@ -297,3 +297,26 @@ def test_the_in_memory_log_is_a_ring_but_a_trial_keeps_its_whole_log(tmp_path):
     mon.abort("test")
     logged = store.events(mon.trial_id)
     assert sum(e["action"] == "release" for e in logged) == n  # SQLite has all of it
+
+
+@pytest.mark.parametrize("shaped", [True, False])
+@pytest.mark.parametrize("mode", ["hold", "step"])
+def test_the_predicted_stop_is_where_the_axis_stops(shaped, mode):
+    """Taken while the axis still runs (held, coasting through its shaper, or in a fixed
+    step), the prediction must be the position the physics ends at."""
+    rt = Runtime()
+    rt.set_shaper("bridge", None, None, shaped)
+    rt.pendant.set_mode(mode)
+    rt.pendant.press("bridge", +1, source="test", hold_s=60)
+    rt.advance(1.5)
+    held = rt.snapshot()["axes"]["bridge"]["stop_at"]  # if let go now
+    rt.pendant.release(source="test")
+    rt.advance(0.2)  # an unshaped stop from full speed takes 0.33 s
+    coasting = rt.snapshot()["axes"]["bridge"]
+    assert coasting["velocity"] != 0.0  # still moving when predicted
+    run(rt, 12.0)
+    final = rt.drive("bridge").position
+    assert rt.at_rest() and final > 2.3
+    assert coasting["stop_at"] == pytest.approx(final, abs=1e-9)
+    if mode == "step":  # a fixed step ends where it ends, whenever it is asked
+        assert held == pytest.approx(final, abs=1e-9)

@@ -76,6 +76,27 @@ class AxisChannel:
             bcb_velocity(distance, self.servo.max_accel, self.servo.max_velocity, self.h)
         )
 
+    def predicted_stop(self) -> float:
+        """Where the axis stops if its command ends now: the held direction released
+        (the rate limiter ramps to 0 at max_accel) or the queued fixed step run out,
+        and the shaper's pending impulses spent. The servo follows the shaped velocity
+        exactly (piecewise linear), so this is the position plus the distance still
+        commanded. Travel guards that would brake it earlier are not foreseen."""
+        x, v = self.state()
+        if self.stopping:  # e-stop braking at full deceleration, shaper bypassed
+            return x + v * abs(v) / (2 * self.servo.max_accel)
+        if self.profile:
+            future = float(np.sum(self.profile))
+        else:  # the samples of the ramp from `limited` down to 0, one dv per step
+            dv = self.servo.max_accel * self.h
+            n = int(abs(self.limited) // dv)
+            future = float(np.sign(self.limited)) * (n * abs(self.limited) - dv * n * (n + 1) / 2)
+        # the servo moves by the mean of two successive shaped samples each step: half a
+        # step of the present one is still to come on top of the samples' sum
+        if not self.shaping:
+            return x + (future + 0.5 * self.limited) * self.h
+        return x + (self._filter.pending(future) + 0.5 * self.shaped) * self.h
+
     def brake(self) -> None:
         """A supervisor (the separation guard) stops this axis: forget the command, so
         the channel's own state says what the drive does."""

@@ -702,6 +702,10 @@ class Runtime:
                 "position": ch.state()[0],
                 "velocity": ch.state()[1],
                 "shaping": None if blind else ch.shaping,
+                # where it stops if let go now (a shaped axis coasts on for seconds);
+                # not during study trials: the thesis' operators had no such aid, and a
+                # long coast would tell a blind operator that shaping is on
+                "stop_at": None if self.trial is not None else ch.predicted_stop(),
             }
         return Snapshot(
             time=self.sim_time,

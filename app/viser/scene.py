@@ -1,12 +1,14 @@
 """The 3D scene in viser: workspace, rails, bridge, trolleys, cables, hooks, payload
-plate in its real shape, and the laser marks on the floor. Poses update in place."""
+plate in its real shape, and the laser marks on the floor. Poses update in place. While
+the crane moves or coasts through its shapers, translucent ghost marks and a payload
+outline show where it will stop if let go now."""
 
 from __future__ import annotations
 
 import numpy as np
 import viser
 
-from plant import CraneConfig
+from plant import CraneConfig, Simulator
 from plant.body import plate_outline, rigid_body
 from plant.geometry import quat_to_matrix
 
@@ -83,6 +85,16 @@ class CraneScene:
         self.beams = s.add_line_segments(
             "/laser_beams", points=np.zeros((2, 2, 3)), colors=LASER_COLOR, thickness=0.004
         )
+        # where the crane will stop if let go now: ghost marks and payload outline
+        self.ghost_marks = [
+            s.add_icosphere(f"/ghost/laser{i}", radius=0.05, color=LASER_COLOR, opacity=0.35,
+                            visible=False)
+            for i in (1, 2)
+        ]  # fmt: skip
+        self.ghost_outline = s.add_line_segments(
+            "/ghost/outline", points=np.zeros((1, 2, 3)), colors=PAYLOAD_COLOR, thickness=0.01,
+            visible=False,
+        )  # fmt: skip
         self.payload = None
         self.set_config(c)
 
@@ -134,6 +146,13 @@ class CraneScene:
         )
         b = rigid_body(c)
         self._ends = (b.end_1, b.end_2)
+        # the rest pose, relative to the bridge and the trolleys' midpoint: a ghost is
+        # that pose moved to the predicted stop
+        rest = Simulator(c).pose()
+        origin = np.array([c.start_x, c.start_y, 0.0])
+        self._rest_marks = [np.array([m[0], m[1], 0.01]) - origin for m in rest.marks]
+        ring = rest.com + plate_outline(c) @ rest.R.T - origin
+        self._rest_outline = np.stack([ring, np.roll(ring, -1, axis=0)], axis=1)
 
     def update(self, snap: dict) -> None:
         t1 = np.array(snap["trolleys"]["trolley1"])
@@ -156,3 +175,23 @@ class CraneScene:
                 self.lasers[i].position = (mark[0], mark[1], 0.01)
                 beams.append([com + R @ end, [mark[0], mark[1], 0.0]])
             self.beams.points = np.array(beams, dtype=np.float32)
+            self._ghost(snap["axes"])
+
+    def _ghost(self, axes: dict) -> None:
+        """Show the predicted stop while the bridge or trolleys still move (or coast)."""
+
+        def xy(key: str) -> np.ndarray:
+            mid = 0.5 * (axes["trolley_1"][key] + axes["trolley_2"][key])
+            return np.array([axes["bridge"][key], mid])
+
+        known = all(axes[k]["stop_at"] is not None for k in ("bridge", "trolley_1", "trolley_2"))
+        show = known and bool(np.max(np.abs(xy("stop_at") - xy("position"))) > 0.01)
+        stop = xy("stop_at") if show else None
+        if show:
+            at = np.array([stop[0], stop[1], 0.0])
+            for node, rel in zip(self.ghost_marks, self._rest_marks):
+                node.position = tuple(at + rel)
+            self.ghost_outline.points = (self._rest_outline + at).astype(np.float32)
+        for node in (*self.ghost_marks, self.ghost_outline):
+            if node.visible != show:
+                node.visible = show

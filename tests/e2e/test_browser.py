@@ -276,3 +276,24 @@ def test_standalone_pendant_stalled_link_turns_red_and_lets_go(server, browser):
     stall["on"] = False
     settle(server)
     page.close()
+
+
+def test_standalone_pendant_shows_where_a_shaped_bridge_will_stop(server, browser):
+    page = browser.new_page(viewport={"width": 800, "height": 900})
+    page.goto(server["api"] + "/static/pendant.html")
+    page.locator("#link.ok").wait_for(timeout=20000)
+    settle(server)
+    x0 = float(page.locator("#x").text_content())
+    page.keyboard.down("ArrowRight")
+    moved = f"() => parseFloat(document.getElementById('x').textContent) > {x0 + 0.2}"
+    page.wait_for_function(moved, timeout=10000)
+    page.keyboard.up("ArrowRight")
+    # coasting through the bridge shaper: the page says where it ends
+    told = "() => document.getElementById('stop').textContent.startsWith('stops at')"
+    page.wait_for_function(told, timeout=3000)
+    predicted = float(page.locator("#stop").get_attribute("data-x"))
+    page.screenshot(path=str(ARTIFACTS / "standalone_pendant_stop.png"))
+    settle(server)
+    assert bridge_x(server) == pytest.approx(predicted, abs=0.01)
+    page.wait_for_function("() => document.getElementById('stop').textContent === ''", timeout=3000)
+    page.close()
