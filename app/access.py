@@ -19,7 +19,7 @@ import ipaddress
 import json
 import secrets
 from dataclasses import dataclass, field
-from http.cookies import SimpleCookie
+from http.cookies import CookieError, SimpleCookie
 from urllib.parse import parse_qs, urlsplit
 
 SAFE_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})
@@ -93,7 +93,7 @@ def _presented_tokens(headers: dict[str, str], query: dict[str, list[str]]) -> l
         jar = SimpleCookie()
         try:
             jar.load(headers["cookie"])
-        except Exception:  # a malformed cookie header carries no token
+        except CookieError:  # a malformed cookie header carries no token
             return out
         if COOKIE in jar:
             out.append(jar[COOKIE].value)
