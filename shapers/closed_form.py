@@ -106,6 +106,9 @@ def _ei_equations(n: int, nz: int, humps: int, w0: float, zeta: float, v_tol: fl
     return equations
 
 
+MIN_VTOL = 1e-3  # below it the damped EI solves stop converging (0.1 % is tiny anyway)
+
+
 def _ei_family(freq_hz: float, zeta: float, v_tol: float, humps: int) -> ImpulseSequence:
     check_mode(freq_hz, zeta)
     _check_vtol(v_tol)
@@ -121,6 +124,11 @@ def _ei_family(freq_hz: float, zeta: float, v_tol: float, humps: int) -> Impulse
     maxs = r[inner[(v[inner] >= v[inner - 1]) & (v[inner] > v[inner + 1])]]
     lo_z, hi_z = mins[mins < 0.995], mins[mins > 1.005]
     lo_h, hi_h = maxs[maxs < 0.995], maxs[maxs > 1.005]
+    need_z, need_h = (2, 1) if humps == 3 else (1, 1 if humps == 2 else 0)
+    if min(lo_z.size, hi_z.size) < need_z or min(lo_h.size, hi_h.size) < need_h:
+        # a tiny v_tol merges the humps into ZVD-like flat zeros: nothing to seed from
+        raise ValueError(f"vtol: {v_tol:.3g} is too small for a {humps}-hump EI "
+                         f"(its humps merge); use at least {MIN_VTOL:g}")  # fmt: skip
     if humps == 3:
         zeros, free_humps = [*lo_z[-2:], *hi_z[:2]], [lo_h[-1], hi_h[0]]
     elif humps == 2:

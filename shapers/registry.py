@@ -72,7 +72,7 @@ class Param:
         return value
 
 
-VTOL = Param("vtol", 0.05, 0.0, 0.5, "tolerable vibration V_tol", percent=True)
+VTOL = Param("vtol", 0.05, 0.001, 0.5, "tolerable vibration V_tol", percent=True, low_open=False)
 INSENSITIVITY = Param(
     "insensitivity", 0.1, 0.0, 0.9, "SI: keep V <= V_tol within +/- this of each mode", True
 )

@@ -69,7 +69,7 @@ def test_total_shaper_curve(client):
 def test_infeasible_designs_say_why(client):
     r = client.post(
         "/api/design",
-        json={"type": "si", "vtol": 0.0001, "insensitivity": 0.8, "modes": [{"frequency_hz": 0.4}]},
+        json={"type": "si", "vtol": 0.001, "insensitivity": 0.8, "modes": [{"frequency_hz": 0.4}]},
     )
     assert r.status_code == 422 and "infeasible" in r.json()["detail"][0]["msg"]
     # provably infeasible: the same frequency both suppressed (V = 0) and amplified

@@ -168,3 +168,12 @@ def test_ummv_amplifies_design_mode_300_percent():
 def test_bad_mode_inputs_raise(call):
     with pytest.raises(ValueError):
         call()
+
+
+@pytest.mark.parametrize("shaper", [ei_shaper, ei2_shaper, ei3_shaper])
+def test_ei_with_a_vanishing_v_tol_is_refused_clearly(shaper):
+    # the humps merge below 1e-3 (the schemathesis long run found an IndexError here)
+    with pytest.raises(ValueError, match="vtol"):
+        shaper(0.4, 0.2, 1e-10)
+    s = shaper(0.4, 0.2, 1e-3)  # the smallest V_tol the table accepts still designs
+    assert residual_vibration(s, 0.4, 0.2) <= 1e-3 + 1e-9
