@@ -14,26 +14,58 @@ class StreamingShaper:
 
     Delays between samples are linearly interpolated, the same rule as
     ImpulseSequence.apply, so streaming and offline results agree to rounding.
-    A ring buffer holds just enough history; the cost per sample is O(impulses).
+    A ring buffer holds the history (at least what the impulses reach); the cost per
+    sample is O(impulses). retune() swaps the impulses over the same history.
     """
 
-    def __init__(self, seq: ImpulseSequence, dt: float) -> None:
+    def __init__(self, seq: ImpulseSequence, dt: float, history_s: float = 0.0) -> None:
+        """history_s: keep at least this much input history, so that a retune() to a
+        longer sequence still sees the inputs its later impulses act on."""
         if not np.isfinite(dt) or dt <= 0:
             raise ValueError("dt must be a positive number of seconds")
-        self.seq = seq
+        if not np.isfinite(history_s) or history_s < 0:
+            raise ValueError("history_s must be a non-negative number of seconds")
         self.dt = float(dt)
-        whole, frac = np.divmod(seq.times / dt, 1.0)
-        # plain Python floats: for a handful of taps this beats numpy's per-call cost
-        self._taps = [
-            (int(m), float(a * (1.0 - f)), float(a * f))
-            for m, f, a in zip(whole, frac, seq.amplitudes, strict=True)
-        ]
-        self._size = int(whole.max()) + 2
+        self._set_taps(seq)
+        self._size = max(self._reach, int(np.ceil(history_s / dt)) + 2)
         self._buf = [0.0] * self._size
         self._k = 0
         self._last_nonzero = -self._size  # index of the newest non-zero sample
         self._total = 0.0  # running sum of every sample: pending() takes window sums
         self._sums = [0.0] * self._size  # the running sum after each buffered sample
+
+    def _set_taps(self, seq: ImpulseSequence) -> None:
+        whole, frac = np.divmod(seq.times / self.dt, 1.0)
+        # plain Python floats: for a handful of taps this beats numpy's per-call cost
+        self._taps = [
+            (int(m), float(a * (1.0 - f)), float(a * f))
+            for m, f, a in zip(whole, frac, seq.amplitudes, strict=True)
+        ]
+        self._reach = int(whole.max()) + 2  # samples the taps read
+        self.seq = seq
+
+    def retune(self, seq: ImpulseSequence) -> None:
+        """New impulses over the same history (a shaper that follows drifting modes).
+        The output stays a weighted sum of past inputs with the same gain, so a steady
+        input comes out unchanged and retuning mid-move never leaves the axis creeping.
+        Should the new taps reach past the history kept, the oldest kept sample stands
+        in for the older ones."""
+        self._set_taps(seq)
+        if self._reach <= self._size:
+            return
+        k, old, size = self._k, self._size, self._reach
+        buf, sums = [0.0] * size, [0.0] * size
+        known = min(old, k)
+        oldest = self._buf[(k - known) % old] if known else 0.0
+        base = self._sums[(k - known) % old] if known else 0.0  # running sum at the oldest
+        for n in range(1, size + 1):  # sample k - n
+            if n <= known:
+                buf[(k - n) % size] = self._buf[(k - n) % old]
+                sums[(k - n) % size] = self._sums[(k - n) % old]
+            else:
+                buf[(k - n) % size] = oldest
+                sums[(k - n) % size] = base - oldest * (n - known)
+        self._buf, self._sums, self._size = buf, sums, size
 
     def reset(self) -> None:
         """Forget the history (as if every earlier sample were 0)."""
@@ -67,7 +99,7 @@ class StreamingShaper:
 
         The output alone cannot tell: a +1/-1 shaper's output is 0 between its pulses
         while later impulses have yet to act."""
-        return self._k - self._last_nonzero >= self._size
+        return self._k - self._last_nonzero >= self._reach
 
     def step(self, u: float) -> float:
         """Push one command sample, return the shaped sample."""

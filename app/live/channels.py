@@ -31,6 +31,12 @@ def bcb_velocity(distance: float, accel: float, v_max: float, h: float) -> list[
     return list(v)
 
 
+def _history_s(seq: ImpulseSequence) -> float:
+    """Input history to keep: twice the shaper, so that following the modes while the
+    cables pay out (a longer shaper) still finds the inputs it acts on."""
+    return 2.0 * seq.duration + 1.0
+
+
 @dataclass
 class AxisChannel:
     name: str
@@ -45,12 +51,17 @@ class AxisChannel:
     stopping: bool = False  # e-stop: braking, shaper bypassed
 
     def __post_init__(self) -> None:
-        self._filter = StreamingShaper(self.shaper, self.h)
+        self._filter = StreamingShaper(self.shaper, self.h, _history_s(self.shaper))
 
     def set_shaper(self, seq: ImpulseSequence, enabled: bool) -> None:
         self.shaper = seq
         self.shaping = enabled
-        self._filter = StreamingShaper(seq, self.h)
+        self._filter = StreamingShaper(seq, self.h, _history_s(seq))
+
+    def retune(self, seq: ImpulseSequence) -> None:
+        """Change the shaper's impulses mid-move, keeping its history (hoisting)."""
+        self.shaper = seq
+        self._filter.retune(seq)
 
     @property
     def idle(self) -> bool:

@@ -43,6 +43,12 @@ class ModeFollower:
     def has_map(self) -> bool:
         return self._map is not None
 
+    def modes_at(self, l1: float, l2: float) -> list[Mode] | None:
+        """The map's modes at other cable lengths, or None without a map."""
+        with self._lock:
+            mode_map = self._map
+        return None if mode_map is None else mode_map.at(l1, l2)
+
     def reset(self, c: CraneConfig, ms: list[Mode]) -> None:
         """A new configuration, with its exact modes; its map is built in the background."""
         with self._lock:

@@ -167,6 +167,7 @@ class Runtime:
         # axes whose shaper follows the crane's modes (the defaults do; a custom one not)
         self.follow: dict[str, bool] = {"bridge": True, "trolley": True, "hoist": False}
         self._retune: set[str] = set()  # follow axes waiting for rest to be retuned
+        self._hoisting: deque = deque(maxlen=int(HISTORY_S * SNAPSHOT_HZ))  # (t, l1, l2)
         self.bus = EventBus()
         self.trial: TrialChanged | None = None  # the trial loaded, if any (blind or not)
         self.pendant.on_change = self._pendant_changed
@@ -634,10 +635,41 @@ class Runtime:
             )
             if f.exact:  # the hoists stopped at new lengths: retune the follow shapers
                 self._retune |= {a for a, on in self.follow.items() if on}
+        if still:
+            self._hoisting.clear()
+        else:
+            self._schedule_follow()
         for axis in sorted(self._retune):
             if self.axis_idle(axis):  # a shaper is swapped at rest only
                 self._retune.discard(axis)
                 self._install_follow(axis)
+
+    def _schedule_follow(self) -> None:
+        """While hoisting: length scheduling. Each follow axis' ZV factor for mode j is
+        retuned to the mode at the cable lengths of the middle of its own window, t -
+        tau_j / 2 (the live shaper is in output form: its impulses act now on inputs
+        tau_j old), from the map. History is kept, so the axis never jumps or creeps."""
+        self._hoisting.append((self.sim_time, *self.cable_lengths()))
+        if not self.follower.has_map:
+            return
+        hist = np.array(self._hoisting)
+        now = self.follower.modes_at(hist[-1, 1], hist[-1, 2])
+        for axis in ("trolley", "bridge"):
+            if not self.follow[axis]:
+                continue
+            mine = select_axis_modes(now, axis)
+            seq = ImpulseSequence.impulse()
+            for j, m in enumerate(mine):
+                t_mid = self.sim_time - 0.25 / m.frequency_hz  # half of the ZV's half period
+                l1 = float(np.interp(t_mid, hist[:, 0], hist[:, 1]))
+                l2 = float(np.interp(t_mid, hist[:, 0], hist[:, 2]))
+                at = select_axis_modes(self.follower.modes_at(l1, l2), axis)
+                mid = at[j] if j < len(at) else m
+                target = TargetMode(mid.frequency_hz, mid.damping_ratio)
+                seq = seq.convolve(design_shaper("zv", [target]))
+            self._seqs[axis] = seq
+            for ch in SHAPER_AXES[axis]:
+                self.channels[ch].retune(seq)
 
     def follow_shaper(self, axis: str) -> dict:
         """Let the axis shaper follow the crane again: a ZV at the axis' modes now."""
