@@ -68,6 +68,7 @@ SHAPER_AXES = {
     "hoist": ("hoist_1", "hoist_2"),
 }
 HISTORY_S = 20.0
+SCHEDULED = "follow: ZV length-scheduled while hoisting"
 REACH_MAX = 0.5  # |sep - L| / (L1 + L2): about 30 degrees of cable tilt at most
 SNAPSHOT_HZ = 30.0
 OBSERVE_S = 0.02
@@ -670,6 +671,9 @@ class Runtime:
             self._seqs[axis] = seq
             for ch in SHAPER_AXES[axis]:
                 self.channels[ch].retune(seq)
+            if self.labels[axis] != SCHEDULED:  # say so once, not 30 times a second
+                self.labels[axis] = SCHEDULED
+                self._publish_shaper(axis)
 
     def follow_shaper(self, axis: str) -> dict:
         """Let the axis shaper follow the crane again: a ZV at the axis' modes now."""
