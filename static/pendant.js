@@ -102,6 +102,7 @@ function show(s) {
   $("stop").textContent = moving
     ? `stops at x ${a.bridge.stop_at.toFixed(2)} m, y ${mid("stop_at").toFixed(2)} m` : "";
   $("stop").dataset.x = known ? String(a.bridge.stop_at) : "";
+  $("stop").dataset.held = String(s.pendant.held.length); // the prediction is "if let go now"
   $("y").textContent = a.trolley_1.position.toFixed(2) + " / " + a.trolley_2.position.toFixed(2);
   $("l").textContent = a.hoist_1.position.toFixed(2) + " / " + a.hoist_2.position.toFixed(2);
   const g = s.angles_deg;

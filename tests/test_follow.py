@@ -7,7 +7,6 @@ import sys
 
 import numpy as np
 import pytest
-from test_runtime import run
 
 from app.live.runtime import Runtime
 from plant import CraneConfig, ModeMap, axis_modes, modes, simulate_move
@@ -164,33 +163,11 @@ def test_the_live_follow_shaper_is_length_scheduled_while_hoisting():
     then the hoists stop at 0.9 m. The same pendulum bounds as the offline test: the
     shaper fixed at the start is mismatched at the stop pulse as |cos(pi f / 2 f0)|
     predicts; the scheduled one leaves no more than the growth term (3/8) dL / L."""
-    import time
+    from scenarios import live_trolley_while_hoisting as trial
 
     from plant import cable_length_at
 
-    def trial(kind: str) -> float:
-        rt = Runtime(build_mode_map=lambda c: ModeMap.build(c, 10))
-        t0 = time.monotonic()
-        while not rt.follower.has_map:  # built in the follower's background thread
-            assert time.monotonic() - t0 < 60, "the mode map was not built"
-            time.sleep(0.02)
-        if kind == "fixed":
-            rt.set_shaper("trolley", rt.shaper_sequence("trolley"), "fixed at 1.5 m", True)
-        if kind == "unshaped":
-            rt.set_shaper("trolley", None, None, False)
-        rt.pendant.press("hoist", 1, source="test", hold_s=60)
-        rt.pendant.press("trolley", 1, source="test", hold_s=60)
-        for _ in range(100):  # 3 s in snapshot-sized steps: the schedule runs at 30 Hz
-            rt.advance(0.03)
-        rt.pendant.release("trolley", source="test")
-        while rt.cable_lengths()[0] > 0.9:
-            rt.advance(0.03)
-        rt.pendant.release(source="test")
-        run(rt, 6.0, every=0.03)
-        swing = [s["angles_deg"]["theta_1"] for s in run(rt, 12.0, every=0.03)]
-        return float(np.ptp(swing))
-
-    unshaped, fixed, follow = trial("unshaped"), trial("fixed"), trial("follow")
+    unshaped, fixed, follow = (trial(k, grid=10) for k in ("unshaped", "fixed", "follow"))
     c = CraneConfig()
     lim = c.limits
     f0 = axis_modes(c, "trolley")[0].frequency_hz

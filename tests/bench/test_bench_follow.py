@@ -39,36 +39,7 @@ def test_bench_moves_while_hoisting():
 
 def test_bench_live_follow_while_hoisting():
     """The live crane: trolley held 3 s while both hoists run 1.5 -> 0.9 m."""
-    import time
-
-    import numpy as np
-
-    from app.live.runtime import Runtime
-    from plant import ModeMap
-
-    def trial(kind: str) -> float:
-        rt = Runtime(build_mode_map=ModeMap.build)
-        while not rt.follower.has_map:
-            time.sleep(0.05)
-        if kind == "fixed":
-            rt.set_shaper("trolley", rt.shaper_sequence("trolley"), "fixed", True)
-        if kind == "unshaped":
-            rt.set_shaper("trolley", None, None, False)
-        rt.pendant.press("hoist", 1, source="bench", hold_s=60)
-        rt.pendant.press("trolley", 1, source="bench", hold_s=60)
-        for _ in range(100):
-            rt.advance(0.03)
-        rt.pendant.release("trolley", source="bench")
-        while rt.cable_lengths()[0] > 0.9:
-            rt.advance(0.03)
-        rt.pendant.release(source="bench")
-        for _ in range(200):
-            rt.advance(0.03)
-        swing = []
-        for _ in range(400):
-            rt.advance(0.03)
-            swing.append(rt.snapshot()["angles_deg"]["theta_1"])
-        return float(np.ptp(swing))
+    from scenarios import live_trolley_while_hoisting as trial
 
     got = {k: trial(k) for k in ("follow", "fixed", "unshaped")}
     table("live trolley held while hoisting 1.5 -> 0.9 m (theta_1 p-p, deg)",

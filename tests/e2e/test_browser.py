@@ -12,6 +12,15 @@ from conftest import ARTIFACTS, api
 pytestmark = pytest.mark.e2e
 
 
+def open_pendant(server, browser):
+    """The stand-alone pendant page, linked, over a crane at rest."""
+    page = browser.new_page(viewport={"width": 800, "height": 900})
+    page.goto(server["api"] + "/static/pendant.html")
+    page.locator("#link.ok").wait_for(timeout=20000)
+    settle(server)
+    return page
+
+
 def bridge_x(server) -> float:
     return api(server, "/api/state")["axes"]["bridge"]["position"]
 
@@ -78,10 +87,7 @@ def test_viser_pendant_hold_moves_bridge(server, browser):
 
 
 def test_standalone_pendant_key_moves_bridge(server, browser):
-    page = browser.new_page(viewport={"width": 800, "height": 900})
-    page.goto(server["api"] + "/static/pendant.html")
-    page.locator("#link.ok").wait_for(timeout=20000)
-    settle(server)
+    page = open_pendant(server, browser)
     x0 = bridge_x(server)
     page.keyboard.down("ArrowLeft")
     time.sleep(2.0)
@@ -279,17 +285,18 @@ def test_standalone_pendant_stalled_link_turns_red_and_lets_go(server, browser):
 
 
 def test_standalone_pendant_shows_where_a_shaped_bridge_will_stop(server, browser):
-    page = browser.new_page(viewport={"width": 800, "height": 900})
-    page.goto(server["api"] + "/static/pendant.html")
-    page.locator("#link.ok").wait_for(timeout=20000)
-    settle(server)
+    page = open_pendant(server, browser)
     x0 = float(page.locator("#x").text_content())
     page.keyboard.down("ArrowRight")
     moved = f"() => parseFloat(document.getElementById('x').textContent) > {x0 + 0.2}"
     page.wait_for_function(moved, timeout=10000)
     page.keyboard.up("ArrowRight")
-    # coasting through the bridge shaper: the page says where it ends
-    told = "() => document.getElementById('stop').textContent.startsWith('stops at')"
+    # coasting through the bridge shaper, the release seen by the server: the page says
+    # where it ends (while held, it says where it would end if let go at that moment)
+    told = (
+        "() => { const s = document.getElementById('stop');"
+        " return s.textContent.startsWith('stops at') && s.dataset.held === '0'; }"
+    )
     page.wait_for_function(told, timeout=3000)
     predicted = float(page.locator("#stop").get_attribute("data-x"))
     page.screenshot(path=str(ARTIFACTS / "standalone_pendant_stop.png"))

@@ -1,0 +1,42 @@
+"""Scenarios that a test asserts on and a benchmark reports, written once."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from app.live.runtime import Runtime
+from plant import ModeMap
+
+
+def live_trolley_while_hoisting(kind: str, grid: int = 20, to: float = 0.9) -> float:
+    """The live crane, stepped by hand: the trolley held 3 s while both hoists run up
+    from 1.5 m to `to`; the trolley-direction swing left after (theta_1 p-p, deg).
+    kind: "follow" (the default shaper), "fixed" (the start's ZV as a custom shaper),
+    "unshaped"."""
+    rt = Runtime(build_mode_map=lambda c: ModeMap.build(c, grid))
+    t0 = time.monotonic()
+    while not rt.follower.has_map:  # built in the follower's background thread
+        if time.monotonic() - t0 > 60:
+            raise TimeoutError("the mode map was not built")
+        time.sleep(0.02)
+    if kind == "fixed":
+        rt.set_shaper("trolley", rt.shaper_sequence("trolley"), "fixed at 1.5 m", True)
+    elif kind == "unshaped":
+        rt.set_shaper("trolley", None, None, False)
+    rt.pendant.press("hoist", 1, source="scenario", hold_s=60)
+    rt.pendant.press("trolley", 1, source="scenario", hold_s=60)
+    for _ in range(100):  # 3 s in snapshot-sized steps: the schedule runs at 30 Hz
+        rt.advance(0.03)
+    rt.pendant.release("trolley", source="scenario")
+    while rt.cable_lengths()[0] > to:
+        rt.advance(0.03)
+    rt.pendant.release(source="scenario")
+    for _ in range(200):
+        rt.advance(0.03)
+    swing = []
+    for _ in range(400):
+        rt.advance(0.03)
+        swing.append(rt.snapshot()["angles_deg"]["theta_1"])
+    return float(np.ptp(swing))
