@@ -101,6 +101,12 @@ class StreamingShaper:
         while later impulses have yet to act."""
         return self._k - self._last_nonzero >= self._reach
 
+    @property
+    def empty(self) -> bool:
+        """True when the whole kept history is 0 (stronger than quiet: a retune to a
+        longer sequence would still find nothing). Pushing zeros then changes nothing."""
+        return self._k - self._last_nonzero >= self._size
+
     def step(self, u: float) -> float:
         """Push one command sample, return the shaped sample."""
         if not math.isfinite(u):

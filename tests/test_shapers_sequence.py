@@ -151,3 +151,28 @@ def test_streaming_shaper_quiet_only_when_history_is_spent():
     for _ in range(110):
         s.step(0.0)
     assert s.quiet
+
+
+def test_a_retuned_streaming_shaper_acts_as_if_it_had_always_been_the_new_one():
+    from shapers import StreamingShaper, parse_spec
+
+    h = 0.001
+    a, b = parse_spec("zv:0.4"), parse_spec("zv:0.5*zv:0.3")  # b is twice as long
+    u = np.concatenate([np.linspace(0, 0.33, 330), np.full(3000, 0.33), np.linspace(0.33, 0, 331)])
+    kept = StreamingShaper(a, h, history_s=2 * b.duration)
+    fresh = StreamingShaper(b, h)
+    for x in u[:2000]:
+        kept.step(x)
+        fresh.step(x)
+    kept.retune(b)  # mid-cruise
+    rest = np.concatenate([u[2000:], np.zeros(6000)])  # past the kept 5.3 s of history
+    out_kept = [kept.step(x) for x in rest]
+    out_fresh = [fresh.step(x) for x in rest]
+    np.testing.assert_allclose(out_kept, out_fresh, atol=1e-12)
+    assert kept.quiet and kept.empty  # the whole history is spent: zeros change nothing
+    # a retune past the kept history: the oldest sample stands in, a steady input stays
+    short = StreamingShaper(a, h)  # keeps 1.25 s; the input has run 4 s
+    for x in np.full(4000, 0.33):
+        short.step(x)
+    short.retune(b)
+    assert [short.step(0.33) for _ in range(5)] == pytest.approx([0.33] * 5, abs=1e-12)

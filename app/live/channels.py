@@ -127,6 +127,12 @@ class AxisChannel:
         """Advance one step with held direction -1/0/+1; returns the drive acceleration."""
         s = self.servo
         x, v = self.state()
+        if (held == 0 and v == 0.0 and self.limited == 0.0 and not self.profile
+                and not self.stopping and self._filter.empty):  # fmt: skip
+            # at rest with nothing commanded or pending: the full chain would give 0
+            # (and push a 0 into an all-zero history); skip it, the most common tick
+            self.shaped = 0.0
+            return 0.0
         if self.stopping:
             a = s.accel_at(0.0, self.h, x, v)
             if v == 0.0 and a == 0.0:

@@ -522,6 +522,8 @@ class Runtime:
         """
         c, h = self.config, self.h
         x, v = self.sim.dp, self.sim.dv
+        if not (acc[2] or acc[3] or acc[4] or acc[5] or v[2] or v[3] or v[4] or v[5]):
+            return  # trolleys and hoists at rest and staying there: nothing to guard
         names = ("trolley_1", "trolley_2", "hoist_1", "hoist_2")
         idx = (2, 3, 4, 5)
 
