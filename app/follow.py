@@ -35,11 +35,16 @@ def parse_follow(spec: str | None) -> str | None:
     return kind
 
 
-def axis_targets(c: CraneConfig, axis: str, lengths: tuple[float, float]) -> list[TargetMode]:
-    """The axis' modes at these cable lengths, as design targets."""
+def at_lengths(c: CraneConfig, lengths: tuple[float, float]) -> CraneConfig:
+    """The configuration with these cable lengths (clipped to the hoist range)."""
     lim = c.limits
     l1, l2 = (float(min(max(v, lim.cable_min), lim.cable_max)) for v in lengths)
-    at = c.replace(cable_length_1=l1, cable_length_2=l2)
+    return c.replace(cable_length_1=l1, cable_length_2=l2)
+
+
+def axis_targets(c: CraneConfig, axis: str, lengths: tuple[float, float]) -> list[TargetMode]:
+    """The axis' modes at these cable lengths, as design targets."""
+    at = at_lengths(c, lengths)
     return [TargetMode(m.frequency_hz, m.damping_ratio) for m in axis_modes(at, axis)]
 
 

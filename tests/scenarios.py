@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 
 from app.live.runtime import Runtime
@@ -16,11 +14,8 @@ def live_trolley_while_hoisting(kind: str, grid: int = 20, to: float = 0.9) -> f
     kind: "follow" (the default shaper), "fixed" (the start's ZV as a custom shaper),
     "unshaped"."""
     rt = Runtime(build_mode_map=lambda c: ModeMap.build(c, grid))
-    t0 = time.monotonic()
-    while not rt.follower.has_map:  # built in the follower's background thread
-        if time.monotonic() - t0 > 60:
-            raise TimeoutError("the mode map was not built")
-        time.sleep(0.02)
+    if not rt.follower.wait_for_map(60):  # built in the follower's background thread
+        raise TimeoutError("the mode map was not built")
     if kind == "fixed":
         rt.set_shaper("trolley", rt.shaper_sequence("trolley"), "fixed at 1.5 m", True)
     elif kind == "unshaped":

@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Annotated
 
 from fastapi import Depends, HTTPException, Path, Query, Request
+from fastapi.concurrency import run_in_threadpool
 
 from app.design_jobs import DesignBudgetError, DesignBusyError, DesignRunner
 from app.live.runtime import Runtime
@@ -55,8 +56,6 @@ def budget_error(exc: DesignBudgetError | DesignBusyError, field: str) -> HTTPEx
 
 async def spec_field(designs: DesignRunner, field: str, spec: str) -> ImpulseSequence:
     """A spec from a request, parsed (and so designed) in a child on the time budget."""
-    from fastapi.concurrency import run_in_threadpool
-
     try:
         return await run_in_threadpool(designs.call, parse_spec, spec)
     except ValueError as exc:

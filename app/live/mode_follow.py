@@ -9,6 +9,7 @@ the exact analysis, at most every EXACT_EVERY_S while the hoists move.
 
 from __future__ import annotations
 
+import sys
 import threading
 import time
 from collections.abc import Callable
@@ -33,6 +34,7 @@ class ModeFollower:
         self._lock = threading.Lock()
         self._generation = 0
         self._map: ModeMap | None = None
+        self._map_ready = threading.Event()  # set when the present configuration's map is
         self._last_exact = -1e9
         self.config: CraneConfig | None = None
         self.modes: list[Mode] = []
@@ -42,6 +44,10 @@ class ModeFollower:
     @property
     def has_map(self) -> bool:
         return self._map is not None
+
+    def wait_for_map(self, timeout: float) -> bool:
+        """Block until the present configuration's map is built; False on timeout."""
+        return self._map_ready.wait(timeout)
 
     def modes_at(self, l1: float, l2: float) -> list[Mode] | None:
         """The map's modes at other cable lengths, or None without a map."""
@@ -60,6 +66,7 @@ class ModeFollower:
             self._generation += 1
             gen = self._generation
             self._map = None
+            self._map_ready.clear()
         if self._build_map is not None:
             threading.Thread(
                 target=self._build, args=(c, gen), name="dualhoist-modemap", daemon=True
@@ -68,11 +75,14 @@ class ModeFollower:
     def _build(self, c: CraneConfig, gen: int) -> None:
         try:
             built = self._build_map(c)
-        except Exception:  # noqa: BLE001 - without a map the exact analyses still follow
+        except Exception as exc:  # noqa: BLE001 - without a map exact analyses still follow
+            print(f"dualhoist: no mode map for this crane ({exc!r}); the modes follow "
+                  "hoisting by exact analyses at 10 Hz", file=sys.stderr)  # fmt: skip
             return
         with self._lock:
             if gen == self._generation:
                 self._map = built
+                self._map_ready.set()
 
     def update(self, l1: float, l2: float, hoists_still: bool) -> bool:
         """The cable lengths now; True when the modes changed."""

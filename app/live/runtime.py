@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from app.follow import at_lengths
 from app.live.channels import AxisChannel
 from app.live.events import (
     ConfigChanged,
@@ -624,10 +625,7 @@ class Runtime:
 
     def current_config(self) -> CraneConfig:
         """The configuration with the cable lengths the crane has now."""
-        l1, l2 = self.cable_lengths()
-        lim = self.config.limits
-        clip = lambda v: min(max(v, lim.cable_min), lim.cable_max)  # noqa: E731
-        return self.config.replace(cable_length_1=clip(l1), cable_length_2=clip(l2))
+        return at_lengths(self.config, self.cable_lengths())
 
     def _follow_modes(self) -> None:
         still = all(self.channels[ch].idle for ch in SHAPER_AXES["hoist"])
