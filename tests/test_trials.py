@@ -366,14 +366,19 @@ def test_killed_process_loses_no_finished_trial(tmp_path):
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )
+    # Stop the process (SIGSTOP) and look: kill it only when it is caught mid-trial with at
+    # least two trials finished, so the test does not depend on where the kill lands.
     deadline = time.time() + 120
     done = []
     while time.time() < deadline:
         if (tmp_path / "dualhoist.sqlite3").exists():
-            done = [t for t in Store(tmp_path).trials() if t["status"] == "done"]
-            if len(done) >= 2:
+            os.kill(proc.pid, signal.SIGSTOP)
+            rows = Store(tmp_path).trials()
+            done = [t for t in rows if t["status"] == "done"]
+            if len(done) >= 2 and any(t["status"] == "running" for t in rows):
                 break
-        time.sleep(0.2)
+            os.kill(proc.pid, signal.SIGCONT)
+        time.sleep(0.05)
     os.kill(proc.pid, signal.SIGKILL)  # no shutdown, no cleanup
     proc.wait()
     assert len(done) >= 2
