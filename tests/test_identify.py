@@ -110,7 +110,7 @@ def test_amplitude_identification_matches_modal_projection():
 
 def test_one_mode_split_into_two_close_lines_counts_once():
     from app.sysid.estimators import ModeEstimate
-    from app.sysid.procedure import ModeSearch
+    from app.sysid.issi import ModeSearch
 
     s = ModeSearch()
     new = s.add([ModeEstimate(0.5859, None, 3.0), ModeEstimate(0.5878, None, 0.2),

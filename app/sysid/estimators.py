@@ -1,12 +1,9 @@
-"""Modal estimators for a measured free response: FFT peaks, and damped sinusoids.
+"""Modal estimators for one measured free response: FFT peaks, and damped sinusoids.
 
 The FFT peak picker is the thesis' method (applied to the raw record, dropout zeros
-and all). The parametric estimator treats dropouts as missing: it fits
-    y(t) = c + sum_k e^{-s_k t} (a_k cos w_k t + b_k sin w_k t)
-to the valid samples only, by variable projection (the amplitudes are linear and
-solved exactly for each trial of the frequencies and decays), seeded from the FFT of
-the gap-filled record, and adds modes while the fit improves by more than the noise.
-Frequencies come with 1-sigma uncertainties from the Gauss-Newton covariance.
+and all). The parametric estimator is `modal_fit.fit_modes` on one channel: damped
+sinusoids fitted to the valid samples only, each mode kept when it passes a
+significance test against the record's own noise.
 """
 
 from __future__ import annotations
@@ -14,13 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import least_squares
 from scipy.signal import find_peaks
-
-from app.sysid.camera import dropout_mask
-
-AMPLITUDE_FLOOR = 0.01  # modes under 1 % of the largest are not reported
-MIN_GAIN = 0.8  # a new mode must remove at least 20 % of the residual sum of squares
 
 
 @dataclass(frozen=True)
@@ -73,79 +64,12 @@ def amplitude_spectrum(
     return f[keep], spec[keep]
 
 
-def _basis(t: np.ndarray, theta: np.ndarray) -> np.ndarray:
-    cols = [np.ones_like(t)]
-    for w, s in theta.reshape(-1, 2):
-        e = np.exp(-s * t)
-        cols += [e * np.cos(w * t), e * np.sin(w * t)]
-    return np.column_stack(cols)
-
-
-def _fit(t: np.ndarray, y: np.ndarray, theta0: np.ndarray):
-    def resid(theta: np.ndarray) -> np.ndarray:
-        A = _basis(t, theta)
-        coef, *_ = np.linalg.lstsq(A, y, rcond=None)
-        return A @ coef - y
-
-    lo = np.tile([2 * np.pi * 0.02, -0.05], theta0.size // 2)
-    hi = np.tile([2 * np.pi * 10.0, 5.0], theta0.size // 2)
-    res = least_squares(
-        resid, np.clip(theta0, lo + 1e-9, hi - 1e-9), bounds=(lo, hi), x_scale="jac"
-    )
-    return res
-
-
 def damped_sinusoids(
-    t: np.ndarray, y: np.ndarray, n_max: int = 5, f_lo: float = 0.1, f_hi: float = 3.0,
+    t: np.ndarray, y: np.ndarray, f_lo: float = 0.1, f_hi: float = 3.0,
     mask: np.ndarray | None = None,
-) -> list[ModeEstimate]:  # fmt: skip
-    """Modes of a free response with dropouts masked out (see module doc)."""
-    m = dropout_mask(y) if mask is None else np.asarray(mask, bool)
-    tv, yv = t[m] - t[0], y[m]
-    # seed frequencies from the FFT of the record with the gaps filled linearly
-    filled = np.interp(t, t[m], y[m])
-    seeds = fft_peaks(t, filled, n_max=n_max + 3, f_lo=f_lo, f_hi=f_hi, rel_height=0.005)
-    seeds = sorted(seeds, key=lambda e: -e.amplitude)
-    theta = np.zeros(0)
-    best = None
-    rss_prev = float(np.sum((yv - yv.mean()) ** 2))
-    n = yv.size
-    for s in seeds:
-        if best is not None and len(best[0]) // 2 >= n_max:
-            break
-        trial = np.concatenate([theta, [2 * np.pi * s.frequency_hz, 0.02]])
-        res = _fit(tv, yv, trial)
-        rss = float(np.sum(res.fun**2))
-        k = trial.size + 1 + trial.size  # nonlinear + linear parameters
-        # keep the mode only if it pays for its 4 parameters (BIC) and explains a real
-        # share of what is left (noise-free records would otherwise take any wiggle)
-        bic = n * np.log(max(rss, 1e-300) / n) + k * np.log(n)
-        if best is None or (bic < best[2] and rss < MIN_GAIN * rss_prev):
-            theta = res.x
-            best = (res.x, res, bic)
-            rss_prev = rss
-    if best is None:
-        return []
-    theta, res, _ = best
-    sigma2 = rss_prev / max(n - theta.size * 2 - 1, 1)
-    try:
-        cov = np.linalg.inv(res.jac.T @ res.jac) * sigma2
-        sd = np.sqrt(np.clip(np.diag(cov), 0, None))
-    except np.linalg.LinAlgError:
-        sd = np.full(theta.size, np.nan)
-    A = _basis(tv, theta)
-    coef, *_ = np.linalg.lstsq(A, yv, rcond=None)
-    out = []
-    for k, (w, s) in enumerate(theta.reshape(-1, 2)):
-        if not (f_lo <= w / (2 * np.pi) <= f_hi):
-            continue
-        wn = np.hypot(w, s)
-        amp = float(np.hypot(coef[1 + 2 * k], coef[2 + 2 * k]))
-        out.append(
-            ModeEstimate(
-                float(wn / (2 * np.pi)), float(s / wn), amp, float(sd[2 * k] / (2 * np.pi))
-            )
-        )
-    top = max((e.amplitude for e in out), default=0.0)
-    out = [e for e in out if e.amplitude >= AMPLITUDE_FLOOR * top]
-    return sorted(out, key=lambda e: e.frequency_hz)
+) -> list:  # fmt: skip
+    """The significant modes of one channel (`modal_fit.fit_modes` with C = 1)."""
+    from app.sysid.modal_fit import fit_modes
+
+    return fit_modes(t, np.asarray(y)[:, None], None if mask is None else
+                     np.asarray(mask)[:, None], f_lo, f_hi).modes  # fmt: skip

@@ -25,23 +25,23 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from app.design_jobs import DesignBudgetError, DesignBusyError, DesignRunner
 from app.live.runtime import ConflictError, Runtime
 from app.sysid.camera import Camera
+from app.sysid.issi import ESTIMATORS, Issi, fit_channels
 from app.sysid.procedure import (
     Identification,
-    ModeSearch,
     amplified_response,
     amplifier,
     amplitude_result,
-    estimate,
-    fit_hooks,
-    iteration_record,
 )
+from app.sysid.records import DEFAULT_COLUMNS, identify_records
 from shapers import ImpulseSequence
 
 SOURCE = "sysid"
 WAIT_S = 0.005  # poll period while the physics thread runs the clock
 HEADLESS_STEP_S = 0.02  # without a physics thread the run advances the crane itself
+RECORDS_BUDGET_S = 30.0  # a dozen minute-long records take a few seconds
 
 
 class IdentificationAbortedError(RuntimeError):
@@ -54,15 +54,16 @@ class LiveSettings:
     estimator: str = "parametric"
     distance_m: float = 2.0
     record_s: float = 40.0
-    max_iterations: int = 4
+    max_iterations: int = 5  # runs: searches and SMA confirmations
     speed: float = 4.0  # simulated seconds per wall second during the run
     amplitudes: bool = False  # then one SMA-shaped run per mode: per-impulse amplitudes
     camera: Camera = field(default_factory=Camera)
+    confirm: tuple[float, ...] = ()  # frequencies (Hz) the user asks SMA runs for
 
     def __post_init__(self) -> None:
         if self.axis not in ("bridge", "trolley"):
             raise ValueError(f"axis: must be bridge or trolley, got {self.axis!r}")
-        if self.estimator not in ("fft", "parametric"):
+        if self.estimator not in ESTIMATORS:
             raise ValueError(f"estimator: must be fft or parametric, got {self.estimator!r}")
         if not 0.3 <= self.distance_m <= 8.0:
             raise ValueError("distance_m: must be within 0.3-8 m")
@@ -72,6 +73,8 @@ class LiveSettings:
             raise ValueError("max_iterations: must be within 1-8")
         if not 0.1 <= self.speed <= 16:
             raise ValueError("speed: must be within 0.1-16")
+        if len(self.confirm) > 4 or not all(0.05 <= f <= 3.0 for f in self.confirm):
+            raise ValueError("confirm: at most 4 frequencies, each within 0.05-3 Hz")
 
 
 def executed(log: np.ndarray, axis: str, a_max: float) -> ImpulseSequence:
@@ -158,10 +161,12 @@ class LiveIdentification:
                 "max_iterations": s.max_iterations,
                 "speed": s.speed,
                 "amplitudes": s.amplitudes,
+                "confirm": list(s.confirm),
             },
             # copies: the run's thread adds amplitudes to these dicts while clients read
             "iterations": [dict(i) for i in self.ident.iterations],
             "modes": [dict(m) for m in self.ident.modes],
+            **self.ident.issi,
         }
 
     def join(self, timeout: float | None = None) -> None:
@@ -226,31 +231,26 @@ class LiveIdentification:
 
     def _procedure(self) -> None:
         s = self.s
-        search = ModeSearch()
+        issi = Issi(s.estimator, s.max_iterations, s.confirm)
+        self.ident.iterations = issi.iterations  # the same list: the table follows it
         direction = self._direction()
         self._start_pos = self.rt.drive(self._channels()[0]).position
-        first = None
-        for it in range(1, s.max_iterations + 1):
+        while (run := issi.next_run()) is not None:
+            it = len(issi.iterations) + 1
             self.iteration = it
-            shaper = search.shaper()
-            spec = "*".join(f"zv:{f.frequency_hz:.4f}" for f in search.found) or "none"
             self.progress = (it - 1) / self._planned
-            self._move(direction, shaper, it, f"sysid {spec}")
+            self._move(direction, run.shaper, it, f"sysid {run.spec}", run.kind)
             t, y1, y2 = self._record(it)
             self.state, self.message = "estimating", f"run {it}: estimating ({s.estimator})"
             self._notify(force=True)
-            peaks = estimate(s.estimator, t, y1)
-            new = search.add(peaks)
-            first = first or (t, y1, y2)
-            self.ident.iterations.append(iteration_record(it, shaper, peaks, new))
+            row = issi.take(t, np.column_stack([y1, y2]), run)
             self.records.append(
-                {"t": t, "y1": y1, "y2": y2, "peaks": peaks, "new": new, "shaper": shaper}
+                {"t": t, "y1": y1, "y2": y2, "peaks_hz": row["peaks_hz"], "shaper": run.shaper}
             )
             self._notify(force=True)
             direction = -direction
-            if not new:
-                break
-        self.ident.modes = fit_hooks(*first, search.found) if search.found else []
+        self.ident.issi = issi.to_dict()
+        self.ident.modes = fit_channels(*issi.first, issi.found) if issi.found else []
         if s.amplitudes and self.ident.modes:
             self._amplitudes(direction, len(self.ident.iterations))
 
@@ -301,21 +301,25 @@ class LiveIdentification:
             m["per_impulse_deg"] = res["per_impulse_deg"]
             m["total_shaper_factor"] = res["total_shaper_factor"]
             self.records.append(
-                {"t": t, "y1": y1, "y2": y2, "peaks": [], "new": [], "shaper": sma,
+                {"t": t, "y1": y1, "y2": y2, "peaks_hz": [], "shaper": sma,
                  "amplified_hz": m["frequency_hz"]}
             )  # fmt: skip
             self._notify(force=True)
             direction = -direction
 
-    def _move(self, direction: int, shaper: ImpulseSequence | None, it: int, spec: str) -> None:
+    def _move(
+        self, direction: int, shaper: ImpulseSequence | None, it: int, spec: str,
+        kind: str = "search",
+    ) -> None:  # fmt: skip
         """One reference move through the pendant, with `shaper` on the axis."""
         rt, s = self.rt, self.s
         rt.steady()  # every run starts from rest, as offline: the last one's swing is gone
         rt.set_shaper(s.axis, shaper or ImpulseSequence.impulse(), spec, True)
         self.state = "moving"
-        self.message = f"run {it}: {'+' if direction > 0 else '-'}{s.distance_m:.2f} m, " + (
-            "unshaped" if shaper is None else f"shaped ({shaper.n} impulses)"
-        )
+        what = "unshaped" if shaper is None else f"shaped ({shaper.n} impulses)"
+        if kind == "confirm":
+            what = f"SMA-shaped to confirm a candidate ({shaper.n} impulses)"
+        self.message = f"run {it}: {'+' if direction > 0 else '-'}{s.distance_m:.2f} m, {what}"
         self._notify(force=True)
         self._hold(direction, s.distance_m)
 
@@ -397,13 +401,43 @@ class LiveIdentification:
 
 class LiveRuns:
     """The crane's one identification slot, shared by the viser panel and the REST API:
-    a run started from either shows in both."""
+    a run started from either shows in both. It also reads a lab's records (CSV), in a
+    child process on a time budget (the fits would hold the GIL the physics thread
+    needs), and keeps the last answer for every surface."""
 
     def __init__(self, rt: Runtime) -> None:
         self.rt = rt
         self.current: LiveIdentification | None = None
         self.listeners: list[Callable[[LiveIdentification], None]] = []
+        self.records_listeners: list[Callable[[dict], None]] = []
+        self.records_result: dict | None = None
+        self._records = DesignRunner(budget_s=RECORDS_BUDGET_S, workers=1)
         self._lock = threading.Lock()
+
+    def identify_records(
+        self,
+        texts: list[str],
+        names: list[str] | None = None,
+        columns: tuple[str, ...] = DEFAULT_COLUMNS,
+        estimator: str = "parametric",
+        confirm: tuple[float, ...] = (),
+    ) -> dict:
+        """The ISSI procedure over a lab's records (see app.sysid.records). ValueError
+        naming the bad record; DesignBusyError while another analysis runs."""
+        try:
+            out = self._records.call(identify_records, texts, names, columns, estimator,
+                                     confirm)  # fmt: skip
+        except DesignBusyError:
+            raise DesignBusyError("another records analysis is running: try again shortly") from None
+        except DesignBudgetError:
+            raise ValueError(
+                f"records: the analysis ran past its {RECORDS_BUDGET_S:g} s budget; "
+                "give fewer or shorter records"
+            ) from None
+        self.records_result = out
+        for fn in list(self.records_listeners):
+            fn(out)
+        return out
 
     def start(self, settings: LiveSettings) -> LiveIdentification:
         with self._lock:

@@ -17,12 +17,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from app.sysid.camera import Camera, dropout_mask
-from app.sysid.estimators import ModeEstimate, _basis, _fit, damped_sinusoids, fft_peaks
+from app.sysid.issi import Issi, fit_channels
+from app.sysid.modal_fit import basis, natural_hz, refine, theta_of
 from plant import CraneConfig, run_segments
 from plant.moves import BRIDGE, TROLLEY, AxisCommand, segments, shape_steps
-from shapers import ImpulseSequence, convolve_all, half_bcb_shaper, trapezoid_shaper, zv_shaper
-
-NEW_MODE_TOL = 0.03  # a peak within 3 % of a known mode is that mode again
+from shapers import ImpulseSequence, half_bcb_shaper, trapezoid_shaper
 
 
 @dataclass
@@ -31,6 +30,7 @@ class Identification:
     modes: list[dict] = field(default_factory=list)
     iterations: list[dict] = field(default_factory=list)
     move_m: float | None = None  # the reference: None = the 1/2 BCB, else a full move
+    issi: dict = field(default_factory=dict)  # next_shaper, open and rejected candidates
 
     def to_dict(self) -> dict:
         return {
@@ -38,6 +38,7 @@ class Identification:
             "reference": "half_bcb" if self.move_m is None else f"move {self.move_m:g} m",
             "modes": self.modes,
             "iterations": self.iterations,
+            **self.issi,
         }
 
 
@@ -83,114 +84,32 @@ def reference_record(
     return out[0][0], out[0][1], out[1][1]
 
 
-def estimate(estimator: str, t: np.ndarray, y: np.ndarray) -> list[ModeEstimate]:
-    """Modes of one record with the chosen estimator."""
-    if estimator == "fft":
-        return fft_peaks(t, y)
-    if estimator == "parametric":
-        return damped_sinusoids(t, y)
-    raise ValueError(f"estimator: must be fft or parametric, got {estimator!r}")
-
-
-@dataclass
-class ModeSearch:
-    """Steps 2-5 of the procedure: which peaks are new, and the next run's shaper."""
-
-    found: list[ModeEstimate] = field(default_factory=list)
-
-    def add(self, peaks: list[ModeEstimate]) -> list[ModeEstimate]:
-        """The peaks not within NEW_MODE_TOL of a known mode, or of a larger new peak
-        (a long record can split one mode into two close lines); they join `found`."""
-        new: list[ModeEstimate] = []
-        for p in sorted(peaks, key=lambda e: -e.amplitude):
-            if all(
-                abs(p.frequency_hz - f.frequency_hz) > NEW_MODE_TOL * f.frequency_hz
-                for f in self.found + new
-            ):
-                new.append(p)
-        new.sort(key=lambda e: e.frequency_hz)
-        self.found.extend(new)
-        return new
-
-    def shaper(self) -> ImpulseSequence | None:
-        """A low-robustness ZV per mode found so far: the next run shows what is left."""
-        if not self.found:
-            return None
-        return convolve_all([zv_shaper(f.frequency_hz) for f in self.found])
-
-
-def iteration_record(it: int, shaper: ImpulseSequence | None, peaks: list, new: list) -> dict:
-    return {
-        "iteration": it,
-        "shaper": None if shaper is None else shaper.to_dict(),
-        "peaks_hz": [p.frequency_hz for p in peaks],
-        "new_hz": [p.frequency_hz for p in new],
-    }
-
-
-def fit_hooks(
-    t: np.ndarray, y1: np.ndarray, y2: np.ndarray, found: list[ModeEstimate]
-) -> list[dict]:
-    """Both hooks fitted at the identified modes together: amplitude per hook and the
-    mode shape (hook 2 : hook 1, signed). Dropouts on either hook are left out."""
-    m = dropout_mask(y1) & dropout_mask(y2)
-    found = sorted(found, key=lambda e: e.frequency_hz)
-    theta = np.array(
-        [
-            [
-                2 * np.pi * f.frequency_hz * np.sqrt(1 - (f.damping_ratio or 0) ** 2),
-                2 * np.pi * f.frequency_hz * (f.damping_ratio or 0),
-            ]
-            for f in found
-        ]
-    ).ravel()
-    A = _basis(t[m] - t[0], theta)
-    amps = []
-    for y in (y1, y2):
-        coef, *_ = np.linalg.lstsq(A, y[m], rcond=None)
-        amps.append(coef[1::2] + 1j * coef[2::2])
-    out = []
-    for k, f in enumerate(found):
-        a1, a2 = amps[0][k], amps[1][k]
-        out.append(
-            {
-                "frequency_hz": f.frequency_hz,
-                "frequency_sd_hz": f.frequency_sd_hz,
-                "damping_ratio": f.damping_ratio,
-                "amplitude_deg": [float(abs(a1)), float(abs(a2))],
-                "shape": [1.0, float(np.real(a2 / a1))] if abs(a1) > 0 else [0.0, 1.0],
-            }
-        )
-    return out
-
-
 def identify_frequencies(
     c: CraneConfig,
     axis: str = "bridge",
     camera: Camera | None = None,
     estimator: str = "parametric",
     record_s: float = 60.0,
-    max_iterations: int = 4,
+    max_iterations: int = 6,
     move_m: float | None = None,
+    confirm: tuple[float, ...] = (),
 ) -> Identification:
-    """Frequencies (and shapes) by repeated shaped runs; move_m None = the 1/2 BCB."""
+    """Frequencies (and shapes) by repeated shaped runs, SMA runs for the candidates
+    (and for the frequencies in `confirm`); move_m None = the 1/2 BCB."""
     if axis not in ("bridge", "trolley"):
         raise ValueError(f"--axis must be bridge or trolley, got {axis!r}")
     camera = camera or Camera()
-    search = ModeSearch()
+    issi = Issi(estimator, max_iterations, confirm)
     ident = Identification(axis, move_m=move_m)
-    first = None
-    for it in range(max_iterations):
-        shaper = search.shaper()
-        t, y1, y2 = reference_record(c, axis, shaper, record_s, camera, move_m)
-        first = first or (t, y1, y2)
-        peaks = estimate(estimator, t, y1)
-        new = search.add(peaks)
-        ident.iterations.append(iteration_record(it + 1, shaper, peaks, new))
-        if not new:
-            break
+    while (run := issi.next_run()) is not None:
+        # each run is a new record: its own noise and dropouts
+        cam = dataclasses.replace(camera, seed=camera.seed + 1000 * len(issi.iterations))
+        t, y1, y2 = reference_record(c, axis, run.shaper, record_s, cam, move_m)
+        issi.take(t, np.column_stack([y1, y2]), run)
+    ident.iterations = issi.iterations
+    ident.issi = issi.to_dict()
     # the first (unshaped) record carries every mode: fit both hooks there
-    ident.modes = fit_hooks(*first, search.found) if search.found else []
+    ident.modes = fit_channels(*issi.first, issi.found) if issi.found else []
     return ident
 
 
@@ -220,16 +139,16 @@ def amplified_response(
     """
     msk = dropout_mask(y1) & dropout_mask(y2)
     fk, z = mode["frequency_hz"], mode["damping_ratio"] or 0.0
-    theta = np.array([2 * np.pi * fk * np.sqrt(1 - z * z), 2 * np.pi * fk * z])
+    theta = theta_of([(fk, z)])
     tv = t[msk] - t[0]
     strong = max((y1, y2), key=lambda y: float(np.var(y[msk])))
-    theta = _fit(tv, strong[msk], theta).x
-    A = _basis(tv, theta)
+    theta = refine(tv, strong[msk], theta)
+    A = basis(tv, theta)
     amps = []
     for y in (y1, y2):
         coef, *_ = np.linalg.lstsq(A, y[msk], rcond=None)
         amps.append(float(np.hypot(coef[1], coef[2])))
-    return amps, float(np.hypot(*theta) / (2 * np.pi))
+    return amps, float(natural_hz(theta)[0])
 
 
 def amplitude_result(

@@ -22,6 +22,100 @@ SPEEDS = ("1x", "2x", "4x", "8x", "16x")
 NOISE = ("none", "SNR (dB)", "thesis peak (deg)")
 
 
+class RecordsSection:
+    """Records from a real crane: upload one CSV per run (in run order); every upload
+    re-reads them all and shows the modes and the next run's shaper."""
+
+    def __init__(self, server: viser.ViserServer, runs: LiveRuns) -> None:
+        self.runs = runs
+        self.files: list[tuple[str, str]] = []  # (name, text), in upload order
+        gui = server.gui
+        with gui.add_folder("Records from a real crane", expand_by_default=False):
+            gui.add_markdown(
+                "One CSV per run: a header row, `t` in s (uniform steps), angles in "
+                "degrees, exact zeros as dropouts. Run the *next shaper* on the crane, "
+                "record, upload, repeat until nothing new."
+            )
+            self.columns = gui.add_text("Columns", "phi_1,phi_2", hint="angle columns")
+            self.upload = gui.add_upload_button(
+                "Add a record (CSV)", icon=viser.Icon.UPLOAD, mime_type=".csv,text/csv"
+            )
+            self.clear = gui.add_button("Clear records")
+            self.text = gui.add_markdown("No records yet.")
+        runs.records_listeners.append(self._show)
+
+        @self.upload.on_upload
+        def _(_: viser.GuiEvent) -> None:
+            f = self.upload.value
+            try:
+                text = f.content.decode("utf-8-sig")
+            except UnicodeDecodeError:
+                self.text.content = f"**{f.name}:** not a text file"
+                return
+            self.add(f.name, text)
+
+        @self.clear.on_click
+        def _(_: viser.GuiEvent) -> None:
+            self.files = []
+            self.text.content = "No records yet."
+
+    def add(self, name: str, text: str) -> None:
+        """Add one record and analyse them all (the answer comes by the listener)."""
+        from app.design_jobs import DesignBusyError
+        from app.sysid.records import parse_columns
+
+        self.files.append((name, text))
+        self.text.content = f"Reading {len(self.files)} records..."
+        try:
+            self.runs.identify_records(
+                [t for _, t in self.files], [n for n, _ in self.files],
+                parse_columns(self.columns.value),
+            )  # fmt: skip
+        except (ValueError, DesignBusyError) as exc:
+            self.files.pop()  # a bad file is not kept: fix it and upload again
+            self.text.content = f"**Not added:** {exc}"
+
+    def _show(self, out: dict) -> None:
+        self.text.content = records_markdown(out)
+
+
+def records_markdown(out: dict) -> str:
+    """The answer for a lab: modes, runs, and the shaper of the next run."""
+    cols = out["columns"]
+    rows = [f"**{len(out['modes'])} modes** in {len(out['records'])} records "
+            f"({', '.join(r['name'] for r in out['records'])})", "",
+            f"| f (Hz) | +/- sd | zeta | amplitude {' / '.join(cols)} (deg) |",
+            "|---|---|---|---|"]  # fmt: skip
+    for m in out["modes"]:
+        sd = m["frequency_sd_hz"]
+        amps = " / ".join(f"{a:.3f}" for a in m["amplitude_deg"])
+        rows.append(f"| {m['frequency_hz']:.4f} | {'-' if sd is None else f'{sd:.1e}'} | "
+                    f"{m['damping_ratio'] or 0:.4f} | {amps} |")  # fmt: skip
+    rows += ["", *runs_rows(out["iterations"]), ""]
+    rows.append(f"**Next run's shaper** (suppresses the modes found): `{out['next_shaper']}`")
+    if out.get("confirm_shaper"):
+        rows.append(f"\nTo settle the open candidate, run: `{out['confirm_shaper']}`")
+    return "\n".join(rows)
+
+
+def runs_rows(iterations: list[dict]) -> list[str]:
+    """The runs table: what each run was, the modes it showed, what it settled."""
+    rows = ["| run | shaper | modes (Hz) | result |", "|---|---|---|---|"]
+    for it in iterations:
+        n = None if it["shaper"] is None else len(it["shaper"]["times"])
+        sh = "none" if n is None else f"{n} impulses"
+        sh = {"confirm": f"SMA, {sh}", "record": "a lab's record"}.get(it["kind"], sh)
+        peaks = ", ".join(f"{f:.4f}" for f in it["peaks_hz"]) or "-"
+        out = [f"new {f:.4f}" for f in it["new_hz"]]
+        out += [f"confirmed {c['frequency_hz']:.4f} (p {c['p']:.1g})" for c in it["confirmed"]]
+        out += [f"rejected {c['candidate_hz']:.4f} (p {c['p']:.2g})" for c in it["rejected"]]
+        if it["opened"]:
+            o = it["opened"]
+            out.append(f"candidate {o['frequency_hz']:.4f} (p {o['p']:.2g})")
+        rows.append(f"| {it['iteration']} | {sh} | {peaks} | {'; '.join(out) or 'nothing new'} |")
+    return rows
+
+
 class IdentifyPanel:
     def __init__(self, server: viser.ViserServer, rt: Runtime, runs: LiveRuns) -> None:
         self.server, self.rt, self.runs = server, rt, runs
@@ -72,6 +166,7 @@ class IdentifyPanel:
         self.modes_text = gui.add_markdown("")
         self.runs_text = gui.add_markdown("")
         self.apply = gui.add_button("Use identified modes as the axis shaper", disabled=True)
+        self.records = RecordsSection(server, runs)
         self._wire()
 
     # -- controls -------------------------------------------------------------------
@@ -168,8 +263,8 @@ class IdentifyPanel:
         f, a = amplitude_spectrum(t, y1)
         found = np.zeros_like(f)
         top = float(a.max()) if a.size else 1.0
-        for p in rec["peaks"]:
-            found[int(np.argmin(np.abs(f - p.frequency_hz)))] = top
+        for fp in rec["peaks_hz"]:
+            found[int(np.argmin(np.abs(f - fp)))] = top
         model = np.zeros_like(f)
         for m in self.rt.modes:
             model[int(np.argmin(np.abs(f - m.frequency_hz)))] = 0.5 * top
@@ -178,13 +273,7 @@ class IdentifyPanel:
     def _runs_table(self, run: LiveIdentification) -> str:
         if not run.ident.iterations:
             return ""
-        rows = ["| run | shaper | peaks (Hz) | new |", "|---|---|---|---|"]
-        for it in run.ident.iterations:
-            sh = it["shaper"]
-            sh = "none" if sh is None else f"{len(sh['times'])} impulses"
-            peaks = ", ".join(f"{f:.4f}" for f in it["peaks_hz"]) or "-"
-            new = ", ".join(f"{f:.4f}" for f in it["new_hz"]) or "nothing new"
-            rows.append(f"| {it['iteration']} | {sh} | {peaks} | {new} |")
+        rows = runs_rows(run.ident.iterations)
         first_amp = len(run.ident.iterations) + 1
         for i, rec in enumerate(r for r in run.records if "amplified_hz" in r):
             rows.append(
