@@ -15,6 +15,7 @@ The offline simulation, the live crane and a lab's CSV files feed the same `Issi
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -64,7 +65,12 @@ class ModeSearch:
         )
 
     def targets(self) -> list[TargetMode]:
-        return [TargetMode(m.frequency_hz) for m in sorted(self.found, key=_freq)]
+        """The modes found, with their damping (a ZV for an undamped mode leaves V =
+        pi zeta / 2 at a damped one: 3 % at zeta 0.02)."""
+        return [
+            TargetMode(m.frequency_hz, round(max(getattr(m, "damping_ratio", 0) or 0, 0), 3))
+            for m in sorted(self.found, key=_freq)
+        ]
 
     def shaper(self) -> ImpulseSequence | None:
         """A low-robustness ZV per mode found so far: the next run shows what is left."""
@@ -80,7 +86,7 @@ def _freq(m) -> float:
 
 def _rounded(targets: list[TargetMode]) -> list[TargetMode]:
     # a spec a person reads and types: 5 significant digits is 0.01 % of the frequency
-    return [TargetMode(float(f"{m.frequency_hz:.5g}"), 0.0, m.role) for m in targets]
+    return [TargetMode(float(f"{m.frequency_hz:.5g}"), m.damping_ratio, m.role) for m in targets]
 
 
 def confirm_run(known: list[TargetMode], f_hz: float) -> Run:
@@ -110,6 +116,8 @@ class Issi:
     ) -> None:
         if estimator not in ESTIMATORS:
             raise ValueError(f"estimator: must be parametric or fft, got {estimator!r}")
+        if confirm and estimator != "parametric":
+            raise ValueError("confirm: SMA confirmation tests with the parametric estimator")
         self.estimator, self.max_runs = estimator, max_runs
         self.search = ModeSearch()
         self.iterations: list[dict] = []
@@ -138,11 +146,15 @@ class Issi:
         confirmed, rejected = [], []
         for f in list(self.open):
             if self.search.known(f):
-                self.open.remove(f)  # the search found it by itself
+                self.open.remove(f)  # the search found it by itself (here or before)
+                here = [m for m in new if abs(m.frequency_hz - f) <= NEW_MODE_TOL * f]
+                if here and run.kind == "confirm" and run.candidate_hz == f:
+                    confirmed.append({"candidate_hz": f, "frequency_hz": here[0].frequency_hz,
+                                      "p": here[0].p_value})  # fmt: skip
                 continue
             # one test per candidate, in its own SMA run (a lab's records: the next one),
             # at a strict level: repeated tests would add up to false confirmations
-            if self.estimator != "parametric" or run.kind == "search":
+            if run.kind == "search":
                 continue
             if run.kind == "confirm" and run.candidate_hz != f:
                 continue
@@ -168,7 +180,9 @@ class Issi:
             "candidate_hz": run.candidate_hz,
             "peaks_hz": [m.frequency_hz for m in fit.modes],
             "p_values": [getattr(m, "p_value", None) for m in fit.modes],
-            "new_hz": [m.frequency_hz for m in new] + [x["frequency_hz"] for x in confirmed],
+            "new_hz": sorted(
+                {m.frequency_hz for m in new} | {x["frequency_hz"] for x in confirmed}
+            ),
             "confirmed": confirmed,
             "rejected": rejected,
             "opened": opened,
@@ -216,6 +230,15 @@ class Issi:
             "rejected_hz": list(self.rejected),
             "confirm_shaper": self.confirm_spec(),
         }
+
+
+def run_procedure(record: Callable[[Run, int], tuple[np.ndarray, np.ndarray]], issi: Issi) -> Issi:
+    """Make every run the identification asks for: record(run, k) -> (t, Y) for the k-th
+    run (from 0). Offline and in tests; the live crane runs its own loop (it moves)."""
+    while (run := issi.next_run()) is not None:
+        t, Y = record(run, len(issi.iterations))
+        issi.take(t, Y, run)
+    return issi
 
 
 def fit_channels(t: np.ndarray, Y: np.ndarray, found: list) -> list[dict]:

@@ -428,7 +428,9 @@ class LiveRuns:
             out = self._records.call(identify_records, texts, names, columns, estimator,
                                      confirm)  # fmt: skip
         except DesignBusyError:
-            raise DesignBusyError("another records analysis is running: try again shortly") from None
+            raise DesignBusyError(
+                "another records analysis is running: try again shortly"
+            ) from None
         except DesignBudgetError:
             raise ValueError(
                 f"records: the analysis ran past its {RECORDS_BUDGET_S:g} s budget; "

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from app.sysid.camera import Camera, dropout_mask
-from app.sysid.issi import Issi, fit_channels
+from app.sysid.issi import Issi, Run, fit_channels, run_procedure
 from app.sysid.modal_fit import basis, natural_hz, refine, theta_of
 from plant import CraneConfig, run_segments
 from plant.moves import BRIDGE, TROLLEY, AxisCommand, segments, shape_steps
@@ -99,13 +99,14 @@ def identify_frequencies(
     if axis not in ("bridge", "trolley"):
         raise ValueError(f"--axis must be bridge or trolley, got {axis!r}")
     camera = camera or Camera()
-    issi = Issi(estimator, max_iterations, confirm)
     ident = Identification(axis, move_m=move_m)
-    while (run := issi.next_run()) is not None:
-        # each run is a new record: its own noise and dropouts
-        cam = dataclasses.replace(camera, seed=camera.seed + 1000 * len(issi.iterations))
+
+    def record(run: Run, k: int) -> tuple[np.ndarray, np.ndarray]:
+        cam = dataclasses.replace(camera, seed=camera.seed + 1000 * k)  # its own noise
         t, y1, y2 = reference_record(c, axis, run.shaper, record_s, cam, move_m)
-        issi.take(t, np.column_stack([y1, y2]), run)
+        return t, np.column_stack([y1, y2])
+
+    issi = run_procedure(record, Issi(estimator, max_iterations, confirm))
     ident.iterations = issi.iterations
     ident.issi = issi.to_dict()
     # the first (unshaped) record carries every mode: fit both hooks there
