@@ -62,3 +62,20 @@ def test_run_fills_tables_and_applies_identified_shaper(panel):
         w = 2 * np.pi * m["frequency_hz"]
         e = np.exp(z * w * (t - t[-1]) + 1j * w * np.sqrt(1 - z * z) * t)
         assert abs(np.sum(a * e)) < 1e-9
+
+
+def test_uploaded_records_show_modes_and_the_next_shaper(panel):
+    """The tab's upload (one CSV per run): the answer is the REST answer, and a bad file
+    is refused with its reason and not kept."""
+    from lab_records import BAD, GOOD, MODES
+
+    sec = panel.records
+    sec.add("lab1.csv", GOOD)
+    out = panel.runs.records_result
+    assert len(out["modes"]) == 3
+    for m, (f, _, _) in zip(out["modes"], MODES):
+        assert abs(m["frequency_hz"] - f) / f < 0.005
+    assert out["next_shaper"] in sec.text.content and "lab1.csv" in sec.text.content
+    sec.add("bad.csv", BAD["no header"][0])
+    assert "Not added" in sec.text.content and "no header row" in sec.text.content
+    assert [n for n, _ in sec.files] == ["lab1.csv"]

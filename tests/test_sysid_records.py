@@ -6,9 +6,9 @@ import subprocess
 import sys
 import warnings
 
-import numpy as np
 import pytest
-from linear_crane import camera, residual_v
+from lab_records import BAD, GOOD, MODES, lab_record
+from linear_crane import residual_v
 
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")
@@ -18,29 +18,6 @@ from app.api import create_app
 from app.live.runtime import Runtime
 from app.storage import Store
 from shapers import parse_spec
-
-# the test's own crane: three damped modes, with a shape on two hooks each
-MODES = [(0.52, 0.02, (3.0, -1.5)), (0.91, 0.01, (1.0, 2.0)), (1.63, 0.005, (0.6, 0.4))]
-RATE = 25.0
-
-
-def lab_record(seed: int, shaper=None, columns=("phi_1", "phi_2")) -> str:
-    """A CSV as a lab's camera writes it: noise, dropouts, an extra column, 4 decimals."""
-    t = np.arange(0.0, 50.0, 1 / RATE)
-    Y = np.zeros((t.size, 2))
-    for f, z, shape in MODES:
-        w = 2 * np.pi * f
-        if shaper is None:
-            r = np.exp(-z * w * t) * np.cos(w * np.sqrt(1 - z * z) * t + 0.3)
-        else:  # superposed impulse responses, from the shaper's last impulse on
-            tt = t[:, None] + shaper.times[-1] - shaper.times[None, :]
-            r = (shaper.amplitudes * np.exp(-z * w * tt) * np.cos(w * np.sqrt(1 - z * z) * tt
-                                                                  + 0.3)).sum(axis=1)  # fmt: skip
-        Y += r[:, None] * np.asarray(shape)[None, :]
-    Y = camera(Y, 0.3, seed, dropouts=10)
-    lines = [f"t,{columns[0]},{columns[1]},marker_quality"]
-    lines += [f"{ti:.4f},{a:.5f},{b:.5f},0.9" for ti, (a, b) in zip(t, Y)]
-    return "\n".join(lines) + "\n"
 
 
 def cli(*args: str) -> subprocess.CompletedProcess:
@@ -89,22 +66,6 @@ def test_columns_option_reads_other_angle_columns(tmp_path):
     out = json.loads(cli("--csv", str(f), "--columns", "theta_1,theta_2", "--json").stdout)
     check_modes(out["modes"])
     assert out["columns"] == ["theta_1", "theta_2"]
-
-
-GOOD = lab_record(seed=4)
-BAD = {
-    "no header": ("\n".join(GOOD.splitlines()[1:]), "no header row"),
-    "uneven steps": (GOOD.replace("\n1.0000,", "\n1.0150,", 1), "uneven time steps"),
-    "missing column": (GOOD.replace("phi_2", "phi_two", 1), "no column 'phi_2'"),
-    "not numbers": (GOOD.replace("\n2.0000,", "\n2.0000,abc", 1), "'abc"),
-    "time goes back": (GOOD.replace("\n2.0000,", "\n1.8000,", 1), "does not increase"),
-    "too short": ("\n".join(GOOD.splitlines()[:20]), "at least 100"),
-    "empty": ("", "empty file"),
-    "a dead channel": (
-        "t,phi_1,phi_2\n" + "".join(f"{k / 25:.4f},{np.sin(k / 4):.4f},0\n" for k in range(300)),
-        "column phi_2 has no data",
-    ),
-}
 
 
 @pytest.mark.parametrize("case", sorted(BAD))
@@ -168,3 +129,19 @@ def test_rest_records_errors_name_the_field(client):
     assert field_of(client.post("/api/sysid/records", json=two_names)) == "names"
     far = {"records": [GOOD], "confirm": [99]}
     assert field_of(client.post("/api/sysid/records", json=far)) == "confirm"
+
+
+def test_blas_limit_holds_the_fits_to_one_thread():
+    import numpy  # noqa: F401 - loads the BLAS whose threads are counted
+    from threadpoolctl import threadpool_info
+
+    from app.cli.threads import blas_limit
+
+    blas = [i for i in threadpool_info() if i["user_api"] == "blas"]
+    assert blas, "numpy's BLAS is not visible to threadpoolctl"
+    with blas_limit(1):
+        assert all(i["num_threads"] == 1 for i in threadpool_info() if i["user_api"] == "blas")
+    with blas_limit(0):  # 0 leaves the library's own choice
+        assert [i["num_threads"] for i in threadpool_info() if i["user_api"] == "blas"] == [
+            i["num_threads"] for i in blas
+        ]

@@ -32,6 +32,7 @@ so far): run it on the crane, record, and add the file."""
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
     from app.cli.crane import config_args
+    from app.cli.threads import blas_arg
 
     p = sub.add_parser(
         "identify",
@@ -83,29 +84,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
-def blas_arg(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--blas-threads",
-        type=int,
-        default=1,
-        metavar="N",
-        help="BLAS threads for the many small least-squares fits (default 1: more threads"
-        " only contend on problems this small; 0 = the library's default)",
-    )
-
-
-def blas_limit(n: int):
-    """A context that holds BLAS to n threads (n = 0: leave it alone)."""
-    import contextlib
-
-    from threadpoolctl import threadpool_limits
-
-    if n < 0:
-        raise ValueError("--blas-threads must be >= 0")
-    return contextlib.nullcontext() if n == 0 else threadpool_limits(n, user_api="blas")
-
-
 def run(args: argparse.Namespace) -> int:
+    from app.cli.threads import blas_limit
+
     with blas_limit(args.blas_threads):
         out = _from_csv(args) if args.csv else _simulated(args)
     if args.json:
@@ -189,7 +170,7 @@ def _from_csv(args: argparse.Namespace) -> dict:
 def _print(out: dict, args: argparse.Namespace) -> None:
     cols = out["columns"]
     where = (
-        f"in {len(out['records'])} records ({', '.join(cols)})"
+        f"in {len(out['records'])} record{'s' * (len(out['records']) > 1)} ({', '.join(cols)})"
         if "records" in out
         else f"on the {args.axis} axis in {len(out['iterations'])} runs"
     )

@@ -6,6 +6,8 @@ import argparse
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
+    from app.cli.threads import blas_arg
+
     p = sub.add_parser(
         "report",
         help="regenerate the thesis' chapter-4 analyses",
@@ -15,12 +17,15 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--out", default="report", help="output folder (default ./report)")
     p.add_argument("--quick", action="store_true", help="coarse grids and short records")
+    blas_arg(p)
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    from app.cli.threads import blas_limit
     from app.report import build_report
 
-    res = build_report(args.out, args.quick)
+    with blas_limit(args.blas_threads):
+        res = build_report(args.out, args.quick)
     print(f"report written to {args.out}/ in {res['elapsed_s']:.0f} s (summary.md, PNG, CSV)")
     return 0

@@ -304,3 +304,27 @@ def test_standalone_pendant_shows_where_a_shaped_bridge_will_stop(server, browse
     assert bridge_x(server) == pytest.approx(predicted, abs=0.01)
     page.wait_for_function("() => document.getElementById('stop').textContent === ''", timeout=3000)
     page.close()
+
+
+def test_identify_tab_reads_an_uploaded_lab_record(server, browser):
+    """A lab's CSV, uploaded in the Identify tab: the tab shows the modes and the next
+    run's shaper, the same answer GET /api/sysid/records gives every other surface."""
+    from lab_records import GOOD, MODES
+
+    page = browser.new_page(viewport={"width": 900, "height": 1000})
+    page.goto(server["viser"])
+    page.get_by_role("tab", name="Identify").click()
+    page.get_by_text("Records from a real crane").click()  # open the folder
+    with page.expect_file_chooser() as chooser:
+        page.get_by_role("button", name="Add a record (CSV)").click()
+    chooser.value.set_files(
+        files=[{"name": "lab1.csv", "mimeType": "text/csv", "buffer": GOOD.encode()}]
+    )
+    page.get_by_text("Next run's shaper").wait_for(timeout=30000)
+    out = api(server, "/api/sysid/records")
+    page.get_by_text(out["next_shaper"]).wait_for(timeout=5000)
+    page.screenshot(path=str(ARTIFACTS / "identify_records.png"))
+    page.close()
+    assert [r["name"] for r in out["records"]] == ["lab1.csv"]
+    for m, (f, _, _) in zip(out["modes"], MODES):
+        assert abs(m["frequency_hz"] - f) / f < 0.005
