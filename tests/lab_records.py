@@ -37,6 +37,7 @@ BAD = {
     "time goes back": (GOOD.replace("\n2.0000,", "\n1.8000,", 1), "does not increase"),
     "too short": ("\n".join(GOOD.splitlines()[:20]), "at least 100"),
     "empty": ("", "empty file"),
+    "not degrees": (GOOD.replace("\n2.0000,", "\n2.0000,4000", 1), "not an angle in degrees"),
     "a dead channel": (
         "t,phi_1,phi_2\n" + "".join(f"{k / 25:.4f},{np.sin(k / 4):.4f},0\n" for k in range(300)),
         "column phi_2 has no data",

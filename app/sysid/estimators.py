@@ -11,7 +11,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import find_peaks
 
 
 @dataclass(frozen=True)
@@ -34,6 +33,8 @@ def fft_peaks(
     band = (f >= f_lo) & (f <= f_hi)
     idx = np.nonzero(band)[0]
     s = spec[idx]
+    from scipy.signal import find_peaks  # 0.35 s to import: only the FFT path needs it
+
     peaks, props = find_peaks(s, height=rel_height * s.max(), prominence=rel_height * s.max())
     order = np.argsort(s[peaks])[::-1][:n_max]
     out = []

@@ -436,6 +436,8 @@ class LiveRuns:
                 f"records: the analysis ran past its {RECORDS_BUDGET_S:g} s budget; "
                 "give fewer or shorter records"
             ) from None
+        except RuntimeError as exc:  # a fault in the analysis: said as it is, never a 500
+            raise ValueError(f"records: the analysis failed ({exc})") from None
         self.records_result = out
         for fn in list(self.records_listeners):
             fn(out)

@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize import least_squares
-from scipy.stats import chi2
+from scipy.special import chdtrc  # chi2 survival function (scipy.stats costs 0.25 s to import)
 
 ALPHA = 0.001  # a mode is reported when noise alone would make its peak 0.1 % of the time
 AMPLITUDE_FLOOR = 0.01  # and it is at least 1 % of the largest (a noise-free record's
@@ -234,7 +234,7 @@ def _covariance(ch: _Channels, theta: np.ndarray, w: np.ndarray, lo=None, hi=Non
 def p_value(drop: float, channels: int, searched: float) -> float:
     """Chance that noise alone buys this drop (in noise variances) somewhere among
     `searched` independent frequencies."""
-    return float(min(1.0, max(searched, 1.0) * chi2.sf(max(drop, 0.0), 2 * channels + 1)))
+    return float(min(1.0, max(searched, 1.0) * chdtrc(2 * channels + 1, max(drop, 0.0))))
 
 
 def fit_modes(

@@ -27,6 +27,8 @@ TIME_COLUMN = "t"
 MIN_SAMPLES = 100
 MAX_SAMPLES = 500_000
 MAX_FILES = 12
+MAX_ANGLE_DEG = 360.0
+MAX_TIME_S = 1e7  # about four months of record: past that t is not in seconds
 STEP_TOL = 0.01  # a time step may differ from the median by 1 % (clock jitter)
 
 
@@ -92,6 +94,13 @@ def read_record(
         for j, k in enumerate(idx):
             data[i, j] = _number(row[k], name, line, header[k])
     t, Y = data[:, 0], data[:, 1:]
+    big = np.abs(Y) > MAX_ANGLE_DEG
+    if big.any():
+        i, j = np.argwhere(big)[0]
+        raise RecordError(f"{name} line {i + 2}: {Y[i, j]:g} in column {columns[j]} is not "
+                          f"an angle in degrees (at most {MAX_ANGLE_DEG:g})")  # fmt: skip
+    if np.abs(t).max() > MAX_TIME_S:
+        raise RecordError(f"{name}: times beyond {MAX_TIME_S:g} s; give t in seconds")
     _check_time(t, name)
     for j, col in enumerate(columns):
         if not np.any(Y[:, j] != 0.0):
