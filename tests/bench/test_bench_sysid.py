@@ -224,11 +224,10 @@ def pure_noise_seed(seed: int) -> int:
 
 
 def test_bench_pure_noise():
-    n = 2 * SEEDS
     with _pool() as pool:
-        found = list(pool.map(pure_noise_seed, range(n)))
+        found = list(pool.map(pure_noise_seed, range(200)))
     readme_row(
-        f"identify, {n} pure-noise records (2 hooks, thesis noise): records with a mode reported",
+        "identify, 200 pure-noise records (2 hooks, thesis noise): records with a mode reported",
         f"{sum(f > 0 for f in found)}",
     )
 
