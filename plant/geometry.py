@@ -17,7 +17,17 @@ def cable_angles(hook: np.ndarray, top: np.ndarray) -> tuple[np.ndarray, np.ndar
 
 def quat_to_matrix(q: np.ndarray) -> np.ndarray:
     """Unit quaternions (..., 4) w,x,y,z -> rotation matrices (..., 3, 3)."""
-    q0, q1, q2, q3 = np.moveaxis(np.asarray(q, float), -1, 0)
+    q = np.asarray(q, float)
+    if q.ndim == 1:  # one pose (the live loop, 50 times a second): no stacking
+        w, x, y, z = (float(v) for v in q)
+        return np.array(
+            [
+                [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+            ]
+        )
+    q0, q1, q2, q3 = np.moveaxis(q, -1, 0)
     return np.stack(
         [
             np.stack(

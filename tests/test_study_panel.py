@@ -36,13 +36,16 @@ def test_session_trial_runs_and_is_stored(panel):
     rt = panel.rt
     assert rt.config.payload_length == 2.4 and rt.config.damping  # the study crane
     assert rt.pendant.mode == "step"
-    rt.pendant.press("bridge", 1, source="viser:test", hold_s=60)  # the participant pushes once
+    rt.pendant.press("trolley", 1, source="viser:test", hold_s=60)  # the trolley leg: a step
+    while not rt.axis_idle("trolley") and rt.sim_time < 60:
+        rt.advance(0.5)
+    rt.pendant.press("bridge", 1, source="viser:test", hold_s=60)  # then the bridge leg
     while panel.session.monitor.state != "done" and rt.sim_time < 120:
         rt.advance(0.5)
     redrawn(panel)
     rows = panel.store.trials(panel.session.study_id)
     assert len(rows) == 1 and rows[0]["status"] == "done" and rows[0]["participant_id"] == "P07"
-    assert rows[0]["practice"] == 1 and rows[0]["button_pushes"] == 1
+    assert rows[0]["practice"] == 1 and rows[0]["button_pushes"] == 2
     assert panel.session.index == 1 and "Last trial: **done**" in panel.results.content
     assert not panel.start.disabled and panel.abort.disabled
 

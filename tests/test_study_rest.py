@@ -1,6 +1,7 @@
 """A whole study over REST alone, and the same seed through the Study tab's service: the
 same trial rows. The crane is stepped by hand (headless), the participant pushes the
-fixed-step pendant once per trial, as in the thesis' MBO study."""
+fixed-step pendant once per leg of the L (trolley, then bridge), as in the thesis' MBO
+study."""
 
 import pytest
 import viser
@@ -16,12 +17,15 @@ COLUMNS = ("number", "practice", "status", "setting", "pendant_mode", "distance_
            "payload_mass", "completion_time_s", "collisions", "button_pushes")  # fmt: skip
 
 
-STEP = {"axis": "bridge", "direction": 1}
-
-
 def drive_trial(rt: Runtime, push) -> None:
-    """One push of the fixed-step pendant, then the clock runs until the trial ends."""
-    push()
+    """One fixed step on the trolley leg, one on the bridge leg once the trolleys have
+    stopped, then the clock runs until the trial ends."""
+    push("trolley")
+    for _ in range(100):
+        rt.advance(0.5)
+        if rt.axis_idle("trolley"):
+            break
+    push("bridge")
     for _ in range(400):  # 200 s of simulated time at most
         rt.advance(0.5)
         if rt.trial is not None and rt.trial.state in ("done", "aborted"):
@@ -46,7 +50,7 @@ def rest_run(tmp_path):
             r = c.post("/api/study/session/next")
             assert r.status_code == 200, r.text
             assert c.post("/api/study/session/next").status_code == 409  # one at a time
-            drive_trial(rt, lambda: c.post("/api/pendant/step", json=STEP))
+            drive_trial(rt, lambda a: c.post("/api/pendant/step", json={"axis": a, "direction": 1}))
             state = c.get("/api/study/session").json()
         results = c.get("/api/study/session/results").json()
         assert c.post("/api/study/session/next").status_code == 409  # complete
@@ -65,7 +69,7 @@ def test_rest_study_stores_the_same_trials_as_the_study_tab(rest_run, tmp_path):
         s = panel.session
         while not s.complete:
             panel._start_trial()
-            drive_trial(rt, lambda: rt.pendant.step("bridge", 1, source="viser:test"))
+            drive_trial(rt, lambda a: rt.pendant.step(a, 1, source="viser:test"))
         panel.finishing.result(timeout=30)
         tab = rows(store, s.study_id)
     finally:

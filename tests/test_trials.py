@@ -18,7 +18,6 @@ with warnings.catch_warnings():
 from app.api import create_app
 from app.live.runtime import Runtime
 from app.storage import Store
-from app.study.bot import OperatorBot
 from app.study.collision import crane_hits_box, segment_hits_box, sphere_hits_box, triangle_hits_box
 from app.study.course import Box, Course, inside
 from app.study.protocols import cbo, load_protocol, mbo, pmbt, study_config
@@ -77,15 +76,19 @@ def test_cable_alone_can_collide():
 
 
 def test_course_geometry():
-    c = Course()
-    posts = c.posts(1.2)
+    c = Course(leg_y=1.2)
+    posts = c.posts(1.6)
     gap = posts[1].y0 - posts[0].y1
     assert gap == pytest.approx(3.5)  # SD_obs
-    assert posts[0].x0 + posts[0].x1 == pytest.approx(2 * (2.0 + 0.6))  # halfway
-    t = c.target(1.2)
-    assert inside((3.2, 4.25), t) and not inside((3.2 + 0.2, 4.25), t)
+    assert posts[0].y1 + posts[1].y0 == pytest.approx(2 * (3.0 + 1.2))  # centred on the leg
+    assert posts[0].x0 + posts[0].x1 == pytest.approx(2 * (2.0 + 0.8))  # halfway
+    t = c.target(1.6)  # at the end of the L
+    assert inside((3.6, 4.2 + 1.3), t) and inside((3.6, 4.2 - 1.3), t)
+    assert not inside((3.6 + 0.2, 4.2), t) and not inside((3.6, 4.2 + 1.5), t)
     with pytest.raises(ValueError):
         Course(settle_s=0)
+    with pytest.raises(ValueError, match="unresolved"):
+        Course().posts(1.0)
     assert Course.from_dict(json.loads(json.dumps(c.to_dict()))) == c
 
 
@@ -234,14 +237,6 @@ def test_protocols_as_data(tmp_path):
     m = mbo()
     assert [t["distance"] for t in m.trials[::2]] == [1.1, 1.2, 1.3, 1.4]
     assert [t["shaped"] for t in m.trials[:2]] == [False, True]  # unshaped, then shaped
-    c = cbo(seed=5)
-    ds = sorted({t["distance"] for t in c.trials})
-    assert len(ds) == 4 and all(1.0 <= d <= 2.0 for d in ds)
-    a, b = c.trial_list(0, 5), c.trial_list(0, 5)
-    assert [(x.distance, x.shaped) for x in a] == [(x.distance, x.shaped) for x in b]  # seeded
-    assert [(x.distance, x.shaped) for x in c.trial_list(1, 5)] != [
-        (x.distance, x.shaped) for x in a
-    ]
     assert len(pmbt().trials) == 18
     f = tmp_path / "p.json"
     f.write_text(
@@ -258,9 +253,9 @@ def test_protocols_as_data(tmp_path):
 # -- the bot, storage and export --------------------------------------------------------------
 def test_short_bot_study_completes_and_stores_every_trial(tmp_path):
     proto = load_protocol("cbo", seed=2)
-    proto.trials = proto.trials[:4]
+    proto.draw = {**proto.draw, "per_participant": 2}
     store = Store(tmp_path)
-    out = run_study(proto, participants=1, seed=2, store=store, bot=OperatorBot(seed=2))
+    out = run_study(proto, participants=1, seed=2, store=store)
     rows = store.trials(out["study_id"])
     assert len(rows) == 1 + 4  # one practice trial, four recorded
     assert all(r["status"] == "done" for r in rows)
@@ -273,7 +268,7 @@ def test_api_and_csv_export_round_trip(tmp_path):
     proto = load_protocol("mbo")
     proto.trials = proto.trials[:2]
     store = Store(tmp_path)
-    out = run_study(proto, participants=1, seed=0, store=store, bot=OperatorBot())
+    out = run_study(proto, participants=1, seed=0, store=store)
     with TestClient(create_app(Runtime(), store=Store(tmp_path))) as c:
         api = c.get("/api/trials", params={"study": out["study_id"]}).json()["trials"]
         text = c.get("/api/export/trials.csv", params={"study": out["study_id"]}).text
@@ -349,11 +344,70 @@ def test_study_cli_json_contract(tmp_path):
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1
 
 
-def test_counterbalanced_order():
-    m = mbo()
+def test_mbo_runs_unshaped_then_shaped_and_counterbalances_on_request():
+    plain = [[x.shaped for x in mbo().trial_list(i, 0) if not x.practice] for i in range(2)]
+    assert plain[0] == plain[1] == [False, True] * 4  # as the thesis ran it
+    m = mbo(counterbalance=True)
     first = [x.shaped for x in m.trial_list(0, 0) if not x.practice]
     second = [x.shaped for x in m.trial_list(1, 0) if not x.practice]
     assert first[:2] == [False, True] and second[:2] == [True, False]
+
+
+def test_cbo_participants_draw_their_own_distances_and_orders():
+    c = cbo()
+    lists = [[(x.distance, x.shaped) for x in c.trial_list(i, 5) if not x.practice]
+             for i in range(6)]  # fmt: skip
+    for trials in lists:
+        ds = sorted({d for d, _ in trials})
+        assert len(trials) == 8 and len(ds) == 4  # four distances, both settings each
+        assert all(d in [round(1.0 + 0.1 * k, 1) for k in range(11)] for d in ds)
+        assert sorted(trials) == sorted((d, s) for d in ds for s in (False, True))
+    assert len({tuple(sorted({d for d, _ in t})) for t in lists}) > 1  # sets differ
+    assert len({tuple(t) for t in lists}) == 6  # and so do the orders
+    again = [(x.distance, x.shaped) for x in c.trial_list(3, 5) if not x.practice]
+    assert again == lists[3]  # the seed decides
+    other = [(x.distance, x.shaped) for x in c.trial_list(3, 6) if not x.practice]
+    assert other != lists[3]
+
+
+def test_pmbt_distances_sit_at_each_mass_residual_extremes():
+    """The test's own residual curve: unshaped bridge moves on each mass's study crane,
+    peak-to-peak hook swing after the move, on the protocol's grid."""
+    from plant import simulate_move
+
+    rows = pmbt().trials
+    ds = np.round(np.arange(0.8, 2.0 + 1e-9, 0.05), 3)
+    for mass in (7.0, 35.0, 70.0):
+        c = study_config(mass)
+        curve = []
+        for d in ds:
+            r = simulate_move(c, bridge=float(d), duration=30.0).residual_pp_m
+            curve.append(max(r["hook1"]["total"], r["hook2"]["total"]))
+        curve = np.array(curve)
+        chosen = sorted({t["distance"] for t in rows if t["payload_mass"] == mass})
+        assert ds[np.argmax(curve)] in chosen and ds[np.argmin(curve)] in chosen
+        (mid,) = set(chosen) - {ds[np.argmax(curve)], ds[np.argmin(curve)]}
+        r_mid = curve[list(ds).index(mid)]
+        assert curve.min() < r_mid < curve.max()
+        assert abs(r_mid - 0.5 * (curve.max() + curve.min())) <= 0.5 * np.ptp(curve) * 0.2
+
+
+def test_trolley_zv_sits_at_the_trolley_mode():
+    from app.study.protocols import default_shapers
+    from plant import modes
+
+    c = study_config()
+    (trolley,) = [m for m in modes(c) if abs(m.shape["theta_1"]) > 0.5]
+    for name in ("mbo", "cbo", "pmbt"):
+        seq, spec = default_shapers(name, c)["trolley"]
+        assert spec.startswith("zv:")
+        w = 2 * np.pi * trolley.frequency_hz
+        z = trolley.damping_ratio
+        wd = w * np.sqrt(1 - z * z)
+        e = seq.amplitudes * np.exp(z * w * (seq.times - seq.times[-1]))
+        assert (
+            np.hypot((e * np.cos(wd * seq.times)).sum(), (e * np.sin(wd * seq.times)).sum()) < 1e-9
+        )
 
 
 def test_killed_process_loses_no_finished_trial(tmp_path):

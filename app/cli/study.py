@@ -37,9 +37,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     r.add_argument("--bot", action="store_true", help="the operator bot drives (required headless)")
     r.add_argument("--participants", type=int, default=2, help="how many (default 2)")
     r.add_argument("--seed", type=int, default=0, help="orders and distances follow this seed")
-    r.add_argument("--sway", type=float, default=1.0, help="bot: wait below this sway, deg")
-    r.add_argument("--reaction", type=float, default=0.3, help="bot: reaction time, s")
-    r.add_argument("--noise", type=float, default=0.1, help="bot: release timing noise (s, SD)")
+    r.add_argument(
+        "--sway", type=float, help="bot: median perception threshold on sway, deg"
+        " (default: the calibrated population's)",
+    )  # fmt: skip
+    r.add_argument("--reaction", type=float, help="bot: median reaction time, s (default: fit)")
     r.add_argument("--course", metavar="FILE", help="course JSON (default: the thesis-like one)")
     r.add_argument("--data-dir", default="data", help="where the SQLite file lives")
     r.add_argument("--plot", metavar="FILE.png", help="box plots and time vs distance as PNG")
@@ -69,8 +71,10 @@ def _bar(done: int, total: int, t0: float, last: dict) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
     from app.storage import Store
-    from app.study.bot import OperatorBot
+    from app.study.bot import Population
     from app.study.protocols import load_protocol
     from app.study.runner import run_study
 
@@ -82,9 +86,14 @@ def run(args: argparse.Namespace) -> int:
     store = Store(args.data_dir)
     _say_aborted(store)
     t0 = time.perf_counter()
-    bot = OperatorBot(
-        reaction_s=args.reaction, sway_deg=args.sway, noise_s=args.noise, seed=args.seed
-    )
+    population = Population.calibrated()
+    try:
+        if args.sway is not None:
+            population = replace(population, sway_deg=args.sway)
+        if args.reaction is not None:
+            population = replace(population, reaction_s=args.reaction)
+    except ValueError as exc:
+        raise ValueError(f"--sway / --reaction: {exc}") from None
     from app.study.course import Course
 
     try:
@@ -97,7 +106,7 @@ def run(args: argparse.Namespace) -> int:
         args.seed,
         store,
         course=course,
-        bot=bot,
+        population=population,
         progress=lambda d, n, r: _bar(d, n, t0, r),
     )
     stats["elapsed_s"] = time.perf_counter() - t0

@@ -295,21 +295,24 @@ class Runtime:
         pendant_mode: str,
         step_x: float,
         blind: bool = False,
+        step_y: float | None = None,
     ) -> None:
         """One study trial: a fresh crane hanging at rest at c's start, its shapers on or
-        off, the pendant mode and fixed step; validated whole, then applied at once."""
+        off, the pendant mode and fixed steps (bridge leg, trolley leg); validated whole,
+        then applied at once."""
         for seq, _ in shapers.values():
             check_live_shaper(seq)
         if pendant_mode not in PENDANT_MODES:
             raise ValueError(f"pendant_mode: one of {PENDANT_MODES}, got {pendant_mode!r}")
-        if not 0 < step_x <= 10:
-            raise ValueError(f"step_x: must be in (0, 10] m, got {step_x!r}")
+        for name, v in (("step_x", step_x), ("step_y", step_y)):
+            if v is not None and not 0 < v <= 10:
+                raise ValueError(f"{name}: must be in (0, 10] m, got {v!r}")
         with self._lock:
             if not self.at_rest():
                 raise ConflictError("a trial is loaded with the crane at rest")
             crane = self._build(c)  # everything checked: from here on nothing can refuse
             self.pendant.release(source="study")
-            self.pendant.set_steps(step_x=step_x)
+            self.pendant.set_steps(step_x=step_x, step_y=step_y)
             self.pendant.set_mode(pendant_mode, source="study")
             for axis, (seq, label) in shapers.items():
                 self._seqs[axis], self.labels[axis] = seq, label
@@ -545,12 +548,15 @@ class Runtime:
                 acc[i] = max(-a_max, min(a_max, -v[i] / h))
                 self.channels[n].brake()  # the channel learns it was stopped
 
-    def advance(self, seconds: float) -> None:
-        """Step the physics by `seconds` of simulated time at once (tests, headless)."""
+    def advance(self, seconds: float, publish: bool = True) -> None:
+        """Step the physics by `seconds` of simulated time at once (tests, headless).
+        `publish` False skips the snapshot (a headless study bot reads the pose itself
+        and nobody watches: the snapshot would be a fifth of its time)."""
         with self._lock:
             for _ in range(int(round(seconds * self.rate_hz))):
                 self._tick()
-            self._publish()
+            if publish:
+                self._publish()
 
     # -- thread -------------------------------------------------------------------------
     def start(self) -> None:

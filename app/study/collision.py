@@ -69,6 +69,13 @@ def crane_hits_box(
     hook_radius: float = 0.06,
 ) -> bool:
     """Plate triangles (fan of the outline), hook spheres, cable segments vs one box."""
+    # everything lies inside the bounding box of its points (hooks grown by their
+    # radius): away from the box, which is nearly always, the exact tests are skipped
+    pts = np.array([*plate, *hooks, *tops], float)
+    lo = np.array([b.x0, b.y0, b.z0]) - hook_radius
+    hi = np.array([b.x1, b.y1, b.z1]) + hook_radius
+    if np.any(pts.max(axis=0) < lo) or np.any(pts.min(axis=0) > hi):
+        return False
     if len(plate) >= 3:
         for k in range(1, len(plate) - 1):
             if triangle_hits_box(np.array([plate[0], plate[k], plate[k + 1]]), b):

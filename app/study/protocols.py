@@ -29,16 +29,25 @@ class Protocol:
     bridge_shaper: str = ""  # spec; "" = from the modal analysis ("zv2")
     trolley_shaper: str = ""
     practice: int = 1  # practice trials before the recorded ones
-    counterbalance: bool = True  # as_listed: every other participant runs shaped first
+    counterbalance: bool = False  # as_listed: every other participant runs shaped first
     description: str = ""
     extra: dict = field(default_factory=dict)
+    # per participant, draw `per_participant` distances from `distances` (each in both
+    # settings) instead of running `trials`: the thesis' CBO
+    draw: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
         return asdict(self)
 
     def trial_list(self, participant_index: int, seed: int) -> list[TrialSpec]:
-        rows = [dict(r) for r in self.trials]
         rng = np.random.default_rng([seed, participant_index])
+        rows = [dict(r) for r in self.trials]
+        if self.draw:
+            pool = [float(d) for d in self.draw["distances"]]
+            ds = sorted(rng.choice(pool, int(self.draw["per_participant"]), replace=False))
+            mass = self.draw.get("payload_mass", 7.0)
+            rows = [{"distance": float(d), "shaped": sh, "payload_mass": mass}
+                    for d in ds for sh in (False, True)]  # fmt: skip
         if self.order == "random":
             rows = [rows[i] for i in rng.permutation(len(rows))]
         elif self.counterbalance and participant_index % 2 == 1:
@@ -92,40 +101,63 @@ def protocol_shapers(p: Protocol, c: CraneConfig) -> dict[str, tuple[ImpulseSequ
     return out
 
 
-def mbo() -> Protocol:
+def mbo(counterbalance: bool = False) -> Protocol:
     trials = [{"distance": d, "shaped": s} for d in (1.1, 1.2, 1.3, 1.4) for s in (False, True)]
     return Protocol(
         "mbo",
         "step",
         trials,
         "as_listed",
+        counterbalance=counterbalance,
         description=(
             "fixed-step pendant, L_x 1.1-1.4 m, unshaped then shaped per distance (thesis MBO)"
         ),
     )
 
 
+CBO_DISTANCES = [round(1.0 + 0.1 * k, 1) for k in range(11)]  # 1.0-2.0 m on a 0.1 m grid
+
+
 def cbo(seed: int = 0) -> Protocol:
-    rng = np.random.default_rng(seed)
-    ds = sorted(rng.choice(np.round(np.arange(1.0, 2.01, 0.1), 1), 4, replace=False).tolist())
-    trials = [{"distance": d, "shaped": s} for d in ds for s in (False, True)]
+    """Each participant: 4 distances drawn from CBO_DISTANCES, both settings, 8 trials in
+    a random order of its own (seeded per participant; `seed` is the study's)."""
+    del seed  # the draws follow the study seed and the participant, in trial_list
     return Protocol(
         "cbo",
         "hold",
-        trials,
+        [],
         "random",
+        draw={"distances": CBO_DISTANCES, "per_participant": 4},
         description=(
-            "hold-to-run pendant, 4 random L_x in 1.0-2.0 m x both settings, random order"
-            " (thesis CBO)"
+            "hold-to-run pendant, 4 random L_x in 1.0-2.0 m per participant x both settings,"
+            " random order (thesis CBO)"
         ),
     )
 
 
+PMBT_MASSES = (7.0, 35.0, 70.0)
+PMBT_GRID = (0.8, 2.0, 0.05)  # the bridge distances searched, m
+
+
+def residual_extremes(c: CraneConfig, grid: tuple = PMBT_GRID) -> tuple[float, float, float]:
+    """(largest, intermediate, smallest residual) bridge distances of crane c's unshaped
+    residual curve: the intermediate is the one nearest halfway between the two."""
+    from app.study.course import residual_curve
+
+    ds = np.round(np.arange(grid[0], grid[1] + 1e-9, grid[2]), 3)
+    r = residual_curve(c, "bridge", ds)
+    hi, lo = int(np.argmax(r)), int(np.argmin(r))
+    mid = int(np.argmin(np.abs(r - 0.5 * (r[hi] + r[lo]))))
+    return float(ds[hi]), float(ds[mid]), float(ds[lo])
+
+
 def pmbt() -> Protocol:
+    """Three masses; per mass the bridge distances at the maximum, intermediate and
+    minimum of that mass's model residual curve, both settings; three-mode SI."""
     trials = [
         {"distance": d, "shaped": s, "payload_mass": m}
-        for m in (7.0, 35.0, 70.0)
-        for d in (1.1, 1.25, 1.4)
+        for m in PMBT_MASSES
+        for d in residual_extremes(study_config(m))
         for s in (False, True)
     ]
     return Protocol(
@@ -134,7 +166,8 @@ def pmbt() -> Protocol:
         trials,
         "random",
         description=(
-            "three payload masses x three distances x both settings, three-mode SI (thesis PMBT)"
+            "three payload masses x (max, intermediate, min residual distance of each mass)"
+            " x both settings, three-mode SI (thesis PMBT)"
         ),
     )
 
@@ -156,4 +189,11 @@ def load_protocol(name_or_path: str, seed: int = 0) -> Protocol:
     for t in p.trials:
         if not {"distance", "shaped"} <= set(t) or not 0 < float(t["distance"]) <= 6:
             raise ValueError("--protocol: each trial needs distance (0-6 m) and shaped")
+    if p.draw:
+        ds, k = p.draw.get("distances", []), p.draw.get("per_participant", 0)
+        if not ds or not all(0 < float(d) <= 6 for d in ds) or not 1 <= int(k) <= len(ds):
+            raise ValueError("--protocol: draw needs distances (0-6 m) and per_participant"
+                             " within 1-len(distances)")  # fmt: skip
+    elif not p.trials:
+        raise ValueError("--protocol: give trials, or draw")
     return p

@@ -2,18 +2,21 @@
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
+
+import numpy as np
 
 from app.live.runtime import Runtime
 from app.storage import Store
-from app.study.bot import OperatorBot
+from app.study.bot import OperatorBot, Population
 from app.study.course import Course
 from app.study.protocols import Protocol, protocol_shapers, study_config
 from app.study.stats import study_statistics
 from app.study.trials import TrialMonitor
 from shapers import ImpulseSequence
 
-HEADLESS_RATE_HZ = 500.0
+HEADLESS_RATE_HZ = 200.0  # 5 ms steps: a shaper impulse lands within 2.5 ms
 
 
 def run_study(
@@ -22,14 +25,15 @@ def run_study(
     seed: int,
     store: Store,
     course: Course | None = None,
-    bot: OperatorBot | None = None,
+    population: Population | None = None,
     progress: Callable[[int, int, dict], None] | None = None,
 ) -> dict:
-    """Every participant's trial list, one fresh crane per trial; returns the statistics."""
+    """Every participant's trial list, one fresh crane per trial; returns the statistics.
+    Each virtual participant draws its own traits from the population (seeded)."""
     if participants < 1:
         raise ValueError("--participants must be at least 1")
-    course = course or Course()
-    bot = bot or OperatorBot(seed=seed)
+    course = (course or Course()).resolved(study_config())
+    population = population or Population.calibrated()
     study_id = store.add_study(protocol.name, protocol.to_dict(), seed)
     lists = [protocol.trial_list(i, seed) for i in range(participants)]
     total = sum(len(x) for x in lists)
@@ -37,7 +41,9 @@ def run_study(
     done = 0
     for i, trials in enumerate(lists):
         pid = f"bot-{seed}-{i + 1}"
-        store.add_participant(pid, "operator bot")
+        traits = population.draw(np.random.default_rng([seed, i, 1]))
+        bot = OperatorBot(traits, seed=int(np.random.default_rng([seed, i, 2]).integers(2**31)))
+        store.add_participant(pid, "operator bot " + json.dumps(traits.__dict__))
         number = 0
         for spec in trials:
             cfg = study_config(spec.payload_mass).replace(
@@ -49,7 +55,7 @@ def run_study(
             for axis, (seq, label) in shaper_cache[spec.payload_mass].items():
                 rt.set_shaper(axis, seq, label, spec.shaped)
             rt.pendant.set_mode(protocol.pendant_mode, source="study")
-            rt.pendant.set_steps(step_x=spec.distance)
+            rt.pendant.set_steps(step_x=spec.distance, step_y=course.leg_y or None)
             if not spec.practice:
                 number += 1
             mon = TrialMonitor(rt, course, spec, number=number if not spec.practice else 0,

@@ -33,6 +33,7 @@ class StudySession:
     on_change: Callable[[StudySession], None] | None = None  # a surface redraws
 
     def __post_init__(self) -> None:
+        self.course = self.course.resolved(study_config())  # L_y from the model if unset
         self.store.add_participant(self.participant)
         self.study_id = self.store.add_study(
             self.protocol.name, self.protocol.to_dict(), int(self.seed)
@@ -114,6 +115,7 @@ class StudySession:
             self.protocol.pendant_mode,
             spec.distance,
             blind=self.blind,
+            step_y=self.course.leg_y or None,
         )
         number = sum(1 for s in self.trials[: self.index + 1] if not s.practice)
         self.monitor = TrialMonitor(

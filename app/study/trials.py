@@ -60,6 +60,7 @@ class TrialMonitor:
         # update() runs on the physics thread, abort() on a panel's or REST's: one at a time
         self._lock = threading.RLock()
         self.t_created = self.rt.sim_time
+        self.course = self.course.resolved(self.rt.config)  # L_y from the model if unset
         self.posts = self.course.posts(self.spec.distance)
         self.target = self.course.target(self.spec.distance)
         self._outline = plate_outline(self.rt.config)
