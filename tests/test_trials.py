@@ -486,3 +486,39 @@ def test_csv_export_escapes_formula_cells_and_keeps_numbers(tmp_path):
     rows = list(csv.DictReader(io.StringIO(text)))
     assert [r["participant_id"] for r in rows] == ["'" + p for p in evil]
     assert all(r["distance_m"] == "-1.5" for r in rows)  # a negative number stays a number
+
+
+def test_a_measure_without_variance_gives_an_undefined_test():
+    from app.study.stats import one_way_anova, paired_tests
+
+    same = one_way_anova([[1, 1, 1], [1, 1, 1]])
+    assert same["F"] is None and same["p"] is None and "no variance" in same["undefined"]
+    within = one_way_anova([[1, 1, 1], [2, 2, 2]])  # means differ, nothing varies inside
+    assert within["p"] is None and "within" in within["undefined"]
+    flat = paired_tests([3, 4, 5], [2, 3, 4])  # every pair differs by exactly 1
+    assert flat["t"] is None and "same amount" in flat["undefined"]
+    rows = [{"status": "done", "practice": 0, "setting": s, "participant_id": p,
+             "distance_m": 1.0, "completion_time_s": 10.0 + (s == "unshaped"),
+             "button_pushes": 1, "collisions": 0}
+            for p in ("a", "b") for s in ("unshaped", "shaped")]  # fmt: skip
+    stats = study_statistics(rows)
+    assert stats["anova_button_pushes"]["p"] is None and stats["anova_button_pushes"]["undefined"]
+    assert stats["mixed_model_button_pushes"]["effect"] is None
+
+
+def test_mixed_model_fixed_effect_matches_the_closed_form():
+    """One trial per condition per participant, participants far apart: REML's shaping
+    effect is the mean paired difference and its standard error the paired one,
+    sd(d) / sqrt(n) (random-intercept model, balanced design)."""
+    from app.study.stats import mixed_model
+
+    level = {"a": 20.0, "b": 31.0, "c": 44.0, "d": 27.0, "e": 38.0}
+    diff = {"a": -9.0, "b": -12.5, "c": -7.0, "d": -10.0, "e": -14.0}
+    rows = [{"participant_id": p, "setting": s,
+             "completion_time_s": level[p] + (diff[p] if s == "shaped" else 0.0)}
+            for p in level for s in ("unshaped", "shaped")]  # fmt: skip
+    mm = mixed_model(rows)
+    d = np.array(list(diff.values()))
+    assert mm["effect"] == pytest.approx(d.mean(), rel=1e-6)
+    assert mm["se"] == pytest.approx(d.std(ddof=1) / np.sqrt(d.size), rel=1e-3)
+    assert mm["participant_var"] > 0 and mm["participants"] == 5

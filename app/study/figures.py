@@ -12,25 +12,55 @@ import numpy as np  # noqa: E402
 
 
 def study_figure(trials: list[dict]) -> plt.Figure:
-    """A figure: completion time and button pushes by condition, and time vs distance."""
+    """The thesis' study figures on one page: completion time and pushes by condition
+    (Figs 5.7, 5.11), mean time and pushes per distance (5.9, 5.10), each participant's
+    times (5.6, 5.15), and a normal-probability plot of the completion-time residuals
+    (each trial minus its condition mean: 5.8, 5.12, 5.17)."""
+    from scipy import stats as sst
+
     done = [t for t in trials if t["status"] == "done" and not t["practice"]]
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4), constrained_layout=True)
+    fig, axes = plt.subplots(2, 3, figsize=(14, 8), constrained_layout=True)
     conds = ("unshaped", "shaped")
-    for ax, key, label in ((axes[0], "completion_time_s", "completion time (s)"),
-                           (axes[1], "button_pushes", "button pushes")):  # fmt: skip
+    colors = {"unshaped": "tab:red", "shaped": "tab:blue"}
+    for ax, key, label in ((axes[0, 0], "completion_time_s", "completion time (s)"),
+                           (axes[0, 1], "button_pushes", "button pushes")):  # fmt: skip
         data = [[t[key] for t in done if t["setting"] == c] for c in conds]
         if any(data):
             ax.boxplot([d or [np.nan] for d in data], tick_labels=conds)
         ax.set_ylabel(label)
         ax.grid(alpha=0.3)
-    ax = axes[2]
-    for c, color in zip(conds, ("tab:red", "tab:blue")):
-        ds = sorted({t["distance_m"] for t in done if t["setting"] == c})
-        means = [np.mean([t["completion_time_s"] for t in done
-                          if t["setting"] == c and t["distance_m"] == d]) for d in ds]  # fmt: skip
-        ax.plot(ds, means, "o-", color=color, label=c)
-    ax.set(xlabel="bridge move distance (m)", ylabel="mean completion time (s)")
+    for ax, key, label in ((axes[0, 2], "completion_time_s", "mean completion time (s)"),
+                           (axes[1, 0], "button_pushes", "mean button pushes")):  # fmt: skip
+        for c in conds:
+            ds = sorted({t["distance_m"] for t in done if t["setting"] == c})
+            at = [[t[key] for t in done if t["setting"] == c and t["distance_m"] == d]
+                  for d in ds]  # fmt: skip
+            means = [np.mean(v) for v in at]
+            ax.plot(ds, means, "o-", color=colors[c], label=c)
+        ax.set(xlabel="bridge move distance (m)", ylabel=label)
+        ax.legend()
+        ax.grid(alpha=0.3)
+    ax = axes[1, 1]
+    people = sorted({t["participant_id"] for t in done})
+    for c, dx in zip(conds, (-0.12, 0.12)):
+        xs = [people.index(t["participant_id"]) + dx for t in done if t["setting"] == c]
+        ys = [t["completion_time_s"] for t in done if t["setting"] == c]
+        ax.plot(xs, ys, "o", color=colors[c], alpha=0.7, label=c)
+    ax.set_xticks(range(len(people)), [str(i + 1) for i in range(len(people))])
+    ax.set(xlabel="participant", ylabel="completion time (s)", title="per participant")
     ax.legend()
+    ax.grid(alpha=0.3)
+    ax = axes[1, 2]
+    res = []
+    for c in conds:
+        v = [t["completion_time_s"] for t in done if t["setting"] == c]
+        res += [x - float(np.mean(v)) for x in v]
+    if len(res) >= 3:
+        (osm, osr), (slope, icpt, _) = sst.probplot(res, dist="norm")
+        ax.plot(osm, osr, "o", color="tab:gray")
+        ax.plot(osm, slope * np.asarray(osm) + icpt, "-", color="black", lw=1)
+    ax.set(xlabel="normal quantile", ylabel="residual (s)",
+           title="normal probability plot of time residuals")  # fmt: skip
     ax.grid(alpha=0.3)
     return fig
 

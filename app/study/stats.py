@@ -1,7 +1,12 @@
-"""Statistics of operator studies: descriptives, one-way ANOVA, paired tests, effect sizes.
+"""Statistics of operator studies: descriptives, one-way ANOVA, paired tests, effect sizes,
+and a linear mixed model with the participant as a random effect.
 
 ANOVA and the paired t-test are computed here from their sums of squares (the tests
 check them against scipy on the same data); p-values use scipy's F and t distributions.
+A measure with no variance gives an undefined test, with the reason, never p = 0.
+The thesis' one-way ANOVA treats every trial as independent; trials of one participant
+are not (pseudo-replication), which the mixed model and the per-participant paired tests
+account for.
 """
 
 from __future__ import annotations
@@ -29,16 +34,74 @@ def one_way_anova(groups: list[list[float]]) -> dict:
     k = len(gs)
     n = sum(g.size for g in gs)
     if k < 2 or n <= k:
-        return {"F": None, "p": None, "df": [k - 1, n - k], "eta_squared": None}
+        return _undefined([k - 1, n - k], "fewer than two conditions, or one trial each")
     grand = np.concatenate(gs).mean()
     ss_b = sum(g.size * (g.mean() - grand) ** 2 for g in gs)
     ss_w = sum(((g - g.mean()) ** 2).sum() for g in gs)
     df_b, df_w = k - 1, n - k
-    if ss_w == 0:
-        return {"F": math.inf, "p": 0.0, "df": [df_b, df_w], "eta_squared": 1.0}
+    if ss_w == 0:  # F would be c / 0: no test can be made, whatever the means
+        why = "no variance at all" if ss_b == 0 else "no variance within the conditions"
+        return _undefined([df_b, df_w], why + ": every trial of a condition has one value")
     F = (ss_b / df_b) / (ss_w / df_w)
     return {"F": float(F), "p": float(sst.f.sf(F, df_b, df_w)), "df": [df_b, df_w],
             "eta_squared": float(ss_b / (ss_b + ss_w))}  # fmt: skip
+
+
+def _undefined(df: list[int], why: str) -> dict:
+    return {"F": None, "p": None, "df": df, "eta_squared": None, "undefined": why}
+
+
+def mixed_model(trials: list[dict], key: str = "completion_time_s") -> dict:
+    """key ~ shaped + (1 | participant), REML (statsmodels MixedLM): the shaping effect
+    with the participants' own levels as a random intercept."""
+    rows = [t for t in trials if t.get(key) is not None]
+    people = sorted({t["participant_id"] for t in rows})
+    y = np.array([float(t[key]) for t in rows])
+    if len(people) < 2 or len({t["setting"] for t in rows}) < 2:
+        return {"effect": None, "undefined": "needs two participants and both conditions"}
+    if np.ptp(y) == 0:
+        return {"effect": None, "undefined": "no variance at all"}
+    import warnings
+
+    import statsmodels.api as sm
+    from statsmodels.tools.sm_exceptions import ConvergenceWarning
+
+    X = sm.add_constant(np.array([t["setting"] == "shaped" for t in rows], float))
+    groups = np.array([people.index(t["participant_id"]) for t in rows])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        warnings.simplefilter("ignore", RuntimeWarning)
+        try:
+            fit = sm.MixedLM(y, X, groups).fit(reml=True)
+        except (np.linalg.LinAlgError, ValueError) as exc:
+            return {"effect": None, "undefined": f"the mixed model did not fit: {exc}"}
+    se = float(fit.bse[1])
+    return {
+        "effect": float(fit.params[1]),  # shaped minus unshaped
+        "se": se,
+        "p": float(fit.pvalues[1]) if math.isfinite(se) and se > 0 else None,
+        "intercept": float(fit.params[0]),
+        "participant_var": float(np.asarray(fit.cov_re)[0, 0]),
+        "residual_var": float(fit.scale),
+        "participants": len(people),
+        "trials": len(rows),
+    }
+
+
+def per_participant(done: list[dict], key: str = "completion_time_s") -> dict:
+    """Each participant's paired test: unshaped vs shaped at the same distance."""
+    out = {}
+    for p in sorted({t["participant_id"] for t in done}):
+        mine = [t for t in done if t["participant_id"] == p]
+        pairs = []
+        for d in sorted({t.get("distance_m") for t in mine}, key=str):
+            at = [t for t in mine if t.get("distance_m") == d]
+            u = [t[key] for t in at if t["setting"] == "unshaped"]
+            s = [t[key] for t in at if t["setting"] == "shaped"]
+            if u and s:
+                pairs.append((float(np.mean(u)), float(np.mean(s))))
+        out[p] = paired_tests([a for a, _ in pairs], [b for _, b in pairs])
+    return out
 
 
 def paired_tests(a: list[float], b: list[float]) -> dict:
@@ -50,7 +113,9 @@ def paired_tests(a: list[float], b: list[float]) -> dict:
     n = d.size
     out: dict = {"n": int(n)}
     if n < 2 or np.all(d == d[0]):
-        return {**out, "t": None, "p_t": None, "wilcoxon_p": None, "cohens_dz": None}
+        why = "fewer than two pairs" if n < 2 else "every pair differs by the same amount"
+        return {**out, "t": None, "p_t": None, "wilcoxon_p": None, "cohens_dz": None,
+                "undefined": why}  # fmt: skip
     sd = d.std(ddof=1)
     t = d.mean() / (sd / math.sqrt(n))
     out.update(t=float(t), p_t=float(2 * sst.t.sf(abs(t), n - 1)), cohens_dz=float(d.mean() / sd))
@@ -92,6 +157,9 @@ def study_statistics(trials: list[dict]) -> dict:
     out["paired_by_participant"] = paired_tests(
         [means["unshaped"][i] for i in ok], [means["shaped"][i] for i in ok]
     )
+    out["per_participant"] = per_participant(done)
+    out["mixed_model"] = mixed_model(done)
+    out["mixed_model_button_pushes"] = mixed_model(done, "button_pushes")
     u, s = (
         out["conditions"]["unshaped"]["completion_time_s"],
         out["conditions"]["shaped"]["completion_time_s"],
