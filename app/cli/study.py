@@ -47,6 +47,20 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     r.add_argument("--plot", metavar="FILE.png", help="box plots and time vs distance as PNG")
     r.add_argument("--json", action="store_true", help="print the statistics as JSON")
     r.set_defaults(func=run)
+    k = ss.add_parser(
+        "calibrate",
+        help="fit the operator population to the thesis' human figures",
+        description="Search the virtual participants' median reaction time and sway "
+        "threshold so the bot's CBO times (35 s unshaped, 18 s shaped) and MBO cut "
+        "(47 %) match the thesis' operators; store the fit with its provenance in "
+        "app/study/operators.json (the bot uses it from then on).",
+    )
+    k.add_argument("--seed", type=int, default=0, help="the virtual participants (default 0)")
+    k.add_argument("--participants", type=int, default=4, help="per protocol (default 4)")
+    k.add_argument("--workers", type=int, default=2, help="processes (default 2)")
+    k.add_argument("--dry-run", action="store_true", help="print the fit, store nothing")
+    k.add_argument("--json", action="store_true", help="print the fit as JSON")
+    k.set_defaults(func=calibrate)
     e = ss.add_parser("export", help="write stored trials and events as CSV")
     e.add_argument("--trials", metavar="FILE", help="trials CSV")
     e.add_argument("--events", metavar="FILE", help="events CSV")
@@ -55,14 +69,14 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     e.set_defaults(func=export)
 
 
-def _bar(done: int, total: int, t0: float, last: dict) -> None:
+def _bar(done: int, total: int, t0: float, last: dict, unit: str = "trials") -> None:
     w = 30
     k = int(w * done / total)
     status = last.get("status", "")
     ct = last.get("completion_time_s")
     info = f"{status} {ct:.1f} s" if ct is not None else status
     sys.stderr.write(
-        f"\r[{'#' * k}{'.' * (w - k)}] {done}/{total} trials  "
+        f"\r[{'#' * k}{'.' * (w - k)}] {done}/{total} {unit}  "
         f"{time.perf_counter() - t0:5.1f} s  last: {info:<16}"
     )
     if done == total:
@@ -133,14 +147,50 @@ def run(args: argparse.Namespace) -> int:
                 f"   pushes {bp['mean']:4.1f}"
                 f"   collisions {co['mean']:4.2f}   (n={ct['n']})"
             )
-    a = stats["anova"]
-    if a["F"] is not None:
-        print(
-            f"  one-way ANOVA on completion time: F({a['df'][0]},{a['df'][1]}) = {a['F']:.1f},"
-            f" p = {a['p']:.2g}"
-        )
+    for key, what in (("anova", "completion time"), ("anova_button_pushes", "button pushes")):
+        a = stats[key]
+        if a["F"] is not None:
+            print(f"  one-way ANOVA on {what}: F({a['df'][0]},{a['df'][1]}) = {a['F']:.1f},"
+                  f" p = {a['p']:.2g}")  # fmt: skip
+        else:
+            print(f"  one-way ANOVA on {what}: undefined ({a['undefined']})")
+    mm = stats["mixed_model"]
+    if mm["effect"] is not None:
+        p = "" if mm["p"] is None else f", p = {mm['p']:.2g}"
+        print(f"  mixed model (participant random): shaping {mm['effect']:+.1f}"
+              f" +/- {mm['se']:.1f} s{p}")  # fmt: skip
+    else:
+        print(f"  mixed model: undefined ({mm['undefined']})")
     if "completion_time_reduction" in stats:
         print(f"  shaping cut completion time by {100 * stats['completion_time_reduction']:.0f} %")
+    return 0
+
+
+def calibrate(args: argparse.Namespace) -> int:
+    from app.study.calibrate import REACTION_GRID, SEARCHED, STEPS, SWAY_GRID, calibrate, save
+
+    if not 1 <= args.participants <= 50 or not 1 <= args.workers <= 32:
+        raise ValueError("--participants must be 1-50 and --workers 1-32")
+    t0 = time.perf_counter()
+    planned = len(REACTION_GRID) * len(SWAY_GRID) + 2 * len(SEARCHED) * len(STEPS)  # at most
+
+    def bar(done: int, res: dict) -> None:
+        _bar(min(done, planned), planned, t0, {"status": f"J {res['objective']:.3f}"}, "points")
+
+    fit = calibrate(args.seed, args.participants, args.workers, progress=bar)
+    if not args.dry_run:
+        save(fit)
+    if args.json:
+        print(json.dumps(fit, indent=2))
+        return 0
+    p, a = fit["population"], fit["achieved"]
+    print(f"fit: median reaction {p['reaction_s']:g} s, median sway threshold "
+          f"{p['sway_deg']:g} deg, stop-bias sd {p['stop_bias_sd']:g}, lag known "
+          f"{p['lag_known']:g} (J = {fit['objective']:.4f}, "
+          f"{len(fit['tried'])} points)")  # fmt: skip
+    print(f"  CBO {a['cbo_unshaped_s']:.1f} s -> {a['cbo_shaped_s']:.1f} s (thesis 35 -> 18 s),"
+          f" MBO cut {100 * a['mbo_cut']:.0f} % (thesis 47 %)")  # fmt: skip
+    print("  stored in app/study/operators.json" if not args.dry_run else "  (dry run)")
     return 0
 
 

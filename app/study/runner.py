@@ -38,7 +38,7 @@ def run_study(
     lists = [protocol.trial_list(i, seed) for i in range(participants)]
     total = sum(len(x) for x in lists)
     shaper_cache: dict[float, dict[str, tuple[ImpulseSequence, str]]] = {}
-    done = 0
+    done, simulated = 0, 0.0
     for i, trials in enumerate(lists):
         pid = f"bot-{seed}-{i + 1}"
         traits = population.draw(np.random.default_rng([seed, i, 1]))
@@ -61,10 +61,12 @@ def run_study(
             mon = TrialMonitor(rt, course, spec, number=number if not spec.practice else 0,
                                participant=pid, study_id=study_id, store=store)  # fmt: skip
             result = bot.run_trial(rt, mon)
+            simulated += rt.sim_time
             done += 1
             if progress:
                 progress(done, total, result)
     out = study_statistics(store.trials(study_id))
     out["study_id"] = study_id
+    out["simulated_s"] = simulated  # crane time the trials took, s
     out["protocol"] = protocol.name
     return out

@@ -141,6 +141,16 @@ class StudyPanel:
             ct = c[cond]["completion_time_s"]
             if ct["n"]:
                 lines.append(f"- {cond}: {ct['mean']:.1f} +/- {ct['sd']:.1f} s (n={ct['n']})")
+        a, mm = st["anova"], st["mixed_model"]
+        if lines:
+            lines.append(
+                f"- ANOVA: F({a['df'][0]},{a['df'][1]}) = {a['F']:.1f}, p = {a['p']:.2g}"
+                if a["F"] is not None else f"- ANOVA: undefined ({a['undefined']})"
+            )  # fmt: skip
+            lines.append(
+                f"- mixed model: shaping {mm['effect']:+.1f} +/- {mm['se']:.1f} s"
+                if mm["effect"] is not None else f"- mixed model: {mm['undefined']}"
+            )  # fmt: skip
         self.results.content = "\n".join(lines) or "no completed trials"
         self.figure.image = study_image(self.store.trials(s.study_id))
 

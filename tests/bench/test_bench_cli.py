@@ -1,4 +1,5 @@
-"""What users run from the shell, timed end to end (wall clock, a fresh process each)."""
+"""What users run from the shell, timed end to end (wall clock, a fresh process each).
+The bot studies have their own bench (test_bench_study.py)."""
 
 import subprocess
 import sys
@@ -15,17 +16,13 @@ def wall(*args: str) -> float:
 
 
 def test_bench_cli(tmp_path):
-    study = wall("study", "run", "--protocol", "cbo", "--bot", "--participants", "2",
-                 "--seed", "1", "--data-dir", str(tmp_path / "data"))  # fmt: skip
     quick = wall("report", "--quick", "--out", str(tmp_path / "quick"))
     full = wall("report", "--out", str(tmp_path / "full"))
-    readme_row("CBO study, 2 bot participants (18 trials), headless", f"{study:.0f} s")
     readme_row("`dualhoist report --quick` / full", f"{quick:.0f} s / {full:.0f} s")
     table(
         "command line, wall time",
         ["command", "wall s"],
         [
-            ["dualhoist study run --protocol cbo --bot --participants 2", f"{study:.1f}"],
             ["dualhoist report --quick", f"{quick:.1f}"],
             ["dualhoist report", f"{full:.1f}"],
         ],

@@ -1,0 +1,127 @@
+"""Fit the operator population to the thesis' human figures (`dualhoist study calibrate`).
+
+Targets (Miller 2015 ch. 5, SPEC sec. 6): in the CBO study shaping took mean completion
+time from 35 s to 18 s; in the MBO study it cut it by 47 %. The population's median
+reaction time and median sway threshold are searched on a grid, then those two, the
+spread of the stop estimate's bias and the learned share of the shaper's lag by a
+coordinate search (x0.7, x1.4, two sweeps) from the best grid point, to minimize
+    J = ((T_cbo_unshaped - 35) / 35)^2 + ((T_cbo_shaped - 18) / 18)^2 + (cut_mbo - 0.47)^2
+with the same virtual participants (the seed) at every point, so J is deterministic.
+The result, every point tried and the command that made it are stored in
+app/study/operators.json; `Population.calibrated()` reads it.
+"""
+
+from __future__ import annotations
+
+import json
+import tempfile
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import replace
+from multiprocessing import get_context
+
+from app.study.bot import FIT_FILE, Population
+
+TARGETS = {"cbo_unshaped_s": 35.0, "cbo_shaped_s": 18.0, "mbo_cut": 0.47}
+REACTION_GRID = (0.5, 0.8, 1.3, 2.0)  # median reaction time, s
+SWAY_GRID = (0.3, 0.6, 1.2, 2.4)  # median sway threshold, deg
+
+
+def evaluate(pop: Population, seed: int, participants: int) -> dict:
+    """The population on CBO and MBO with `participants` each: the targets' statistics."""
+    from app.storage import Store
+    from app.study.protocols import load_protocol
+    from app.study.runner import run_study
+
+    out = {}
+    with tempfile.TemporaryDirectory() as d:
+        store = Store(d)
+        for name in ("cbo", "mbo"):
+            st = run_study(load_protocol(name, seed), participants, seed, store, population=pop)
+            c = st["conditions"]
+            u, s = (
+                c["unshaped"]["completion_time_s"]["mean"],
+                c["shaped"]["completion_time_s"]["mean"],
+            )
+            out[name] = {"unshaped_s": u, "shaped_s": s, "completed": st["completed"],
+                         "trials": st["trials"]}  # fmt: skip
+    cbo, mbo = out["cbo"], out["mbo"]
+    got = {
+        "cbo_unshaped_s": cbo["unshaped_s"],
+        "cbo_shaped_s": cbo["shaped_s"],
+        "mbo_cut": None if not mbo["unshaped_s"] else 1 - mbo["shaped_s"] / mbo["unshaped_s"],
+    }
+    return {"got": got, "objective": objective(got), "runs": out}
+
+
+def objective(got: dict) -> float:
+    if any(v is None for v in got.values()):
+        return float("inf")
+    return float(
+        ((got["cbo_unshaped_s"] - 35.0) / 35.0) ** 2
+        + ((got["cbo_shaped_s"] - 18.0) / 18.0) ** 2
+        + (got["mbo_cut"] - 0.47) ** 2
+    )
+
+
+SEARCHED = ("reaction_s", "sway_deg", "stop_bias_sd", "lag_known")
+STEPS = (0.7, 1.4)  # the coordinate search's factors
+SWEEPS = 2
+
+
+def _point(args: tuple) -> dict:
+    values, seed, participants = args
+    pop = replace(Population(), **values)
+    return {**values, **evaluate(pop, seed, participants)}
+
+
+def _key(values: dict) -> tuple:
+    return tuple(round(values[k], 6) for k in SEARCHED)
+
+
+def calibrate(seed: int = 0, participants: int = 4, workers: int = 2, progress=None) -> dict:
+    """A grid over reaction time and sway threshold, then a coordinate search over
+    SEARCHED (each factor in STEPS, SWEEPS times); returns what is stored."""
+    tried: dict[tuple, dict] = {}
+    base = Population()
+
+    def run(points: list[dict]) -> None:
+        todo = [p for p in points if _key(p) not in tried]
+        with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
+            for res in pool.map(_point, [(p, seed, participants) for p in todo]):
+                tried[_key(res)] = res
+                if progress:
+                    progress(len(tried), res)
+
+    start = {k: getattr(base, k) for k in SEARCHED}
+    run([{**start, "reaction_s": r, "sway_deg": s} for r in REACTION_GRID for s in SWAY_GRID])
+    best = min(tried.values(), key=lambda t: t["objective"])
+    for _ in range(SWEEPS):
+        for k in SEARCHED:
+            here = {q: best[q] for q in SEARCHED}
+            cands = [{**here, k: round(here[k] * f, 4)} for f in STEPS]
+            cands = [c for c in cands if k != "lag_known" or c[k] <= 1.0]
+            run(cands)
+            best = min(tried.values(), key=lambda t: t["objective"])
+    pop = replace(base, **{k: best[k] for k in SEARCHED})
+    return {
+        "population": pop.to_dict(),
+        "achieved": best["got"],
+        "objective": best["objective"],
+        "targets": TARGETS,
+        "provenance": {
+            "command": f"dualhoist study calibrate --seed {seed} --participants {participants}",
+            "seed": seed,
+            "participants": participants,
+            "searched": list(SEARCHED),
+            "source": "Miller 2015 ch. 5 (SPEC sec. 6): CBO 35 s -> 18 s, MBO -47 %",
+        },
+        "tried": sorted(tried.values(), key=lambda t: t["objective"]),
+    }
+
+
+def save(fit: dict) -> None:
+    FIT_FILE.write_text(json.dumps(fit, indent=1, default=float) + "\n")
+
+
+def stored() -> dict | None:
+    return json.loads(FIT_FILE.read_text()) if FIT_FILE.exists() else None
