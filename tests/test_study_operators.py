@@ -63,3 +63,16 @@ def test_the_stored_calibration_is_what_its_command_gives():
         assert again["got"][k] == pytest.approx(fit["achieved"][k], rel=1e-9)
     assert fit["objective"] == pytest.approx(objective(fit["achieved"]))
     assert fit["objective"] == min(t["objective"] for t in fit["tried"])
+
+
+def test_the_calibration_command_reproduces_its_stored_fit():
+    """The whole search again, as stored (about 5 minutes on two cores): the same
+    population, the same figures, the same points tried."""
+    from app.study.calibrate import calibrate
+
+    fit = json.loads(FIT_FILE.read_text())
+    prov = fit["provenance"]
+    again = calibrate(prov["seed"], prov["participants"], workers=2)
+    assert again["population"] == fit["population"]
+    assert again["achieved"] == pytest.approx(fit["achieved"], rel=1e-9)
+    assert len(again["tried"]) == len(fit["tried"])
