@@ -20,12 +20,14 @@ def build_parser() -> OneLineParser:
     from app.cli import report as report_cli
     from app.cli import serve as serve_cli
     from app.cli import study as study_cli
+    from app.cli import sweep as sweep_cli
 
     plant_cli.add_parsers(sub)
     serve_cli.add_parser(sub)
     study_cli.add_parser(sub)
     identify_cli.add_parser(sub)
     report_cli.add_parser(sub)
+    sweep_cli.add_parser(sub)
     return p
 
 

@@ -8,11 +8,10 @@ import json
 
 import numpy as np
 
-from app.cli.shaper import read_spec
-from app.follow import follow_design, parse_follow, schedule
 from app.jsonsafe import json_safe
-from plant import CraneConfig, modes, preset, simulate_move
-from plant.moves import Shaper
+from app.move_run import MoveSettings
+from app.move_run import run_move as run_move_settings
+from plant import CraneConfig, modes, preset
 
 MOVE_EPILOG = """examples:
   dualhoist move --bridge 1.2 --json
@@ -154,17 +153,10 @@ def run_modes(args: argparse.Namespace) -> int:
     return 0
 
 
-def _shaper(spec: str | None, cfg: CraneConfig, axis: str, hoist_to: tuple) -> Shaper:
-    if not spec:
-        return None
-    kind = parse_follow(spec)
-    if kind is not None:
-        if hoist_to == (None, None):
-            s = follow_design(cfg, axis, kind)
-            return s.times, s.amplitudes
-        return schedule(cfg, axis, hoist_to, kind)
-    s = read_spec(spec)
-    return s.times, s.amplitudes
+def move_settings(args: argparse.Namespace) -> MoveSettings:
+    """The move options of `dualhoist move` (and `sweep`) as settings."""
+    return MoveSettings(args.trolley, args.bridge, args.pause, args.trolley_shaper,
+                        args.bridge_shaper, args.duration, hoist_targets(args))  # fmt: skip
 
 
 def hoist_targets(args: argparse.Namespace) -> tuple[float | None, float | None]:
@@ -177,19 +169,7 @@ def hoist_targets(args: argparse.Namespace) -> tuple[float | None, float | None]
 
 def run_move(args: argparse.Namespace) -> int:
     cfg = config_from_args(args)
-    if args.trolley == 0 and args.bridge == 0:
-        raise ValueError("nothing to move: give --trolley D and/or --bridge D")
-    hoist_to = hoist_targets(args)
-    res = simulate_move(
-        cfg,
-        args.trolley,
-        args.bridge,
-        args.pause,
-        _shaper(args.trolley_shaper, cfg, "trolley", hoist_to),
-        _shaper(args.bridge_shaper, cfg, "bridge", hoist_to),
-        args.duration,
-        hoist_to=hoist_to,
-    )
+    res = run_move_settings(cfg, move_settings(args))
     out = res.to_dict()
     tr = res.trajectory
     if args.csv:

@@ -1,0 +1,1 @@
+"""`dualhoist sweep`: grids and random samples of moves, on a Dask cluster."""

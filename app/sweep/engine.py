@@ -1,0 +1,76 @@
+"""Run a sweep's rows on Dask distributed: an in-process LocalCluster on every core by
+default, or an existing cluster (`--scheduler tcp://host:8786`). Rows go in chunks (one
+task = many moves, so per-task overhead stays small) and come back as they finish, to
+a callback that writes them out: nothing waits for the whole sweep."""
+
+from __future__ import annotations
+
+import math
+import os
+import time
+from collections.abc import Callable
+
+from app.sweep.rows import SweepSettings, run_chunk
+
+IN_PROCESS_BELOW = 8  # a tiny sweep runs here: starting a cluster would cost more
+CHUNKS_PER_WORKER = 4  # enough to balance the load, few enough to keep overhead low
+MAX_CHUNK = 500
+
+
+def chunks(items: list, workers: int, size: int | None = None) -> list[list]:
+    n = len(items)
+    size = size or max(1, min(MAX_CHUNK, math.ceil(n / (workers * CHUNKS_PER_WORKER))))
+    return [items[i : i + size] for i in range(0, n, size)]
+
+
+def run_sweep(
+    settings: SweepSettings,
+    points: list[dict],
+    on_rows: Callable[[list[dict]], None],
+    scheduler: str | None = None,
+    workers: int | None = None,
+    chunk: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+) -> dict:
+    """Every point's row, handed to on_rows as chunks finish; returns where it ran."""
+    items = list(enumerate(points))
+    t0 = time.perf_counter()
+    if scheduler is None and len(items) < IN_PROCESS_BELOW:
+        rows = run_chunk(settings, items)
+        on_rows(rows)
+        if progress:
+            progress(len(rows), len(items))
+        return {"scheduler": "in-process", "workers": 1, "tasks": 1,
+                "elapsed_s": time.perf_counter() - t0}  # fmt: skip
+    from dask.distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    if scheduler is None:
+        n = workers or os.cpu_count() or 1
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=40)  # fmt: skip
+        client = Client(cluster)
+    else:
+        try:
+            client = Client(scheduler, timeout=5)
+        except (OSError, TimeoutError) as exc:
+            raise ValueError(f"--scheduler: cannot reach {scheduler} ({exc})") from None
+    try:
+        address = client.scheduler.address
+        n_workers = max(1, len(client.scheduler_info()["workers"]))
+        parts = chunks(items, n_workers, chunk)
+        futures = client.map(run_chunk, [settings] * len(parts), parts, pure=False)
+        done = 0
+        for fut in as_completed(futures):
+            rows = fut.result()
+            fut.release()  # the worker may drop it: results stream, they do not pile up
+            on_rows(rows)
+            done += len(rows)
+            if progress:
+                progress(done, len(items))
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+    return {"scheduler": address if scheduler else "LocalCluster", "workers": n_workers,
+            "tasks": len(parts), "elapsed_s": time.perf_counter() - t0}  # fmt: skip

@@ -1,0 +1,127 @@
+"""`dualhoist sweep` (issue 16): rows equal `dualhoist move`, on a LocalCluster or a
+cluster the test starts; faults are rows; Parquet and CSV round-trip; clear errors."""
+
+import json
+import subprocess
+import sys
+import time
+
+import pytest
+
+from app.sweep.out import read_rows
+
+GRID = ["--set", "payload_mass=7,35", "--set", "bridge=0.8,1.2", "--set", "cable_length_1=1.2,1.5"]
+
+
+def cli(*args: str, timeout: float = 180) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "app.cli", *args], capture_output=True,
+                          text=True, timeout=timeout)  # fmt: skip
+
+
+def sweep_json(*args: str) -> dict:
+    p = cli("sweep", *args, "--json")
+    assert p.returncode == 0, p.stderr[-2000:]
+    return json.loads(p.stdout)
+
+
+def move_json(row: dict, *extra: str) -> dict:
+    p = cli("move", "--bridge", str(row["bridge"]), "--set", f"payload_mass={row['payload_mass']}",
+            "--set", f"cable_length_1={row['cable_length_1']}", *extra, "--json")  # fmt: skip
+    assert p.returncode == 0, p.stderr
+    return json.loads(p.stdout)
+
+
+def test_a_local_cluster_sweep_equals_dualhoist_move_row_by_row(tmp_path):
+    shaper = ["--bridge-shaper", "zv:0.384*zv:0.454"]
+    out = sweep_json("--bridge", "1", *GRID, *shaper, "--workers", "2",
+                     "--out", str(tmp_path / "rows.parquet"))  # fmt: skip
+    assert out["scheduler"] == "LocalCluster" and out["workers"] == 2
+    rows = out["rows"]
+    assert [r["index"] for r in rows] == list(range(8))
+    for row in (rows[0], rows[5], rows[7]):
+        alone = move_json(row, *shaper)
+        for key in ("residual_pp_m", "max_tension_n", "min_tension_n", "status",
+                    "constraint_drift_m", "command_end_s"):  # fmt: skip
+            assert row[key] == alone[key], key  # exactly the same numbers
+    # the Parquet file, written as chunks finished, holds the same rows
+    assert sorted(read_rows(tmp_path / "rows.parquet"), key=lambda r: r["index"]) == rows
+
+
+def test_a_faulting_row_is_recorded_and_the_rest_complete(tmp_path):
+    out = sweep_json("--bridge", "1.2", "--set", "payload_mass=-1,7,35,70",
+                     "--set", "bridge=0.8,1.2", "--workers", "2")  # fmt: skip
+    bad = [r for r in out["rows"] if r["payload_mass"] == -1]
+    good = [r for r in out["rows"] if r["payload_mass"] != -1]
+    assert len(bad) == 2 and all(r["status"] == "refused" for r in bad)
+    assert all("payload_mass" in r["reason"] and r["residual_pp_m"] is None for r in bad)
+    assert len(good) == 6 and all(r["status"] == "ok" and r["residual_pp_m"] for r in good)
+
+
+@pytest.mark.parametrize("suffix", [".parquet", ".csv"])
+def test_parquet_and_csv_round_trip(tmp_path, suffix):
+    path = tmp_path / f"rows{suffix}"
+    out = sweep_json("--bridge", "1.2", "--set", "payload_mass=-1,7,70", "--out", str(path))
+    assert sorted(read_rows(path), key=lambda r: r["index"]) == out["rows"]
+
+
+@pytest.mark.parametrize(
+    "args,why",
+    [
+        (["--set", "payload_mass"], "FIELD=V1,V2"),
+        (["--set", "payload_mass=1:2:x"], "not a number"),
+        (["--set", "wheels=4"], "unknown field"),
+        (["--set", "payload_mass=1:2"], "--random"),
+        (["--set", "payload_mass=7", "--out", "rows.txt"], "--out"),
+        (
+            ["--set", "payload_mass=7,8,9,10,11,12,13,14", "--scheduler", "tcp://127.0.0.1:9"],
+            "cannot reach",
+        ),
+    ],
+)
+def test_bad_input_gets_one_line_and_exit_2(args, why):
+    p = cli("sweep", "--bridge", "1.2", *args, timeout=60)
+    assert p.returncode == 2 and p.stdout == "", p.stdout
+    assert p.stderr.count("\n") == 1 and why in p.stderr, p.stderr
+
+
+@pytest.fixture
+def cluster(tmp_path):
+    """A `dask scheduler` and one `dask worker`, as on two machines (here on loopback)."""
+    dask = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
+    sfile = tmp_path / "scheduler.json"
+    sched = subprocess.Popen([*dask, "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                              "--scheduler-file", str(sfile)],
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    deadline = time.time() + 60
+    while not sfile.exists() and time.time() < deadline:
+        time.sleep(0.1)  # the scheduler writes its address when it listens
+    worker = subprocess.Popen(
+        [sys.executable, "-m", "distributed.cli.dask_worker", "--scheduler-file", str(sfile),
+         "--nworkers", "1", "--nthreads", "1", "--no-dashboard"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+    )  # fmt: skip
+    from dask.distributed import Client
+
+    address = json.loads(sfile.read_text())["address"]
+    client = Client(address, timeout=30)
+    client.wait_for_workers(1, timeout=60)
+    yield address, client
+    client.close()
+    for p in (worker, sched):
+        p.terminate()
+        p.wait(timeout=30)
+
+
+def test_a_sweep_runs_its_tasks_on_the_given_scheduler(cluster):
+    address, client = cluster
+    out = sweep_json("--bridge", "1", *GRID, "--scheduler", address, "--chunk", "3")
+    assert out["scheduler"] == address and out["workers"] == 1 and out["tasks"] == 3
+    assert len(out["rows"]) == 8 and all(r["status"] == "ok" for r in out["rows"])
+
+    def counts(dask_scheduler):
+        return dict(dask_scheduler.task_prefixes["run_chunk"].state_counts)
+
+    ran = client.run_on_scheduler(counts)  # what the scheduler itself saw
+    assert ran["memory"] == 3  # three chunks computed there
+    alone = move_json(out["rows"][2])
+    assert out["rows"][2]["residual_pp_m"] == alone["residual_pp_m"]
