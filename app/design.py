@@ -232,6 +232,51 @@ def robustness(
     return {"parameter": parameter, "axis": axis, "rows": rows}
 
 
+def _changes(parameter: str, v: float) -> dict:
+    if parameter == "payload_mass":
+        return {"payload_mass": v}
+    return {"cable_length_1": v, "cable_length_2": v}
+
+
+def _robustness_rows(settings: tuple, chunk: list) -> list[dict]:
+    """A sweep task: worst V over the axis' modes at each (p1, p2) point."""
+    times, amps, config, axis, names = settings
+    seq, c = ImpulseSequence(times, amps), CraneConfig.from_dict(config)
+    out = []
+    for i, point in chunk:
+        changes = {k: v for name in names for k, v in _changes(name, point[name]).items()}
+        ms = plant_axis_modes(c.replace(**changes), axis)
+        vs = [float(residual_vibration(seq, m.frequency_hz, m.damping_ratio)) for m in ms]
+        out.append({"index": i, **point, "worst_v": max(vs), "v": vs,
+                    "modes_hz": [m.frequency_hz for m in ms]})  # fmt: skip
+    return out
+
+
+def robustness_map(
+    seq: ImpulseSequence, c: CraneConfig, axis: str,
+    first: tuple[str, list[float]], second: tuple[str, list[float]],
+) -> dict:  # fmt: skip
+    """The 2-D robustness map: worst V over the axis' modes (modal analysis at each point)
+    as two parameters vary, run by the sweep engine. worst_v[j][i] is at
+    (first values[i], second values[j])."""
+    from app.sweep.engine import run_sweep
+
+    (p1, xs), (p2, ys) = first, second
+    for p in (p1, p2):
+        if p not in ("payload_mass", "cable_length"):
+            raise ValueError("parameter: payload_mass or cable_length")
+    if p1 == p2:
+        raise ValueError("parameter_2: must differ from parameter")
+    points = [{p1: float(x), p2: float(y)} for y in ys for x in xs]
+    rows: list[dict] = []
+    settings = (seq.times.tolist(), seq.amplitudes.tolist(), c.to_dict(), axis, (p1, p2))
+    run_sweep(settings, points, rows.extend, task=_robustness_rows, in_process=True)
+    rows.sort(key=lambda r: r["index"])
+    grid = [[rows[j * len(xs) + i]["worst_v"] for i in range(len(xs))] for j in range(len(ys))]
+    return {"axis": axis, "parameters": [p1, p2], "values_1": list(xs), "values_2": list(ys),
+            "worst_v": grid, "points": rows}  # fmt: skip
+
+
 TRY_S = 20.0  # simulated after each try-it move, s
 
 

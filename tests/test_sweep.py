@@ -125,3 +125,44 @@ def test_a_sweep_runs_its_tasks_on_the_given_scheduler(cluster):
     assert ran["memory"] == 3  # three chunks computed there
     alone = move_json(out["rows"][2])
     assert out["rows"][2]["residual_pp_m"] == alone["residual_pp_m"]
+
+
+def test_the_2d_robustness_map_matches_separate_modal_analyses(tmp_path):
+    """POST /api/design/robustness with two parameters: the worst V over the bridge modes
+    at two grid points equals the modal analysis run there on its own, with V computed
+    from scratch."""
+    import warnings
+
+    import numpy as np
+    from linear_crane import residual_v
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        from fastapi.testclient import TestClient
+
+    from app.api import create_app
+    from app.live.runtime import Runtime
+    from app.storage import Store
+    from plant import axis_modes
+    from shapers import parse_spec
+
+    seq = parse_spec("zvd:0.384*zv:0.454")
+    body = {"times": seq.times.tolist(), "amplitudes": seq.amplitudes.tolist(),
+            "axis": "bridge", "parameter": "payload_mass", "low": 5, "high": 70, "n": 6,
+            "parameter_2": "cable_length", "low_2": 1.0, "high_2": 2.0, "n_2": 5}  # fmt: skip
+    rt = Runtime()
+    with TestClient(create_app(rt, store=Store(tmp_path))) as c:
+        r = c.post("/api/design/robustness", json=body)
+        assert r.status_code == 200, r.text
+        out = r.json()
+        bad = c.post("/api/design/robustness", json={**body, "parameter_2": "payload_mass"})
+        assert bad.status_code == 422 and bad.json()["detail"][0]["loc"][-1] == "parameter_2"
+    grid = np.array(out["worst_v"])
+    assert grid.shape == (5, 6)
+    for i, j in ((1, 3), (5, 0)):
+        m, L = out["values_1"][i], out["values_2"][j]
+        cfg = rt.config.replace(payload_mass=m, cable_length_1=L, cable_length_2=L)
+        ms = axis_modes(cfg, "bridge")
+        worst = max(residual_v(seq, x.frequency_hz, x.damping_ratio) for x in ms)
+        assert grid[j, i] == pytest.approx(worst, rel=1e-9)
+    assert np.ptp(grid) > 0.05  # the map varies: the shaper is not robust everywhere

@@ -23,9 +23,11 @@ from app.design import (
     design_modes,
     metrics,
     robustness,
+    robustness_map,
     try_move,
 )
 from app.design_jobs import DesignBudgetError, DesignBusyError, DesignRunner
+from app.jsonsafe import json_safe
 from app.live.runtime import ConflictError
 from app.storage import Store
 from shapers import ImpulseSequence
@@ -111,10 +113,27 @@ def evaluate(body: EvaluateRequest, rt: RuntimeDep) -> dict:
 
 
 @router.post("/api/design/robustness")
-def post_robustness(body: RobustnessRequest, rt: RuntimeDep) -> dict:
+async def post_robustness(body: RobustnessRequest, rt: RuntimeDep, designs: DesignsDep) -> dict:
+    """V at the axis' modes as one parameter varies; with parameter_2, the 2-D map of the
+    worst V (modal analysis at every point, in a child process on the design budget)."""
     if body.high <= body.low:
         raise field_error("high", "must exceed low")
     seq = _sequence(body)
+    if body.parameter_2 is not None:
+        if body.low_2 is None or body.high_2 is None or body.high_2 <= body.low_2:
+            raise field_error("high_2", "give low_2 < high_2 with parameter_2")
+        if body.parameter_2 == body.parameter:
+            raise field_error("parameter_2", "must differ from parameter")
+        first = (body.parameter, list(np.linspace(body.low, body.high, body.n)))
+        second = (body.parameter_2, list(np.linspace(body.low_2, body.high_2, body.n_2)))
+        try:
+            out = await run_in_threadpool(designs.call, robustness_map, seq, rt.config,
+                                          body.axis, first, second)  # fmt: skip
+        except ValueError as exc:
+            raise config_error(exc) from None
+        except (DesignBudgetError, DesignBusyError) as exc:
+            raise budget_error(exc, "n_2") from None
+        return json_safe(out)
     try:
         return robustness(
             seq,

@@ -95,6 +95,12 @@ class RobustnessRequest(SequenceBody):
     low: float = Field(gt=0)
     high: float = Field(gt=0)
     n: int = Field(11, ge=2, le=101)
+    parameter_2: Literal["payload_mass", "cable_length"] | None = Field(
+        None, description="a second parameter: the answer is a 2-D map (worst V)"
+    )
+    low_2: float | None = Field(None, gt=0)
+    high_2: float | None = Field(None, gt=0)
+    n_2: int = Field(11, ge=2, le=41)
 
 
 class TryRequest(SequenceBody):

@@ -10,7 +10,7 @@ import os
 import time
 from collections.abc import Callable
 
-from app.sweep.rows import SweepSettings, run_chunk
+from app.sweep.rows import run_chunk
 
 IN_PROCESS_BELOW = 8  # a tiny sweep runs here: starting a cluster would cost more
 CHUNKS_PER_WORKER = 4  # enough to balance the load, few enough to keep overhead low
@@ -24,19 +24,23 @@ def chunks(items: list, workers: int, size: int | None = None) -> list[list]:
 
 
 def run_sweep(
-    settings: SweepSettings,
+    settings: object,
     points: list[dict],
     on_rows: Callable[[list[dict]], None],
     scheduler: str | None = None,
     workers: int | None = None,
     chunk: int | None = None,
     progress: Callable[[int, int], None] | None = None,
+    task: Callable[[object, list], list[dict]] = run_chunk,
+    in_process: bool = False,
 ) -> dict:
-    """Every point's row, handed to on_rows as chunks finish; returns where it ran."""
+    """task(settings, chunk of (index, point)) over every point, rows handed to on_rows as
+    chunks finish; returns where it ran. `in_process` (or a tiny sweep) skips the
+    cluster: the rows run here, in one chunk."""
     items = list(enumerate(points))
     t0 = time.perf_counter()
-    if scheduler is None and len(items) < IN_PROCESS_BELOW:
-        rows = run_chunk(settings, items)
+    if scheduler is None and (in_process or len(items) < IN_PROCESS_BELOW):
+        rows = task(settings, items)
         on_rows(rows)
         if progress:
             progress(len(rows), len(items))
@@ -59,7 +63,7 @@ def run_sweep(
         address = client.scheduler.address
         n_workers = max(1, len(client.scheduler_info()["workers"]))
         parts = chunks(items, n_workers, chunk)
-        futures = client.map(run_chunk, [settings] * len(parts), parts, pure=False)
+        futures = client.map(task, [settings] * len(parts), parts, pure=False)
         done = 0
         for fut in as_completed(futures):
             rows = fut.result()
