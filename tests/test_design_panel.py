@@ -88,3 +88,30 @@ def test_try_it_and_robustness(panel):
     x, *ys = (np.asarray(d) for d in panel.rob_plot.data)
     assert x[0] == 5.0 and x[-1] == 100.0
     assert min(ys[0]) < 1.0  # the design mass (7 kg) sits near V = 0
+
+
+def test_robustness_map_over_two_parameters(panel):
+    """Two parameters: the tab draws the 2-D map for the design and for the axis' own
+    shaper; its values are the modal analysis' V at those points."""
+    from plant import axis_modes
+    from shapers import residual_vibration
+
+    redraw(panel)
+    panel.rob_param.value, panel.rob_low.value, panel.rob_high.value = "payload_mass", 5.0, 70.0
+    panel.rob_param_2.value = "cable_length"
+    panel.rob_low_2.value, panel.rob_high_2.value = 1.0, 2.0
+    panel._robustness()
+    assert panel.rob_map.visible and panel.rob_map.image.shape[2] == 3
+    m = panel.rob_maps["design"]
+    grid = np.asarray(m["worst_v"])
+    assert grid.shape == (15, 15)
+    j, i = 4, 9
+    L, mass = m["values_2"][j], m["values_1"][i]
+    cfg = panel.rt.config.replace(payload_mass=mass, cable_length_1=L, cable_length_2=L)
+    worst = max(float(residual_vibration(panel.seq, x.frequency_hz, x.damping_ratio))
+                for x in axis_modes(cfg, panel.axis.value))  # fmt: skip
+    assert grid[j, i] == pytest.approx(worst, rel=1e-9)
+    assert np.asarray(panel.rob_maps["active"]["worst_v"]).shape == (15, 15)
+    panel.rob_param_2.value = "payload_mass"  # the same parameter twice: said, not drawn
+    panel._robustness()
+    assert "must differ" in panel.io_text.content and not panel.rob_map.visible

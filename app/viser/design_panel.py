@@ -24,6 +24,7 @@ from app.design import (
     design_modes,
     metrics,
     robustness,
+    robustness_map,
     try_move,
 )
 from app.live.runtime import Runtime
@@ -33,6 +34,7 @@ from plant import axis_modes
 from shapers import SHAPER_TYPES, ImpulseSequence
 
 MAX_MODES = 4
+MAP_N = 15  # grid points per parameter of the 2-D robustness map
 LABELS = {name: st.label for name, st in SHAPER_TYPES.items()}
 TYPE_OF = {v: k for k, v in LABELS.items()}
 # every parameter of any table row, once, with its widget range (percent where it is one)
@@ -119,12 +121,21 @@ class DesignPanel:
             )
             self.rob_low = gui.add_number("from", 5.0, min=0.01, step=0.1)
             self.rob_high = gui.add_number("to", 100.0, min=0.01, step=0.1)
+            self.rob_param_2 = gui.add_dropdown(
+                "and", ("none", "payload_mass", "cable_length"), initial_value="none",
+                hint="a second parameter: a 2-D map of the worst V, beside the axis' shaper",
+            )  # fmt: skip
+            self.rob_low_2 = gui.add_number("from ", 1.0, min=0.01, step=0.1)
+            self.rob_high_2 = gui.add_number("to ", 2.0, min=0.01, step=0.1)
             self.rob_run = gui.add_button("Compute")
             colors = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728")
             self.rob_plot = line_plot(
                 gui, "V at each mode (%) as the parameter varies", "value",
                 [(f"mode {k + 1} V %", colors[k]) for k in range(MAX_MODES)],
             )  # fmt: skip
+            self.rob_map = gui.add_image(np.full((8, 8, 3), 255, np.uint8), label="map",
+                                         visible=False)  # fmt: skip
+            self.rob_maps: dict | None = None  # {"design": map, "active": map}
         with gui.add_folder("Try it", expand_by_default=False):
             self.try_d = gui.add_number("move (m)", 1.2, min=0.05, max=8.0, step=0.05)
             self.try_run = gui.add_button("Simulate shaped vs unshaped")
@@ -446,6 +457,10 @@ class DesignPanel:
         if self.seq is None:
             return
         lo, hi = float(self.rob_low.value), float(self.rob_high.value)
+        if self.rob_param_2.value != "none":
+            self._robustness_map(lo, hi)
+            return
+        self.rob_map.visible = False
         try:
             r = robustness(
                 self.seq,
@@ -466,6 +481,32 @@ class DesignPanel:
             for k in range(MAX_MODES)
         ]
         self.rob_plot.data = (x, *ys)
+
+    def _robustness_map(self, lo: float, hi: float) -> None:
+        """The worst V over the axis' modes on a grid of two parameters, for the design and
+        for the axis' active shaper, side by side as heat maps (the sweep engine)."""
+        from app.viser.robustness_image import map_image
+
+        axis = self.axis.value
+        first = (self.rob_param.value, list(np.linspace(lo, hi, MAP_N)))
+        lo2, hi2 = float(self.rob_low_2.value), float(self.rob_high_2.value)
+        second = (self.rob_param_2.value, list(np.linspace(lo2, hi2, MAP_N)))
+        try:
+            if hi <= lo or hi2 <= lo2:
+                raise ValueError("each range needs from < to")
+            maps = {
+                "design": robustness_map(self.seq, self.rt.config, axis, first, second),
+                "active": robustness_map(
+                    self.rt.shaper_sequence(axis), self.rt.config, axis, first, second
+                ),  # fmt: skip
+            }
+        except ValueError as exc:
+            self.io_text.content = f"**Robustness:** {exc}"
+            self.rob_map.visible, self.rob_maps = False, None  # no stale map beside the error
+            return
+        self.rob_maps = maps
+        self.rob_map.image = map_image(maps, f"{axis} shaper: {self.rt.shaper(axis)['spec']}")
+        self.rob_map.visible = True
 
     def _try(self) -> None:
         if self.seq is None:
