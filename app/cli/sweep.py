@@ -81,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
     def on_rows(rows: list[dict]) -> None:
         if writer is not None:
             writer.write(rows)
-        if args.json or args.plot or writer is None:
+        if args.json or args.plot:  # the text summary needs only the counts
             kept.extend(rows)
         for r in rows:
             counts["ok" if r["status"] == "ok" else "fault"] += 1

@@ -121,7 +121,3 @@ def calibrate(seed: int = 0, participants: int = 4, workers: int = 2, progress=N
 
 def save(fit: dict) -> None:
     FIT_FILE.write_text(json.dumps(fit, indent=1, default=float) + "\n")
-
-
-def stored() -> dict | None:
-    return json.loads(FIT_FILE.read_text()) if FIT_FILE.exists() else None

@@ -16,7 +16,7 @@ import numpy as np
 from app.move_run import MOVE_FIELDS
 from plant import CraneConfig
 
-MAX_POINTS = 10_000_000
+MAX_POINTS = 2_000_000  # the points (not the rows) are listed up front: keep them in RAM
 NON_NUMERIC = ("payload_shape",)
 
 

@@ -92,10 +92,11 @@ def _rounded(targets: list[TargetMode]) -> list[TargetMode]:
 def confirm_run(known: list[TargetMode], f_hz: float) -> Run:
     """The SMA run for candidate f_hz: amplify it, suppress the known modes. Alone, the
     UM-MV shaper amplifies it 300 %."""
+    (target,) = _rounded([TargetMode(f_hz, 0.0, "amplify")])
     if not known:
-        spec = to_spec("ummv", [TargetMode(float(f"{f_hz:.5g}"))])
-        return Run("confirm", ummv_shaper(float(f"{f_hz:.5g}")), spec, f_hz)
-    modes = [*_rounded(known), TargetMode(float(f"{f_hz:.5g}"), 0.0, "amplify")]
+        spec = to_spec("ummv", [TargetMode(target.frequency_hz)])
+        return Run("confirm", ummv_shaper(target.frequency_hz), spec, f_hz)
+    modes = [*_rounded(known), target]
     try:
         spec = to_spec("sma", modes, {"va": CONFIRM_VA})
         shaper = design_shaper("sma", modes, {"va": CONFIRM_VA})
@@ -215,17 +216,13 @@ class Issi:
             return confirm_run(self.search.targets(), self.open[0])
         return None
 
-    def next_shaper(self) -> str:
-        """The spec of a run that suppresses every mode found (for a lab's next run)."""
-        return self.search.spec()
-
     def confirm_spec(self) -> str | None:
         """The spec of the SMA run that would confirm the first open candidate."""
         return confirm_run(self.search.targets(), self.open[0]).spec if self.open else None
 
     def to_dict(self) -> dict:
         return {
-            "next_shaper": self.next_shaper(),
+            "next_shaper": self.search.spec(),  # the run that hides every mode found
             "candidates_hz": list(self.open),
             "rejected_hz": list(self.rejected),
             "confirm_shaper": self.confirm_spec(),

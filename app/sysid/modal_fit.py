@@ -50,19 +50,11 @@ class FittedMode:
     damping_ratio: float
     damping_sd: float
     amplitudes: tuple[float, ...]  # per channel, at the record's first sample
-    phasors: tuple[complex, ...]  # per channel, a + ib at the first sample
     p_value: float  # of the test that let it in (or failed it, for a candidate)
 
     @property
     def amplitude(self) -> float:
         return max(self.amplitudes)
-
-    def shape(self, ref: int = 0) -> list[float]:
-        """Signed amplitude of each channel relative to channel `ref`."""
-        z0 = self.phasors[ref]
-        if abs(z0) == 0:
-            return [0.0] * len(self.phasors)
-        return [float(np.real(z / z0)) for z in self.phasors]
 
 
 @dataclass
@@ -70,7 +62,6 @@ class ModalFit:
     modes: list[FittedMode] = field(default_factory=list)
     candidate: FittedMode | None = None  # the strongest peak that failed the test
     noise_sd: list[float] = field(default_factory=list)  # per channel, from the residual
-    searched: int = 0  # M, the independent frequencies the search paid for
 
 
 @dataclass
@@ -212,11 +203,8 @@ def _modes(ch: _Channels, theta: np.ndarray, coefs: list, cov: np.ndarray | None
             sd_f, sd_z = float(np.sqrt(g_f @ blk @ g_f)), float(np.sqrt(g_z @ blk @ g_z))
         else:
             sd_f = sd_z = float("nan")
-        ph = tuple(complex(c[1 + 2 * k], -c[2 + 2 * k]) for c in coefs)
-        out.append(
-            FittedMode(wn / TWO_PI, sd_f, zeta, sd_z, tuple(abs(z) for z in ph), ph,
-                       p_values[k])
-        )  # fmt: skip
+        amps = tuple(float(np.hypot(c[1 + 2 * k], c[2 + 2 * k])) for c in coefs)
+        out.append(FittedMode(wn / TWO_PI, sd_f, zeta, sd_z, amps, p_values[k]))
     return out
 
 
@@ -289,7 +277,7 @@ def fit_modes(
     cov = _covariance(ch, theta, 1 / sd) if theta.size else None
     modes = _modes(ch, theta, coefs, cov, p_kept)
     order = np.argsort([m.frequency_hz for m in modes])
-    return ModalFit([modes[i] for i in order], candidate, [float(s) for s in sd], int(searched))
+    return ModalFit([modes[i] for i in order], candidate, [float(s) for s in sd])
 
 
 def confirm_at(
