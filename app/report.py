@@ -22,17 +22,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from app.report_hoisting import residual_while_hoisting, schedule_figure  # noqa: E402
-from app.sysid.procedure import identify_amplitudes, identify_frequencies  # noqa: E402
-from plant import (  # noqa: E402
-    axis_modes,
-    modes,
-    nominal,
-    run_batch,
-    run_segments,
-    simulate_move,
-    step_amplitudes,
-)
-from plant.modal import displaced_state, modal_basis, modal_coordinates  # noqa: E402
+from app.report_tasks import coupling_rows, mode_rows, move_rows  # noqa: E402
+from app.sweep.engine import Engine  # noqa: E402
+from plant import axis_modes, modes, nominal  # noqa: E402
+from plant.modal import modal_basis  # noqa: E402
 from shapers import convolve_all, zv_shaper  # noqa: E402
 
 
@@ -41,7 +34,10 @@ class Progress:
         self.label, self.total, self.done, self.t0 = label, max(total, 1), 0, time.perf_counter()
 
     def step(self, *_: object) -> None:
-        self.done += 1
+        self.at(self.done + 1)
+
+    def at(self, done: int, *_: object) -> None:
+        self.done = done
         k = int(30 * self.done / self.total)
         sys.stderr.write(
             f"\r{self.label:<28} [{'#' * k}{'.' * (30 - k)}] {self.done}/{self.total}"
@@ -59,40 +55,44 @@ def _write_csv(path: Path, header: list[str], rows: list[list]) -> None:
         w.writerows(rows)
 
 
-def _shaper(c, axis: str):
+def _shaper(c, axis: str) -> list[list[float]]:
+    """The convolved ZV over the axis' modes, as a sweep point carries it."""
     ms = axis_modes(c, axis)
     seq = convolve_all([zv_shaper(m.frequency_hz, m.damping_ratio) for m in ms])
-    return seq.times, seq.amplitudes
+    return [seq.times.tolist(), seq.amplitudes.tolist()]
 
 
-def residual_vs_distance(out: Path, quick: bool) -> dict:
+def sweep(engine: Engine, label: str, task, points: list[dict], per_chunk: int = 0) -> list:
+    """Run a report sweep on the engine with a progress bar; rows in point order.
+    per_chunk 0: chunks small enough for about 40 progress updates."""
+    bar = Progress(label, len(points))
+    rows: list[dict] = []
+    engine.run(None, points, rows.extend, task=task,
+               chunk=per_chunk or max(1, len(points) // 40), progress=bar.at)  # fmt: skip
+    return sorted(rows, key=lambda r: r["index"])
+
+
+def residual_vs_distance(out: Path, quick: bool, engine: Engine) -> dict:
     ds = np.round(np.linspace(0.1, 2.0, 8 if quick else 20), 3)
     dur = 30.0 if quick else 60.0
-    tasks = []
+    points = []
     for damping in (False, True):
         c = nominal().replace(damping=damping)
         for axis in ("trolley", "bridge"):
             sh = _shaper(c, axis)
             for shaped in (False, True):
                 for d in ds:
-                    tasks.append((c, damping, axis, shaped, sh if shaped else None, float(d)))
-    bar = Progress("residual vs distance", len(tasks))
-
-    def one(t):
-        c, damping, axis, shaped, sh, d = t
-        kw = {axis: d, f"{axis}_shaper": sh}
-        r = simulate_move(c, duration=dur, **kw).residual_pp_m
-        bar.step()
-        return [
-            axis,
-            "damped" if damping else "undamped",
-            "shaped" if shaped else "unshaped",
-            d,
-            r["hook1"]["total"],
-            r["hook2"]["total"],
-        ]
-
-    rows = run_batch(one, tasks)
+                    labels = {
+                        "axis": axis,
+                        "damping": "damped" if damping else "undamped",
+                        "setting": "shaped" if shaped else "unshaped",
+                        "d": float(d),
+                    }
+                    points.append({"config": c.to_dict(), "labels": labels, axis: float(d),
+                                   f"{axis}_shaper": sh if shaped else None,
+                                   "duration": dur})  # fmt: skip
+    rows = [[r["axis"], r["damping"], r["setting"], r["d"], r["hook1"], r["hook2"]]
+            for r in sweep(engine, "residual vs distance", move_rows, points)]  # fmt: skip
     _write_csv(
         out / "residual_vs_distance.csv",
         ["axis", "damping", "setting", "distance_m", "hook1_pp_m", "hook2_pp_m"],
@@ -122,35 +122,20 @@ def residual_vs_distance(out: Path, quick: bool) -> dict:
     }
 
 
-def l_shaped(out: Path, quick: bool) -> dict:
+def l_shaped(out: Path, quick: bool, engine: Engine) -> dict:
     trolley = np.round(np.linspace(0.4, 1.2, 3 if quick else 5), 3)
     bridge = np.round(np.linspace(0.4, 2.0, 4 if quick else 9), 3)
     c = nominal()
     sh_t, sh_b = _shaper(c, "trolley"), _shaper(c, "bridge")
-    tasks = [(float(a), float(b), s) for a in trolley for b in bridge for s in (False, True)]
-    bar = Progress("L-shaped moves", len(tasks))
-
-    def one(t):
-        a, b, s = t
-        r = simulate_move(
-            c,
-            trolley=a,
-            bridge=b,
-            pause=0.5,
-            trolley_shaper=sh_t if s else None,
-            bridge_shaper=sh_b if s else None,
-            duration=30.0 if quick else 60.0,
-        )
-        bar.step()
-        return [
-            a,
-            b,
-            "shaped" if s else "unshaped",
-            r.residual_pp_m["hook1"]["total"],
-            r.residual_pp_m["hook2"]["total"],
-        ]
-
-    rows = run_batch(one, tasks)
+    points = [
+        {"config": c.to_dict(), "trolley": float(a), "bridge": float(b), "pause": 0.5,
+         "trolley_shaper": sh_t if s else None, "bridge_shaper": sh_b if s else None,
+         "duration": 30.0 if quick else 60.0,
+         "labels": {"a": float(a), "b": float(b), "setting": "shaped" if s else "unshaped"}}
+        for a in trolley for b in bridge for s in (False, True)
+    ]  # fmt: skip
+    rows = [[r["a"], r["b"], r["setting"], r["hook1"], r["hook2"]]
+            for r in sweep(engine, "L-shaped moves", move_rows, points)]  # fmt: skip
     _write_csv(
         out / "l_shaped.csv",
         ["trolley_m", "bridge_m", "setting", "hook1_ra_total_m", "hook2_ra_total_m"],
@@ -179,29 +164,21 @@ def l_shaped(out: Path, quick: bool) -> dict:
     return stats
 
 
-def modal_coupling(out: Path, quick: bool) -> dict:
+def modal_coupling(out: Path, quick: bool, engine: Engine) -> dict:
     T = 100.0 if quick else 300.0
-    rows = []
-    bar = Progress("modal coupling", 8)
-    example = None
+    cases = []
     for label, changes in (
         ("equal cables", {}),
         ("unequal cables", {"cable_length_1": 1.2, "cable_length_2": 1.6}),
     ):
         c = nominal().replace(**changes)
         freqs, _ = modal_basis(c)
-        for k in range(4):
-            w = np.zeros(4)
-            w[k] = 0.03
-            tr = run_segments(
-                c, np.array([0.0, T]), np.zeros((1, 6)), state=displaced_state(c, w), record_every=5
-            )
-            eta = modal_coordinates(c, tr.com, tr.quat)
-            amp = np.abs(eta).max(axis=0)
-            rows.append([label, k + 1, float(freqs[k]), float(np.delete(amp, k).max() / amp[k])])
-            if example is None and k == 0:
-                example = (tr.t, eta)
-            bar.step()
+        cases += [(label, c, k, float(freqs[k])) for k in range(4)]
+    points = [{"config": c.to_dict(), "mode": k, "amplitude": 0.03, "duration": T}
+              for _, c, k, _ in cases]  # fmt: skip
+    done = sweep(engine, "modal coupling", coupling_rows, points, per_chunk=1)
+    rows = [[label, k + 1, f, r["ratio"]] for (label, _, k, f), r in zip(cases, done)]
+    example = (done[0]["t"], done[0]["eta"])
     _write_csv(
         out / "modal_coupling.csv", ["case", "mode", "frequency_hz", "max_other_over_own"], rows
     )
@@ -216,7 +193,7 @@ def modal_coupling(out: Path, quick: bool) -> dict:
     return {"max_coupling": max(r[3] for r in rows)}
 
 
-def modes_vs_parameters(out: Path, quick: bool) -> dict:
+def modes_vs_parameters(out: Path, quick: bool, engine: Engine) -> dict:
     sweeps = [
         ("payload_mass", 7.0, np.linspace(5, 100, 5 if quick else 12)),
         ("payload_width", 7.0, np.linspace(0.1, 4.0, 4 if quick else 10)),
@@ -240,40 +217,18 @@ def modes_vs_parameters(out: Path, quick: bool) -> dict:
                 )
             cfgs.append((name, mass, float(v), c))
     n_id = 1 if quick else 3  # identification at this many points per sweep (ends and middle)
-    record = 40.0 if quick else 60.0
-    bar = Progress("modes vs parameters", len(cfgs))
-
-    def one(item):
-        name, mass, v, c = item
-        ms = axis_modes(c, "bridge")
-        all_hz = [m.frequency_hz for m in modes(c)]
-        per_step = np.degrees(step_amplitudes(c, "bridge"))  # model, rows in all_hz order
-        damped = axis_modes(c.replace(damping=True), "bridge")
+    points = []
+    for name, mass, v, c in cfgs:
         vals = [x for (n2, m2, x, _) in cfgs if n2 == name and m2 == mass]
         picks = [vals[-1]] if n_id == 1 else [vals[0], vals[len(vals) // 2], vals[-1]]
-        found = []
-        if v in picks:
-            # the thesis' characterization: frequencies, then SMA runs for amplitudes
-            ident = identify_frequencies(c, "bridge", record_s=record)
-            amps = identify_amplitudes(c, ident, record_s=record) if ident.modes else []
-            found = [(m["frequency_hz"], a["per_impulse_deg"]) for m, a in zip(ident.modes, amps)]
-        bar.step()
-        rows = []
-        for i, m in enumerate(ms):
-            f = m.frequency_hz
-            k = int(np.argmin([abs(x - f) for x in all_hz]))
-            d = min(damped, key=lambda e: abs(e.frequency_hz - f))
-            idf, ida = None, [None, None]
-            near = [x for x in found if abs(x[0] - f) < 0.05 * f]
-            if near:
-                idf, ida = min(near, key=lambda x: abs(x[0] - f))
-            rows.append(
-                [name, mass, v, i + 1, f, idf, per_step[k, 0], per_step[k, 1], *ida,
-                 d.frequency_hz, d.damping_ratio]
-            )  # fmt: skip
-        return rows
-
-    rows = [r for rs in run_batch(one, cfgs) for r in rs]
+        points.append({"config": c.to_dict(), "identify": v in picks,
+                       "record_s": 40.0 if quick else 60.0})  # fmt: skip
+    done = sweep(engine, "modes vs parameters", mode_rows, points, per_chunk=1)
+    rows = [
+        [name, mass, v, i + 1, m["modal_hz"], m["identified_hz"], *m["model_deg"][:2],
+         *m["identified_deg"], m["damped_hz"], m["damped_zeta"]]
+        for (name, mass, v, _), r in zip(cfgs, done) for i, m in enumerate(r["modes"])
+    ]  # fmt: skip
     _write_csv(
         out / "modes_vs_parameters.csv",
         [
@@ -367,19 +322,26 @@ def mode_shapes(out: Path) -> list[list]:
     return rows
 
 
-def build_report(out_dir: str | Path, quick: bool = False) -> dict:
+def build_report(
+    out_dir: str | Path, quick: bool = False, scheduler: str | None = None,
+    workers: int | None = None,
+) -> dict:  # fmt: skip
+    """Every section's sweep runs on one sweep engine: a LocalCluster on every core by
+    default, or the Dask cluster at `scheduler`."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
-    res = {
-        "residual": residual_vs_distance(out, quick),
-        "l_shaped": l_shaped(out, quick),
-        "coupling": modal_coupling(out, quick),
-        "modes": modes_vs_parameters(out, quick),
-    }
+    with Engine(scheduler, workers) as engine:
+        res = {
+            "residual": residual_vs_distance(out, quick, engine),
+            "l_shaped": l_shaped(out, quick, engine),
+            "coupling": modal_coupling(out, quick, engine),
+            "modes": modes_vs_parameters(out, quick, engine),
+        }
+        res["hoisting"] = residual_while_hoisting(
+            out, quick, lambda label, task, points: sweep(engine, label, task, points)
+        )
     shapes = mode_shapes(out)
-    bar = Progress("moves while hoisting", 2 * (5 if quick else 11))
-    res["hoisting"] = residual_while_hoisting(out, quick, bar.step)
     schedule_figure(out / "hoisting_schedule.png")
     res["elapsed_s"] = time.perf_counter() - t0
     lines = [

@@ -4,6 +4,7 @@ final cable length, and a picture of how length scheduling times the impulses.""
 from __future__ import annotations
 
 import csv
+from collections.abc import Callable
 from pathlib import Path
 
 import matplotlib
@@ -13,36 +14,35 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from app.follow import axis_targets, follow_design, schedule  # noqa: E402
-from plant import CraneConfig, cable_length_at, nominal, simulate_move  # noqa: E402
+from app.report_tasks import move_rows  # noqa: E402
+from plant import cable_length_at, nominal  # noqa: E402
 
 START_M = 1.5
 MOVES = {"bridge": 1.2, "trolley": 1.0}  # m
 
 
-def _residual(c: CraneConfig, axis: str, final: float, shaper) -> float:
-    r = simulate_move(c, duration=30.0, hoist_to=(final, final),
-                      **{axis: MOVES[axis], f"{axis}_shaper": shaper})  # fmt: skip
-    return max(r.residual_pp_m[h]["total"] for h in ("hook1", "hook2"))
-
-
-def residual_while_hoisting(out: Path, quick: bool, progress=None) -> dict:
+def residual_while_hoisting(out: Path, quick: bool, sweep: Callable) -> dict:
     """Residual p-p (m) vs final cable length, start 1.5 m: unshaped, ZV fixed at the
-    start lengths, follow (length-scheduled ZV). CSV and PNG into `out`."""
+    start lengths, follow (length-scheduled ZV). CSV and PNG into `out`.
+    sweep(label, task, points) runs the moves (the report's sweep engine)."""
     c = nominal()
     finals = np.round(np.linspace(0.5, 2.5, 5 if quick else 11), 3)
-    rows = []
+    points = []
     for axis in MOVES:
         fixed = follow_design(c, axis)
         for final in finals:
-            hoist = (float(final), float(final))
-            rows.append([
-                axis, float(final),
-                _residual(c, axis, final, None),
-                _residual(c, axis, final, (fixed.times, fixed.amplitudes)),
-                _residual(c, axis, final, schedule(c, axis, hoist)),
-            ])  # fmt: skip
-            if progress is not None:
-                progress()
+            for setting, shaper in (("unshaped", None),
+                                    ("fixed", [fixed.times.tolist(), fixed.amplitudes.tolist()]),
+                                    ("follow", "follow")):  # fmt: skip
+                points.append({"config": c.to_dict(), axis: MOVES[axis], "duration": 30.0,
+                               "hoist_to": (float(final), float(final)),
+                               f"{axis}_shaper": shaper,
+                               "labels": {"axis": axis, "final": float(final),
+                                          "setting": setting}})  # fmt: skip
+    done = sweep("moves while hoisting", move_rows, points)
+    # three settings per (axis, final), in that order; the worse hook of each
+    worst = [max(r["hook1"], r["hook2"]) for r in done]
+    rows = [[done[k]["axis"], done[k]["final"], *worst[k : k + 3]] for k in range(0, len(done), 3)]
     with (out / "residual_while_hoisting.csv").open("w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["axis", "final_cable_m", "unshaped_m", "fixed_zv_m", "follow_m"])

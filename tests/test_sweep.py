@@ -166,3 +166,37 @@ def test_the_2d_robustness_map_matches_separate_modal_analyses(tmp_path):
         worst = max(residual_v(seq, x.frequency_hz, x.damping_ratio) for x in ms)
         assert grid[j, i] == pytest.approx(worst, rel=1e-9)
     assert np.ptp(grid) > 0.05  # the map varies: the shaper is not robust everywhere
+
+
+def test_the_reports_sweeps_run_on_the_given_scheduler(cluster, tmp_path):
+    """`dualhoist report` runs its sweeps on the engine: the moves-while-hoisting page on
+    the test's cluster gives the rows simulate_move gives alone, and the scheduler saw
+    the report's own task."""
+    import csv
+
+    from app.follow import schedule
+    from app.report import sweep
+    from app.report_hoisting import residual_while_hoisting
+    from app.report_tasks import move_rows
+    from app.sweep.engine import Engine
+    from plant import nominal, simulate_move
+
+    address, client = cluster
+    with Engine(address) as engine:
+        on_engine = lambda label, task, pts: sweep(engine, label, task, pts)  # noqa: E731
+        residual_while_hoisting(tmp_path, True, on_engine)
+    ran = client.run_on_scheduler(
+        lambda dask_scheduler: dict(dask_scheduler.task_prefixes["move_rows"].state_counts)
+    )
+    assert ran["memory"] >= 2  # chunks computed on the worker the test started
+    assert move_rows.__module__ == "app.report_tasks"
+    rows = list(csv.DictReader((tmp_path / "residual_while_hoisting.csv").open()))
+    c = nominal()
+    for r in (rows[0], rows[-1]):  # bridge to 0.5 m, trolley to 2.5 m
+        axis, final = r["axis"], float(r["final_cable_m"])
+        d = 1.2 if axis == "bridge" else 1.0
+        for key, shaper in (("unshaped_m", None),
+                            ("follow_m", schedule(c, axis, (final, final)))):  # fmt: skip
+            res = simulate_move(c, duration=30.0, hoist_to=(final, final),
+                                **{axis: d, f"{axis}_shaper": shaper}).residual_pp_m  # fmt: skip
+            assert float(r[key]) == max(res[h]["total"] for h in ("hook1", "hook2")), key

@@ -35,6 +35,7 @@ def create_app(
     sysid: LiveRuns | None = None,
     study_slot: StudySlot | None = None,
     access: AccessPolicy | None = None,
+    designs: DesignRunner | None = None,
 ) -> FastAPI:
     """Build the REST app around a runtime and a store (fresh ones by default).
 
@@ -49,7 +50,8 @@ def create_app(
     app.state.viser_url = viser_url
     app.state.sysid = sysid or LiveRuns(app.state.runtime)  # shared with the viser panel
     app.state.store = store or Store("data")
-    app.state.designs = DesignRunner()  # designs run in child processes, on a budget
+    # designs run in child processes, on a budget (shared with the Design tab's maps)
+    app.state.designs = designs or DesignRunner()
     # the one study session, shared with the viser Study tab
     app.state.study = study_slot or StudySlot(app.state.runtime, app.state.store)
 

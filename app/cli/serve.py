@@ -118,6 +118,7 @@ def run(args: argparse.Namespace) -> int:
     rt.start()
     sysid = LiveRuns(rt)  # one identification slot for the panel and the API
     study = StudySlot(rt, store)  # one study session for the panel and the API
+    designs = DesignRunner()  # one pool of design children for REST and the Design tab
     vis = ViserApp(
         rt,
         store,
@@ -126,9 +127,10 @@ def run(args: argparse.Namespace) -> int:
         sysid=sysid,
         study=study,
         handshake=access.handshake_ok,
+        designs=designs,
     )
     viser_url = f"http://{viser_host}:{vis.port}"
-    api = create_app(rt, viser_url, store, sysid, study, access=access)
+    api = create_app(rt, viser_url, store, sysid, study, access=access, designs=designs)
     api.state.design_panel = vis.design  # GET /api/design/panel reads it
     config = uvicorn.Config(api, host=args.host, port=args.api_port, log_level="warning")
     server = uvicorn.Server(config)

@@ -23,44 +23,71 @@ def chunks(items: list, workers: int, size: int | None = None) -> list[list]:
     return [items[i : i + size] for i in range(0, n, size)]
 
 
-def run_sweep(
-    settings: object,
-    points: list[dict],
-    on_rows: Callable[[list[dict]], None],
-    scheduler: str | None = None,
-    workers: int | None = None,
-    chunk: int | None = None,
-    progress: Callable[[int, int], None] | None = None,
-    task: Callable[[object, list], list[dict]] = run_chunk,
-    in_process: bool = False,
-) -> dict:
-    """task(settings, chunk of (index, point)) over every point, rows handed to on_rows as
-    chunks finish; returns where it ran. `in_process` (or a tiny sweep) skips the
-    cluster: the rows run here, in one chunk."""
-    items = list(enumerate(points))
-    t0 = time.perf_counter()
-    if scheduler is None and (in_process or len(items) < IN_PROCESS_BELOW):
-        rows = task(settings, items)
-        on_rows(rows)
-        if progress:
-            progress(len(rows), len(items))
-        return {"scheduler": "in-process", "workers": 1, "tasks": 1,
-                "elapsed_s": time.perf_counter() - t0}  # fmt: skip
-    from dask.distributed import Client, LocalCluster, as_completed
+class Engine:
+    """Where sweeps run, kept open across many of them (the report runs several on one
+    cluster: starting a LocalCluster costs about 2 s). The cluster starts with the first
+    sweep that needs it; a tiny sweep, or any with `in_process`, runs here in one chunk."""
 
-    cluster = None
-    if scheduler is None:
-        n = workers or os.cpu_count() or 1
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=40)  # fmt: skip
-        client = Client(cluster)
-    else:
-        try:
-            client = Client(scheduler, timeout=5)
-        except (OSError, TimeoutError) as exc:
-            raise ValueError(f"--scheduler: cannot reach {scheduler} ({exc})") from None
-    try:
-        address = client.scheduler.address
+    def __init__(self, scheduler: str | None = None, workers: int | None = None,
+                 in_process: bool = False) -> None:  # fmt: skip
+        self.scheduler, self.workers, self.in_process = scheduler, workers, in_process
+        self._client = None
+        self._cluster = None
+
+    def __enter__(self) -> Engine:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        if self._client is not None:
+            self._client.close()
+            self._client = None
+        if self._cluster is not None:
+            self._cluster.close()
+            self._cluster = None
+
+    def _connect(self):
+        if self._client is not None:
+            return self._client
+        from dask.distributed import Client, LocalCluster
+
+        if self.scheduler is None:
+            n = self.workers or os.cpu_count() or 1
+            self._cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                                         dashboard_address=None, silence_logs=40)  # fmt: skip
+            self._client = Client(self._cluster)
+        else:
+            try:
+                self._client = Client(self.scheduler, timeout=5)
+            except (OSError, TimeoutError) as exc:
+                raise ValueError(f"--scheduler: cannot reach {self.scheduler} ({exc})") from None
+        return self._client
+
+    def run(
+        self,
+        settings: object,
+        points: list,
+        on_rows: Callable[[list[dict]], None],
+        task: Callable[[object, list], list[dict]] = run_chunk,
+        chunk: int | None = None,
+        progress: Callable[[int, int], None] | None = None,
+    ) -> dict:
+        """task(settings, chunk of (index, point)) over every point, rows handed to on_rows
+        as chunks finish; returns where it ran."""
+        items = list(enumerate(points))
+        t0 = time.perf_counter()
+        if self.scheduler is None and (self.in_process or len(items) < IN_PROCESS_BELOW):
+            rows = task(settings, items)
+            on_rows(rows)
+            if progress:
+                progress(len(rows), len(items))
+            return {"scheduler": "in-process", "workers": 1, "tasks": 1,
+                    "elapsed_s": time.perf_counter() - t0}  # fmt: skip
+        from dask.distributed import as_completed
+
+        client = self._connect()
         n_workers = max(1, len(client.scheduler_info()["workers"]))
         parts = chunks(items, n_workers, chunk)
         futures = client.map(task, [settings] * len(parts), parts, pure=False)
@@ -72,9 +99,22 @@ def run_sweep(
             done += len(rows)
             if progress:
                 progress(done, len(items))
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
-    return {"scheduler": address if scheduler else "LocalCluster", "workers": n_workers,
-            "tasks": len(parts), "elapsed_s": time.perf_counter() - t0}  # fmt: skip
+        where = client.scheduler.address if self.scheduler else "LocalCluster"
+        return {"scheduler": where, "workers": n_workers, "tasks": len(parts),
+                "elapsed_s": time.perf_counter() - t0}  # fmt: skip
+
+
+def run_sweep(
+    settings: object,
+    points: list[dict],
+    on_rows: Callable[[list[dict]], None],
+    scheduler: str | None = None,
+    workers: int | None = None,
+    chunk: int | None = None,
+    progress: Callable[[int, int], None] | None = None,
+    task: Callable[[object, list], list[dict]] = run_chunk,
+    in_process: bool = False,
+) -> dict:
+    """One sweep on an engine of its own (see Engine.run)."""
+    with Engine(scheduler, workers, in_process) as engine:
+        return engine.run(settings, points, on_rows, task, chunk, progress)

@@ -9,6 +9,7 @@ from concurrent.futures import ThreadPoolExecutor
 import viser
 
 from app.access import AccessPolicy
+from app.design_jobs import DesignRunner
 from app.live.runtime import Runtime
 from app.storage import Store
 from app.study.session import StudySlot
@@ -34,7 +35,10 @@ class ViserApp:
         sysid: LiveRuns | None = None,
         study: StudySlot | None = None,
         handshake: HandshakeCheck | None = None,
+        designs: DesignRunner | None = None,
     ) -> None:
+        """designs: the child-process runner the REST API uses (shared, so the panel's
+        maps and REST designs take turns on the same workers)."""
         self.rt = rt
         # a foreign page must not reach the pendant buttons through viser's websocket
         with origin_checked(handshake or AccessPolicy().handshake_ok):
@@ -47,7 +51,7 @@ class ViserApp:
         with tabs.add_tab("Drive", viser.Icon.STEERING_WHEEL):
             self.panel = ControlPanel(self.server, rt)
         with tabs.add_tab("Design", viser.Icon.WAVE_SINE):
-            self.design = DesignPanel(self.server, rt, store, self.jobs)
+            self.design = DesignPanel(self.server, rt, store, self.jobs, designs)
         with tabs.add_tab("Study", viser.Icon.USERS):
             self.study = StudyPanel(self.server, rt, store, self.scene, study, self.jobs)
         with tabs.add_tab("Identify", viser.Icon.RADAR):

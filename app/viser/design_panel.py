@@ -27,6 +27,7 @@ from app.design import (
     robustness_map,
     try_move,
 )
+from app.design_jobs import DesignBudgetError, DesignBusyError, DesignRunner
 from app.live.runtime import Runtime
 from app.storage import Store
 from app.viser.drive_panel import line_plot
@@ -48,8 +49,12 @@ class DesignPanel:
         rt: Runtime,
         store: Store,
         jobs: ThreadPoolExecutor | None = None,
+        designs: DesignRunner | None = None,
     ) -> None:
         self.server, self.rt, self.store = server, rt, store
+        # the 2-D map (hundreds of modal analyses) runs in a design child: in a thread
+        # here it would hold the GIL from viser and the live loop for a second or more
+        self.designs = designs or DesignRunner()
         # Robustness and Try it run here, bounded, and stop with the server
         self._own_jobs = jobs is None
         self.jobs = jobs or ThreadPoolExecutor(2, thread_name_prefix="dualhoist-panel")
@@ -495,12 +500,12 @@ class DesignPanel:
             if hi <= lo or hi2 <= lo2:
                 raise ValueError("each range needs from < to")
             maps = {
-                "design": robustness_map(self.seq, self.rt.config, axis, first, second),
-                "active": robustness_map(
-                    self.rt.shaper_sequence(axis), self.rt.config, axis, first, second
-                ),  # fmt: skip
-            }
-        except ValueError as exc:
+                name: self.designs.call(robustness_map, seq, self.rt.config, axis, first, second,
+                                        wait=True)
+                for name, seq in (("design", self.seq),
+                                  ("active", self.rt.shaper_sequence(axis)))
+            }  # fmt: skip
+        except (ValueError, DesignBudgetError, DesignBusyError) as exc:
             self.io_text.content = f"**Robustness:** {exc}"
             self.rob_map.visible, self.rob_maps = False, None  # no stale map beside the error
             return
