@@ -324,6 +324,50 @@ def rk4_step(
 
 
 @njit(**_opts)
+def rk4_steps(
+    y: np.ndarray, dp: np.ndarray, dv: np.ndarray, accels: np.ndarray, h: float,
+    P: np.ndarray, work: np.ndarray, lam_out: np.ndarray,
+) -> tuple:  # fmt: skip
+    """rk4_step for each row of accels (n x 6) in turn, stopping at the first step that
+    is not ok. Returns (steps taken, status of the last, largest drift)."""
+    status, drift = STATUS_OK, 0.0
+    for k in range(accels.shape[0]):
+        status, dr = rk4_step(y, dp, dv, accels[k], h, P, work, lam_out)
+        drift = max(drift, dr)
+        if status != STATUS_OK:
+            return k + 1, status, drift
+    return accels.shape[0], status, drift
+
+
+@njit(**_opts)
+def pose_now(y: np.ndarray, dp: np.ndarray, pts: np.ndarray, z_top: float, out: np.ndarray):
+    """geometry.crane_pose at one instant, compiled (the live crane's 30 Hz snapshots).
+    pts: body-frame hook 1, hook 2, end 1, end 2 (4 x 3). out (28): the rotation matrix
+    (9, row-major), hook 1, hook 2, end 1, end 2 (3 each, world), then theta_1,
+    theta_2, phi_1, phi_2, beta, gamma, psi (rad), as crane_pose defines them."""
+    R = rot(y[3], y[4], y[5], y[6])
+    for j in range(9):
+        out[j] = R[j]
+    for n in range(4):
+        r = _mv(R, pts[n, 0], pts[n, 1], pts[n, 2])
+        for j in range(3):
+            out[9 + 3 * n + j] = y[j] + r[j]
+    for n in range(2):  # cable n: hook minus its top (bridge drive n, trolley drive 2 + n)
+        dx = out[9 + 3 * n] - dp[n]
+        dy = out[10 + 3 * n] - dp[2 + n]
+        dz = out[11 + 3 * n] - z_top
+        out[21 + n] = np.arctan2(dy, -dz)  # theta
+        out[23 + n] = np.arctan2(dx, -dz)  # phi
+    # R = Rz(gamma) Rx(beta) Ry(psi), body y the hook line (geometry.payload_angles)
+    beta = np.arcsin(min(1.0, max(-1.0, R[7])))
+    gamma = np.arctan2(-R[1], R[4])
+    cg, sg = np.cos(gamma), np.sin(gamma)
+    out[25] = beta
+    out[26] = gamma
+    out[27] = np.arctan2(cg * R[2] + sg * R[5], cg * R[0] + sg * R[3])
+
+
+@njit(**_opts)
 def hook_positions(y: np.ndarray, P: np.ndarray) -> tuple:
     R = rot(y[3], y[4], y[5], y[6])
     r1 = _mv(R, P[P_B1], P[P_B1 + 1], P[P_B1 + 2])

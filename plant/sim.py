@@ -20,6 +20,7 @@ from .geometry import (
 )
 
 AXES = ("bridge_1", "bridge_2", "trolley_1", "trolley_2", "hoist_1", "hoist_2")
+ANGLE_NAMES = ("theta_1", "theta_2", "phi_1", "phi_2", "beta", "gamma", "psi")  # pose_now's
 STATUS_NAMES = {K.STATUS_OK: "ok", K.STATUS_SLACK: "slack_cable", K.STATUS_FAULT: "numerical_fault"}
 DEFAULT_STEP = 0.01  # s; RK4 phase error ~ (w h)^5/120 per step: a 60 s move stays < 1e-6 m
 
@@ -155,6 +156,9 @@ class Simulator:
         self.status = "ok"
         self.drift = 0.0
         self._work = np.zeros((8, 13))
+        b = self.eq.body
+        self._pose_pts = np.array([b.hook_1, b.hook_2, b.end_1, b.end_2], float)
+        self._pose_out = np.zeros(28)
         # multipliers at rest, so tensions read right before the first step
         self.lam = self.eq.tensions / np.array([c.cable_length_1, c.cable_length_2])
         # compile (or load from cache) now, not inside the first live step: a cold numba
@@ -169,6 +173,8 @@ class Simulator:
             np.zeros((8, 13)),
             np.zeros(2),
         )
+        K.rk4_steps(self.y.copy(), self.dp.copy(), self.dv.copy(), np.zeros((1, 6)), 1e-3,
+                    self.params, np.zeros((8, 13)), np.zeros(2))  # fmt: skip
 
     def step(self, accel: np.ndarray, h: float) -> str:
         if self.status != "ok":
@@ -186,15 +192,37 @@ class Simulator:
         self.status = STATUS_NAMES[int(st)]
         return self.status
 
+    def run_steps(self, accels: np.ndarray, h: float) -> int:
+        """step() for each row of accels (n x 6, AXES order) in one compiled call; stops
+        at a fault (status says which). Returns the steps taken."""
+        if self.status != "ok":
+            return 0
+        a = np.ascontiguousarray(accels, dtype=float)
+        if a.ndim != 2 or a.shape[1] != 6 or not np.isfinite(a).all():
+            raise ValueError("accels must be n x 6 finite numbers (AXES order)")
+        n, st, dr = K.rk4_steps(self.y, self.dp, self.dv, a, h, self.params, self._work, self.lam)
+        for _ in range(n):  # the same clock as n step() calls, to the last bit
+            self.t += h
+        self.drift = max(self.drift, dr)
+        self.status = STATUS_NAMES[int(st)]
+        return int(n)
+
     @property
     def tensions(self) -> np.ndarray:
         return self.lam * self.dp[4:6]
 
     def pose(self) -> Pose:
-        """Hooks, cable tops, laser marks and angles now (see geometry.crane_pose)."""
-        return crane_pose(
-            self.y[0:3], self.y[3:7], self.dp, self.eq.body, self.config.suspension_height
-        )
+        """Hooks, cable tops, laser marks and angles now: geometry.crane_pose's numbers,
+        computed by its compiled one-instant form (kernel.pose_now, a tenth of the cost;
+        the live crane asks 30 times a second)."""
+        o = self._pose_out
+        K.pose_now(self.y, self.dp, self._pose_pts, self.config.suspension_height, o)
+        z = self.config.suspension_height
+        tops = (np.array([self.dp[0], self.dp[2], z]), np.array([self.dp[1], self.dp[3], z]))
+        angles = dict(zip(ANGLE_NAMES, o[21:28]))
+        return Pose((o[9:12].copy(), o[12:15].copy()), tops, self.y[0:3].copy(),
+                    o[0:9].reshape(3, 3).copy(), (o[15:18].copy(), o[18:21].copy()),
+                    angles)  # fmt: skip
 
     def hooks(self) -> tuple[np.ndarray, np.ndarray]:
         hp = K.hook_positions(self.y, self.params)

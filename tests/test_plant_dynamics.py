@@ -195,3 +195,35 @@ def test_step_amplitudes_trolley_closed_form_and_bridge_vs_simulation():
                 continue
             one_step = fitted / (2 * abs(np.sin(np.pi * fk * ta)))
             assert one_step == pytest.approx(model[k, h], rel=0.01)
+
+
+def test_the_live_pose_and_batched_steps_agree_with_their_reference_forms():
+    """Simulator.pose (compiled, one instant) gives crane_pose's numbers, and run_steps
+    gives what the same accelerations give step by step, to the last bit; the hooks sit
+    a cable length from their trolleys (the constraint, independent of either form)."""
+    from plant.geometry import crane_pose
+    from plant.sim import Simulator
+
+    c = nominal().replace(payload_shape="trapezoid", payload_width_1=2.0, cable_length_1=1.2)
+    acc = np.zeros((3000, 6))
+    acc[:700, 0] = acc[:700, 1] = 0.4
+    acc[200:900, 2:4] = 0.3
+    acc[:500, 4] = -0.1
+    one, batched = Simulator(c), Simulator(c)
+    for row in acc:
+        one.step(row, 1e-3)
+    assert batched.run_steps(acc, 1e-3) == 3000
+    for name in ("y", "dp", "dv", "lam"):
+        assert np.array_equal(getattr(one, name), getattr(batched, name)), name
+    assert one.t == batched.t and one.drift == batched.drift
+    s = batched
+    fast = s.pose()
+    ref = crane_pose(s.y[0:3], s.y[3:7], s.dp, s.eq.body, c.suspension_height)
+    for k in ("hooks", "tops", "ends"):
+        assert np.allclose(np.array(getattr(fast, k)), np.array(getattr(ref, k)), atol=1e-14), k
+    assert np.allclose(fast.R, ref.R, atol=1e-14)
+    for k, v in ref.angles.items():
+        assert float(fast.angles[k]) == pytest.approx(float(v), abs=1e-14), k
+    assert abs(float(fast.angles["beta"])) > 0.01  # a pitched, swinging payload: a real check
+    for hook, top, length in zip(fast.hooks, fast.tops, s.dp[4:6]):
+        assert np.linalg.norm(hook - top) == pytest.approx(length, abs=1e-9)

@@ -144,6 +144,9 @@ class Pendant:
     counts: Counter = field(default_factory=Counter)
     listeners: list = field(default_factory=list)
     on_change: Callable[[str], None] | None = None  # "mode" / "steps" / "estop" changed
+    # a new command (press, step, release, e-stop): the physics thread wakes for it at
+    # once instead of at its next periodic wake, so press-to-motion stays short
+    on_command: Callable[[], None] | None = None
     _refused: set = field(default_factory=set)  # logged once per latch
     _steps: list = field(default_factory=list)
     _lock: threading.RLock = field(default_factory=threading.RLock)
@@ -176,6 +179,10 @@ class Pendant:
     def _changed(self, what: str) -> None:
         if self.on_change is not None:
             self.on_change(what)
+
+    def _commanded(self) -> None:
+        if self.on_command is not None:
+            self.on_command()
 
     @property
     def button_pushes(self) -> int:
@@ -212,7 +219,9 @@ class Pendant:
                 self.holds[(ch, source)] = Hold(direction, source, lease, expires)
             if not renewal:  # a repeated press renews the lease; it is no new push
                 self.log(source, "press", axis=axis, direction=direction, unit=str(unit))
-            return True
+        if not renewal:
+            self._commanded()
+        return True
 
     def renew(self, source: str) -> None:
         """The source is alive: every hold it has gets its full lease again."""
@@ -253,6 +262,7 @@ class Pendant:
             for k in gone:
                 del self.holds[k]
             self.log(source or "all", "release", axis=axis or "", unit=str(unit) if axis else "")
+        self._commanded()
 
     def disconnect(self, source: str) -> None:
         """A client went away: drop its holds (dead man)."""
@@ -274,7 +284,8 @@ class Pendant:
                 return self._refuse(source, axis, direction, unit)
             self._steps.append(StepRequest(channels, direction))
             self.log(source, "step", axis=axis, direction=direction, unit=str(unit))
-            return True
+        self._commanded()
+        return True
 
     def emergency_stop(self, source: str = "rest") -> None:
         with self._lock:
@@ -282,6 +293,7 @@ class Pendant:
             self.holds.clear()
             self._steps.clear()
             self.log(source, "estop")
+        self._commanded()
         self._changed("estop")
 
     def reset(self, source: str = "rest") -> None:

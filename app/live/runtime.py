@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.follow import at_lengths
-from app.live.channels import AxisChannel
+from app.live.channels import AxisChannel, run_ticks
 from app.live.events import (
     ConfigChanged,
     EStopChanged,
@@ -71,6 +71,10 @@ SHAPER_AXES = {
 HISTORY_S = 20.0
 SCHEDULED = "follow: ZV length-scheduled while hoisting"
 REACH_MAX = 0.5  # |sep - L| / (L1 + L2): about 30 degrees of cable tilt at most
+# the separation guard (app.live.chain) brakes trolleys and hoists together, before the
+# four-bar runs out of reach: their places in CHANNELS
+GUARDED = np.array([CHANNELS.index(n) for n in ("trolley_1", "trolley_2", "hoist_1", "hoist_2")])
+MAX_BATCH = 50  # ticks per compiled call: leases and steps are read between calls
 SNAPSHOT_HZ = 30.0
 OBSERVE_S = 0.02
 
@@ -173,8 +177,17 @@ class Runtime:
         self.bus = EventBus()
         self.trial: TrialChanged | None = None  # the trial loaded, if any (blind or not)
         self.pendant.on_change = self._pendant_changed
+        self._acc = np.zeros((MAX_BATCH, 6))  # a batch's drive accelerations
+        self._wake = threading.Event()  # set by a pendant command: step now, not later
+        self.pendant.on_command = self._wake.set
         self.follower = ModeFollower(build_mode_map)
         self._install(self._build(config or nominal()), keep_shapers=False)
+        # compile the drive chain (or load it from numba's cache) now, not in the first
+        # live batch: a cold cache takes seconds, and the batch runs under the lock
+        chans = [self.channels[n] for n in CHANNELS]
+        run_ticks(chans, np.zeros(len(CHANNELS), np.int64), self.sim.dp, self.sim.dv,
+                  self.h, self._guard, GUARDED, self._acc[:0])  # fmt: skip
+        chans[0].predicted_stop(compiled=True)
 
     # -- events ----------------------------------------------------------------------
     def subscribe(self, fn: Callable) -> Callable[[], None]:
@@ -239,7 +252,7 @@ class Runtime:
         if trial.step(np.zeros(6), self.h) != "ok" or not np.all(np.isfinite(trial.y)):
             raise ValueError("config: the simulation of this crane faults at rest")
         servos = crane_servos(c, sim.dp)
-        channels = {n: AxisChannel(n, servos[n], self.h, self._drive_state(i))
+        channels = {n: AxisChannel(n, servos[n], self.h, self._drive_state(i), i)
                     for n, i in DRIVE_INDEX.items()}  # fmt: skip
         return _Crane(c, sim, ms, servos, channels, default_shapers(c))
 
@@ -247,6 +260,9 @@ class Runtime:
         self.config, self.sim = crane.config, crane.sim
         self.follower.reset(crane.config, crane.modes)
         self.servos, self.channels = crane.servos, crane.channels
+        lim = crane.config.limits
+        self._guard = np.array([lim.min_trolley_separation, crane.config.payload_length,
+                                REACH_MAX])  # fmt: skip
         if not keep_shapers:
             for axis, (seq, label) in crane.defaults.items():
                 self._seqs[axis], self.labels[axis] = seq, label
@@ -475,7 +491,9 @@ class Runtime:
             return False
 
     # -- stepping ---------------------------------------------------------------------
-    def _tick(self) -> None:
+    def _commands(self) -> np.ndarray:
+        """Read the pendant once for a batch: e-stop, new fixed steps queued; returns the
+        held direction per channel (the drive's sign: hoist up = shorter cable)."""
         held, steps = self.pendant.commands()
         if self.pendant.estop:
             for ch in self.channels.values():
@@ -489,72 +507,56 @@ class Runtime:
                     -self.pendant.step_z,  # hoist up = shorter cable
                 )
                 self.channels[name].queue_move(req.direction * dist)
-        if self.fault:
-            return
-        acc = np.zeros(6)
-        for name, ch in self.channels.items():
-            d = 0 if self.pendant.estop else held.get(name, 0)
-            a = ch.step(-d if name.startswith("hoist") else d)  # hoist up = shorter cable
-            acc[DRIVE_INDEX[name]] = a
-        acc[1] = acc[0]  # one rigid bridge: both ends move together
-        self._guard_separation(acc)
-        if self.accel_log is not None:
-            self.accel_log.append((self.sim_time, acc[0], acc[2]))
-        status = self.sim.step(acc, self.h)
-        self.sim_time += self.h
-        self.steps += 1
-        if self.observers and self.steps % self._observe_every == 0:
-            for fn in list(self.observers):
-                try:
-                    fn(self)
-                except Exception as exc:  # an observer's bug must not stop the crane
-                    self.remove_observer(fn)
-                    self.pendant.log("runtime", "observer_error", detail=repr(exc))
-        if status != "ok":
-            self.fault = status
-            for ch in self.channels.values():
-                ch.emergency_stop()
-            self.pendant.log("runtime", "fault", detail=status)
-            self.bus.publish(FaultChanged(status))
+        out = np.zeros(len(CHANNELS), np.int64)
+        if not self.pendant.estop:
+            for k, name in enumerate(CHANNELS):
+                d = held.get(name, 0)
+                out[k] = -d if name.startswith("hoist") else d
+        return out
 
-    def _guard_separation(self, acc: np.ndarray) -> None:
-        """Brake trolleys and hoists before the four-bar runs out of reach.
-
-        Two limits: the minimum trolley separation, and the reach |sep - L| / (L1 + L2)
-        <= REACH_MAX (the loop cannot close at 1; cables lie flat long before). Both
-        are checked on where the axes would stop if braked after this step.
-        """
-        c, h = self.config, self.h
-        x, v = self.sim.dp, self.sim.dv
-        if not (acc[2] or acc[3] or acc[4] or acc[5] or v[2] or v[3] or v[4] or v[5]):
-            return  # trolleys and hoists at rest and staying there: nothing to guard
-        names = ("trolley_1", "trolley_2", "hoist_1", "hoist_2")
-        idx = (2, 3, 4, 5)
-
-        def stop_pos(name: str, i: int) -> float:
-            v1 = v[i] + acc[i] * h
-            x1 = x[i] + v[i] * h + 0.5 * acc[i] * h * h
-            return x1 + v1 * abs(v1) / (2 * self.servos[name].max_accel) + v1 * h
-
-        y1, y2, l1, l2 = (stop_pos(n, i) for n, i in zip(names, idx))
-        now_reach = abs(x[3] - x[2] - c.payload_length) / (x[4] + x[5])
-        reach = abs(y2 - y1 - c.payload_length) / (l1 + l2)
-        too_close = y2 - y1 < c.limits.min_trolley_separation and (
-            v[3] - v[2] + (acc[3] - acc[2]) * h < 0
-        )
-        if too_close or (reach > REACH_MAX and reach > now_reach):
-            for n, i in zip(names, idx):
-                a_max = self.servos[n].max_accel
-                acc[i] = max(-a_max, min(a_max, -v[i] / h))
-                self.channels[n].brake()  # the channel learns it was stopped
+    def _run(self, n: int) -> None:
+        """n physics ticks in batches of at most MAX_BATCH: the pendant read once per
+        batch, the drive chain compiled (app.live.chain), the plant in one call; a batch
+        ends where the observers are due (every OBSERVE_S) and at a fault."""
+        every = self._observe_every
+        while n > 0:
+            held = self._commands()
+            if self.fault:
+                return
+            m = min(n, MAX_BATCH)
+            if self.observers:
+                m = min(m, every - self.steps % every)
+            acc = self._acc[:m]
+            chans = [self.channels[name] for name in CHANNELS]
+            run_ticks(chans, held, self.sim.dp, self.sim.dv, self.h, self._guard, GUARDED, acc)
+            done = self.sim.run_steps(acc, self.h)
+            for k in range(done):
+                if self.accel_log is not None:
+                    self.accel_log.append((self.sim_time, float(acc[k, 0]), float(acc[k, 2])))
+                self.sim_time += self.h
+            self.steps += done
+            n -= done
+            if self.observers and self.steps % every == 0:
+                for fn in list(self.observers):
+                    try:
+                        fn(self)
+                    except Exception as exc:  # an observer's bug must not stop the crane
+                        self.remove_observer(fn)
+                        self.pendant.log("runtime", "observer_error", detail=repr(exc))
+            if self.sim.status != "ok":
+                self.fault = self.sim.status
+                for ch in self.channels.values():
+                    ch.emergency_stop()
+                self.pendant.log("runtime", "fault", detail=self.fault)
+                self.bus.publish(FaultChanged(self.fault))
+                return
 
     def advance(self, seconds: float, publish: bool = True) -> None:
         """Step the physics by `seconds` of simulated time at once (tests, headless).
         `publish` False skips the snapshot (a headless study bot reads the pose itself
         and nobody watches: the snapshot would be a fifth of its time)."""
         with self._lock:
-            for _ in range(int(round(seconds * self.rate_hz))):
-                self._tick()
+            self._run(int(round(seconds * self.rate_hz)))
             if publish:
                 self._publish()
 
@@ -597,7 +599,7 @@ class Runtime:
         t0 = time.monotonic()  # wall time at which `done` steps would be due
         done = 0
         scale = self.time_scale
-        last_pub = 0.0
+        next_pub = t0  # snapshots on their own schedule, SNAPSHOT_HZ, whatever wakes us
         cpu0 = time.thread_time()
         cpu_t0 = t0
         while self._running:
@@ -611,14 +613,17 @@ class Runtime:
                 if due > self.rate_hz * scale * 0.25:  # a quarter second behind: skip it
                     self.overruns += 1
                     t0, done, due = now, 0, 0
-                for _ in range(due):
-                    self._tick()
+                self._run(due)
                 done += due
-                if now - last_pub >= 1.0 / SNAPSHOT_HZ:
+                if now >= next_pub:
                     self.cpu_share = (time.thread_time() - cpu0) / max(now - cpu_t0, 1e-9)
                     self._publish()
-                    last_pub = now
-            time.sleep(0.002)
+                    next_pub = max(next_pub + 1.0 / SNAPSHOT_HZ, now)
+            # each wake costs tens of microseconds of CPU here, whatever it does: wake for
+            # the next snapshot and step what is due in one go, or at once for a pendant
+            # command (press-to-motion does not wait for the period)
+            self._wake.wait(max(0.0, next_pub - time.monotonic()))
+            self._wake.clear()
 
     # -- the modes as they are now -----------------------------------------------------
     @property
