@@ -76,6 +76,7 @@ REACH_MAX = 0.5  # |sep - L| / (L1 + L2): about 30 degrees of cable tilt at most
 GUARDED = np.array([CHANNELS.index(n) for n in ("trolley_1", "trolley_2", "hoist_1", "hoist_2")])
 MAX_BATCH = 50  # ticks per compiled call: leases and steps are read between calls
 SNAPSHOT_HZ = 30.0
+WAKE_SIM_S = 1.0 / SNAPSHOT_HZ  # simulated time between two wakes, at most
 OBSERVE_S = 0.02
 
 
@@ -622,7 +623,10 @@ class Runtime:
             # each wake costs tens of microseconds of CPU here, whatever it does: wake for
             # the next snapshot and step what is due in one go, or at once for a pendant
             # command (press-to-motion does not wait for the period)
-            self._wake.wait(max(0.0, next_pub - time.monotonic()))
+            # (and at least every WAKE_SIM_S of simulated time: a fast clock must not
+            # run half a second between two looks at the pendant)
+            period = min(next_pub - time.monotonic(), WAKE_SIM_S / scale)
+            self._wake.wait(max(0.0, period))
             self._wake.clear()
 
     # -- the modes as they are now -----------------------------------------------------
