@@ -91,7 +91,7 @@ def schedule_figure(path: Path, final: float = 0.7) -> None:
         a2.vlines(s + fixed.times, k + 0.05, k + 0.05 + fixed.amplitudes, "C0", lw=3,
                   label="ZV fixed at 1.5 m" if k == 0 else None)  # fmt: skip
         a2.vlines(s + ts, k - 0.05, k - 0.05 - amps, "C3", lw=3,
-                  label="scheduled ZV" if k == 0 else None)  # fmt: skip
+                  label="scheduled ZV (in the mode's phase)" if k == 0 else None)  # fmt: skip
         a2.text(s, k + 0.65, name, fontsize=8)
     a2.set(xlabel="time (s)", ylabel="impulses (per pulse)", yticks=[])
     a2.legend(loc="upper right", fontsize=8)

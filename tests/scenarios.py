@@ -8,30 +8,32 @@ from app.live.runtime import Runtime
 from plant import ModeMap
 
 
-def live_trolley_while_hoisting(kind: str, grid: int = 20, to: float = 0.9) -> float:
-    """The live crane, stepped by hand: the trolley held 3 s while both hoists run up
-    from 1.5 m to `to`; the trolley-direction swing left after (theta_1 p-p, deg).
-    kind: "follow" (the default shaper), "fixed" (the start's ZV as a custom shaper),
+def live_axis_while_hoisting(axis: str, kind: str, grid: int = 20, to: float = 0.9) -> float:
+    """The live crane, stepped by hand: the axis (trolley or bridge) held 3 s while both
+    hoists run up from 1.5 m to `to`; the swing left after in that axis' direction
+    (theta_1 for the trolley, the larger of phi_1 / phi_2 for the bridge; p-p, deg).
+    kind: "follow" (the default shaper), "fixed" (the start's shaper as a custom one),
     "unshaped"."""
     rt = Runtime(build_mode_map=lambda c: ModeMap.build(c, grid))
     if not rt.follower.wait_for_map(60):  # built in the follower's background thread
         raise TimeoutError("the mode map was not built")
     if kind == "fixed":
-        rt.set_shaper("trolley", rt.shaper_sequence("trolley"), "fixed at 1.5 m", True)
+        rt.set_shaper(axis, rt.shaper_sequence(axis), "fixed at 1.5 m", True)
     elif kind == "unshaped":
-        rt.set_shaper("trolley", None, None, False)
+        rt.set_shaper(axis, None, None, False)
     rt.pendant.press("hoist", 1, source="scenario", hold_s=60)
-    rt.pendant.press("trolley", 1, source="scenario", hold_s=60)
+    rt.pendant.press(axis, 1, source="scenario", hold_s=60)
     for _ in range(100):  # 3 s in snapshot-sized steps: the schedule runs at 30 Hz
         rt.advance(0.03)
-    rt.pendant.release("trolley", source="scenario")
+    rt.pendant.release(axis, source="scenario")
     while rt.cable_lengths()[0] > to:
         rt.advance(0.03)
     rt.pendant.release(source="scenario")
     for _ in range(200):
         rt.advance(0.03)
+    names = ("theta_1",) if axis == "trolley" else ("phi_1", "phi_2")
     swing = []
     for _ in range(400):
         rt.advance(0.03)
-        swing.append(rt.snapshot()["angles_deg"]["theta_1"])
-    return float(np.ptp(swing))
+        swing.append([rt.snapshot()["angles_deg"][n] for n in names])
+    return float(np.ptp(np.array(swing), axis=0).max())

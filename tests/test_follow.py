@@ -72,6 +72,41 @@ def test_a_custom_shaper_stays_fixed_through_hoisting():
     assert rt.shaper("bridge")["follow"] and rt.shaper("bridge")["spec"] != "mine"
 
 
+def test_follow_of_another_per_mode_type_over_rest(tmp_path):
+    """PUT {"spec": "follow:zvd"}: a ZVD at every bridge mode (V = 0 and dV/df = 0 there:
+    its sensitivity is flat at each mode), kept following through a hoist; a whole-
+    design type cannot follow live and gets a 422 naming spec."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        from fastapi.testclient import TestClient
+
+    from app.api import create_app
+    from app.storage import Store
+
+    rt = Runtime()
+    with TestClient(create_app(rt, store=Store(tmp_path))) as client:
+        r = client.put("/api/shapers/bridge", json={"spec": "follow:zvd"})
+        assert r.status_code == 200, r.text
+        assert r.json()["follow"] and r.json()["follow_type"] == "zvd"
+        bad = client.put("/api/shapers/bridge", json={"spec": "follow:si"})
+        assert bad.status_code == 422 and bad.json()["detail"][0]["loc"][-1] == "spec"
+        assert "per-mode" in bad.json()["detail"][0]["msg"]
+        hoist(rt, 1.0)
+        sh = client.get("/api/shapers/bridge").json()
+    assert sh["follow_type"] == "zvd"
+    seq = ImpulseSequence(sh["times"], sh["amplitudes"])
+    ms = axis_modes(rt.current_config(), "bridge")
+    assert seq.n == 3 ** len(ms)  # one three-impulse factor per mode
+    for m in ms:
+        f = m.frequency_hz
+        assert residual_vibration(seq, f) < 1e-6
+        # 2 % off the mode a ZVD factor leaves cos^2(pi/2 * 1.02) (undamped closed form),
+        # the other factors at most 1: quadratic, where a ZV's |cos| is linear (0.031)
+        assert residual_vibration(seq, 1.02 * f) <= 1.01 * np.cos(np.pi / 2 * 1.02) ** 2
+
+
 def test_hoisting_at_rest_changes_the_energy_by_m_g_dh():
     c = CraneConfig()
     res = simulate_move(c, hoist_to=(1.0, 1.0), duration=3.0)
@@ -105,6 +140,8 @@ def test_follow_schedules_the_trolley_shaper_along_the_hoist():
 
     def res(shaper) -> float:
         r = simulate_move(c, trolley=1.0, duration=30.0, hoist_to=hoist, trolley_shaper=shaper)
+        moved = r.trajectory.drive_pos[-1, 2] - r.trajectory.drive_pos[0, 2]
+        assert moved == pytest.approx(1.0, abs=1e-6)  # the commanded distance, exactly
         return r.residual_pp_m["hook1"]["total"]
 
     fixed = follow_design(c, "trolley")
@@ -127,6 +164,57 @@ def test_follow_schedules_the_trolley_shaper_along_the_hoist():
         grow.append(3 / 8 * lim.hoist_speed * tau / l_mid)
     assert fx >= 0.5 * max(v_fixed) * unshaped  # the fixed ZV is mismatched, as predicted
     assert fo <= max(grow) * unshaped  # the scheduled one leaves only the growth term
+    assert fo <= 0.25 * fx
+
+
+def test_follow_shapes_a_bridge_move_while_hoisting_in_each_modes_phase():
+    """A bridge move while hoisting 1.5 -> 0.7 m: three modes drift at once, over a
+    shaper three seconds long. Bounds from the physics of slowly varying oscillators:
+    - the convolved ZV fixed at the start frequencies f_k0, met by a pulse whose window
+      midpoint sees the swing mode at f, leaves prod_k |cos(pi f / 2 f_k0)| of its sway
+      (the closed form of an undamped convolved ZV), at the worse of the two pulses;
+    - follow places every impulse in its mode's phase, with the adiabatic amplitude
+      weights, so what is left is of the order of the non-adiabatic term, the largest
+      |dw/dt| / w^2 of the modes along the hoist (the WKB error), of the unshaped sway."""
+    from app.follow import follow_design, schedule
+    from plant import cable_length_at
+
+    c, plan = CraneConfig(), (0.7, 0.7)
+
+    def res(shaper) -> float:
+        r = simulate_move(c, bridge=1.2, duration=30.0, hoist_to=plan, bridge_shaper=shaper)
+        moved = r.trajectory.drive_pos[-1, 0] - r.trajectory.drive_pos[0, 0]
+        # each pulse's velocity change comes late by its sequence's first moment: the
+        # schedule equalizes them, so the bridge travels exactly the commanded 1.2 m
+        assert moved == pytest.approx(1.2, abs=1e-6)
+        return max(r.residual_pp_m[h]["total"] for h in ("hook1", "hook2"))
+
+    fixed = follow_design(c, "bridge")
+    unshaped, fx, fo = (
+        res(None),
+        res((fixed.times, fixed.amplitudes)),
+        res(schedule(c, "bridge", plan)),
+    )
+    f0 = [m.frequency_hz for m in axis_modes(c, "bridge")]
+    lim = c.limits
+    ta = lim.max_velocity / lim.max_accel
+
+    def bridge_hz(t: float) -> np.ndarray:
+        l1, l2 = cable_length_at(c, plan, t)
+        at = c.replace(cable_length_1=l1, cable_length_2=l2)
+        return np.array([m.frequency_hz for m in axis_modes(at, "bridge")])
+
+    v_fixed = []
+    for s in (0.0, 1.2 / lim.max_velocity):  # the BCB's accel and decel pulses start
+        f = bridge_hz(s + ta / 2 + fixed.duration / 2)[0]  # the swing mode, most of the sway
+        v_fixed.append(np.prod([abs(np.cos(np.pi * f / (2 * fk))) for fk in f0]))
+    eps = 0.0
+    for t in np.arange(0.0, 8.0, 0.5):  # the hoist lasts 8 s at 0.1 m/s
+        w0, w1 = 2 * np.pi * bridge_hz(t), 2 * np.pi * bridge_hz(t + 0.1)
+        eps = max(eps, float(np.max(np.abs(w1 - w0) / 0.1 / w0**2)))
+    assert fx >= 0.5 * max(v_fixed) * unshaped  # the fixed shaper is mismatched, as predicted
+    assert fo <= eps * unshaped  # follow leaves only the non-adiabatic term
+    assert fx > eps * unshaped  # which the fixed shaper does not reach
     assert fo <= 0.25 * fx
 
 
@@ -163,11 +251,12 @@ def test_the_live_follow_shaper_is_length_scheduled_while_hoisting():
     then the hoists stop at 0.9 m. The same pendulum bounds as the offline test: the
     shaper fixed at the start is mismatched at the stop pulse as |cos(pi f / 2 f0)|
     predicts; the scheduled one leaves no more than the growth term (3/8) dL / L."""
-    from scenarios import live_trolley_while_hoisting as trial
+    from scenarios import live_axis_while_hoisting as trial
 
     from plant import cable_length_at
 
-    unshaped, fixed, follow = (trial(k, grid=10) for k in ("unshaped", "fixed", "follow"))
+    unshaped, fixed, follow = (trial("trolley", k, grid=10)
+                               for k in ("unshaped", "fixed", "follow"))  # fmt: skip
     c = CraneConfig()
     lim = c.limits
     f0 = axis_modes(c, "trolley")[0].frequency_hz
@@ -177,4 +266,34 @@ def test_the_live_follow_shaper_is_length_scheduled_while_hoisting():
     f = axis_modes(at, "trolley")[0].frequency_hz
     assert fixed >= 0.5 * abs(np.cos(np.pi * f / (2 * f0))) * unshaped
     assert follow <= 3 / 8 * lim.hoist_speed / (2 * f) / l_mid * unshaped
+    assert follow <= 0.25 * fixed
+
+
+def test_the_live_bridge_follows_each_modes_phase_while_hoisting():
+    """On the live crane: the bridge held for 3 s while both hoists run up from 1.5 m to
+    0.9 m. Three modes drift under a three-second shaper; the live taps walk back along
+    the recorded frequencies. The same physics as the offline bridge test: what follow
+    leaves is of the order of the non-adiabatic term max |dw/dt| / w^2 of the bridge
+    modes along the hoist, of the unshaped swing; the fixed shaper leaves more."""
+    from scenarios import live_axis_while_hoisting as trial
+
+    unshaped, fixed, follow = (trial("bridge", k, grid=10)
+                               for k in ("unshaped", "fixed", "follow"))  # fmt: skip
+    c = CraneConfig()
+    eps = 0.0
+    for length in np.arange(0.9, 1.5, 0.05):  # hoisting at hoist_speed, dL/dt known
+        hz = [
+            np.array(
+                [
+                    m.frequency_hz
+                    for m in axis_modes(c.replace(cable_length_1=x, cable_length_2=x), "bridge")
+                ]
+            )
+            for x in (length, length + 0.01)
+        ]
+        w0, w1 = 2 * np.pi * hz[0], 2 * np.pi * hz[1]
+        dw_dt = np.abs(w1 - w0) / 0.01 * c.limits.hoist_speed
+        eps = max(eps, float(np.max(dw_dt / w0**2)))
+    assert follow <= eps * unshaped
+    assert fixed > eps * unshaped
     assert follow <= 0.25 * fixed

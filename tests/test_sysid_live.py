@@ -23,6 +23,7 @@ from app.sysid.live import (
     cancelled_hz,
 )
 from plant import axis_modes
+from shapers import residual_vibration
 
 
 def nearest_error(found_hz, ref_hz):
@@ -54,6 +55,16 @@ def test_bridge_run_recovers_modal_frequencies_and_puts_everything_back():
     assert after["spec"] == before["spec"] and after["enabled"] is False
     assert after["times"] == pytest.approx(before["times"])
     assert not any(k[1] == "sysid" for k in rt.pendant.holds)
+    # the axis was following the crane's modes, and follows them again: a hoist retunes it
+    assert before["follow"] and after["follow"] and after["follow_type"] == "zv"
+    rt.pendant.press("hoist", 1, source="test", hold_s=60)
+    rt.advance(3.0)
+    rt.pendant.release(source="test")
+    rt.advance(2.0)
+    f_now = [m.frequency_hz for m in axis_modes(rt.current_config(), "bridge")]
+    retuned = rt.shaper_sequence("bridge")
+    assert min(f_now) > 1.02 * min(m.frequency_hz for m in ref)  # the cables are shorter
+    assert max(residual_vibration(retuned, f) for f in f_now) < 0.02
 
 
 def test_trolley_run_finds_the_pendulum_frequency():

@@ -6,6 +6,7 @@ from fastapi import APIRouter, HTTPException
 
 from app.api.deps import DesignsDep, RuntimeDep, field_error, spec_field
 from app.api.schemas import ShaperUpdate
+from app.follow import parse_follow
 from app.live.runtime import SHAPER_AXES, ConflictError
 from shapers import ImpulseSequence
 
@@ -32,14 +33,20 @@ def get_shaper(axis: str, rt: RuntimeDep) -> dict:
 async def put_shaper(axis: str, body: ShaperUpdate, rt: RuntimeDep, designs: DesignsDep) -> dict:
     """Install a shaper (spec, or times and amplitudes) and/or switch shaping on or off.
     A live shaper has at most 1000 impulses over at most 120 s; a spec is designed in a
-    child process on the 10 s design budget."""
+    child process on the 10 s design budget. spec "follow" (a ZV) or "follow:TYPE" (a
+    per-mode type: zv, zvd, zvdd, ei, ei2, ei3, umzv) designs the axis shaper from the
+    crane's modes and keeps it following them, length-scheduled while hoisting."""
     _axis(axis)
     seq = None
     if body.spec is not None and body.times is not None:
         raise field_error("spec", "give either spec or times/amplitudes, not both")
-    if body.spec is not None and body.spec.strip().lower() == "follow":
+    try:
+        kind = parse_follow(body.spec)
+    except ValueError as exc:
+        raise field_error("spec", str(exc)) from None
+    if kind is not None:
         try:  # back to following the crane's modes
-            return rt.follow_shaper(axis)
+            return rt.follow_shaper(axis, kind)
         except ConflictError as exc:
             raise HTTPException(409, detail=str(exc)) from None
         except ValueError as exc:

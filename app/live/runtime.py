@@ -18,7 +18,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.follow import at_lengths
+from app.follow import at_lengths, per_mode, phase_taps
 from app.live.channels import AxisChannel, run_ticks
 from app.live.events import (
     ConfigChanged,
@@ -52,6 +52,7 @@ from shapers import (
     TargetMode,
     check_size,
     design_shaper,
+    shaper_type,
     to_spec,
 )
 
@@ -69,7 +70,6 @@ SHAPER_AXES = {
     "hoist": ("hoist_1", "hoist_2"),
 }
 HISTORY_S = 20.0
-SCHEDULED = "follow: ZV length-scheduled while hoisting"
 REACH_MAX = 0.5  # |sep - L| / (L1 + L2): about 30 degrees of cable tilt at most
 # the separation guard (app.live.chain) brakes trolleys and hoists together, before the
 # four-bar runs out of reach: their places in CHANNELS
@@ -78,6 +78,7 @@ MAX_BATCH = 50  # ticks per compiled call: leases and steps are read between cal
 SNAPSHOT_HZ = 30.0
 WAKE_SIM_S = 1.0 / SNAPSHOT_HZ  # simulated time between two wakes, at most
 OBSERVE_S = 0.02
+IDLE_RETUNE_EVERY = 10  # snapshots between two retunes of an idle follow axis (hoisting)
 
 
 class ConflictError(RuntimeError):
@@ -174,7 +175,11 @@ class Runtime:
         # axes whose shaper follows the crane's modes (the defaults do; a custom one not)
         self.follow: dict[str, bool] = {"bridge": True, "trolley": True, "hoist": False}
         self._retune: set[str] = set()  # follow axes waiting for rest to be retuned
-        self._hoisting: deque = deque(maxlen=int(HISTORY_S * SNAPSHOT_HZ))  # (t, l1, l2)
+        self.follow_kind: dict[str, str] = {"bridge": "zv", "trolley": "zv"}  # when following
+        # per follow axis, (t, damped Hz of each mode) while hoisting: the schedule's past
+        self._mode_hist: dict[str, deque] = {}
+        self._last_hoisting = -np.inf  # sim time the hoists last moved
+        self._scheduled_s = 0.0  # the longest scheduled shaper since they started
         self.bus = EventBus()
         self.trial: TrialChanged | None = None  # the trial loaded, if any (blind or not)
         self.pendant.on_change = self._pendant_changed
@@ -432,6 +437,7 @@ class Runtime:
             "enabled": self.shaping[axis],
             "spec": self.labels[axis],
             "follow": self.follow[axis],  # retuned to the modes as the cables change
+            "follow_type": self.follow_kind.get(axis) if self.follow[axis] else None,
             **self._seqs[axis].to_dict(),
         }
 
@@ -471,22 +477,32 @@ class Runtime:
             return self.shaper(axis)
 
     def set_shaper_when_idle(
-        self, axis: str, seq: ImpulseSequence, label: str, enabled: bool
-    ) -> bool:
+        self, axis: str, seq: ImpulseSequence, label: str, enabled: bool,
+        follow: str | None = None,
+    ) -> bool:  # fmt: skip
         """set_shaper now if the axis is idle (True), else as soon as it stops (someone
-        may still be driving it); a configuration swap before then cancels it."""
+        may still be driving it); a configuration swap before then cancels it.
+        `follow` (a type) puts the axis back to following instead (seq is then unused):
+        how an identification run hands back an axis that was following."""
         config = self.config
+
+        def apply() -> None:
+            if follow:
+                self.follow_shaper(axis, follow)
+                self.set_shaper(axis, None, None, enabled)
+            else:
+                self.set_shaper(axis, seq, label, enabled)
 
         def when_idle(rt: Runtime) -> None:
             if rt.config is not config:
                 rt.remove_observer(when_idle)
             elif rt.axis_idle(axis):
                 rt.remove_observer(when_idle)
-                rt.set_shaper(axis, seq, label, enabled)
+                apply()
 
         with self._lock:
             if self.axis_idle(axis):
-                self.set_shaper(axis, seq, label, enabled)
+                apply()
                 return True
             self.add_observer(when_idle)
             return False
@@ -651,63 +667,80 @@ class Runtime:
             )
             if f.exact:  # the hoists stopped at new lengths: retune the follow shapers
                 self._retune |= {a for a, on in self.follow.items() if on}
-        if still:
-            self._hoisting.clear()
-        else:
+        if not still:
+            self._last_hoisting = self.sim_time
+        # schedule while the hoists move and for one shaper length after: the taps of
+        # the inputs still in the shaper's window met the modes as they were then
+        if self.sim_time - self._last_hoisting <= max(self._scheduled_s, 0.0):
             self._schedule_follow()
+        else:
+            self._mode_hist.clear()
+            self._scheduled_s = 0.0
         for axis in sorted(self._retune):
             if self.axis_idle(axis):  # a shaper is swapped at rest only
                 self._retune.discard(axis)
                 self._install_follow(axis)
 
     def _schedule_follow(self) -> None:
-        """While hoisting: length scheduling. Each follow axis' ZV factor for mode j is
-        retuned to the mode at the cable lengths of the middle of its own window, t -
-        tau_j / 2 (the live shaper is in output form: its impulses act now on inputs
-        tau_j old), from the map. History is kept, so the axis never jumps or creeps."""
-        self._hoisting.append((self.sim_time, *self.cable_lengths()))
+        """While hoisting: length scheduling, 30 times a second. Each follow axis of a
+        per-mode type gets the taps of app.follow.phase_taps from the modes' frequency
+        history (the map at the cable lengths the crane had): every impulse in its own
+        mode's phase. The shaper's history is kept, so the axis never jumps or creeps.
+        A whole-design type (SI, SMA, UM-MV) stays as it is until the hoists stop."""
         if not self.follower.has_map:
             return
-        hist = np.array(self._hoisting)
-        now = self.follower.modes_at(hist[-1, 1], hist[-1, 2])
+        now = self.follower.modes_at(*self.cable_lengths())
         for axis in ("trolley", "bridge"):
-            if not self.follow[axis]:
+            kind = self.follow_kind[axis]
+            if not self.follow[axis] or not per_mode(kind):
                 continue
             mine = select_axis_modes(now, axis)
-            seq = ImpulseSequence.impulse()
-            for j, m in enumerate(mine):
-                t_mid = self.sim_time - 0.25 / m.frequency_hz  # half of the ZV's half period
-                l1 = float(np.interp(t_mid, hist[:, 0], hist[:, 1]))
-                l2 = float(np.interp(t_mid, hist[:, 0], hist[:, 2]))
-                at = select_axis_modes(self.follower.modes_at(l1, l2), axis)
-                mid = at[j] if j < len(at) else m
-                target = TargetMode(mid.frequency_hz, mid.damping_ratio)
-                seq = seq.convolve(design_shaper("zv", [target]))
+            hist = self._mode_hist.setdefault(axis, deque(maxlen=int(HISTORY_S * SNAPSHOT_HZ)))
+            if hist and len(hist[-1][1]) != len(mine):
+                hist.clear()  # a mode appeared or vanished: start the history again
+            hist.append((self.sim_time, [m.frequency_hz * np.sqrt(1 - m.damping_ratio**2)
+                                         for m in mine]))  # fmt: skip
+            if self.axis_idle(axis) and self._snap_seq % IDLE_RETUNE_EVERY:
+                continue  # nothing in its shaper: fresh taps matter only for a new press
+            t = np.array([h[0] for h in hist])
+            f = np.array([h[1] for h in hist])
+            seq = phase_taps(kind, t, f, [m.damping_ratio for m in mine])
+            self._scheduled_s = max(self._scheduled_s, seq.duration)
             self._seqs[axis] = seq
             for ch in SHAPER_AXES[axis]:
                 self.channels[ch].retune(seq)
-            if self.labels[axis] != SCHEDULED:  # say so once, not 30 times a second
-                self.labels[axis] = SCHEDULED
+            label = f"follow:{kind} length-scheduled while hoisting"
+            if self.labels[axis] != label:  # say so once, not 30 times a second
+                self.labels[axis] = label
                 self._publish_shaper(axis)
 
-    def follow_shaper(self, axis: str) -> dict:
-        """Let the axis shaper follow the crane again: a ZV at the axis' modes now."""
+    def follow_shaper(self, axis: str, kind: str = "zv") -> dict:
+        """Let the axis shaper follow the crane again: a shaper of this type at the
+        axis' modes now, redesigned as they change."""
         if axis not in ("bridge", "trolley"):
             raise ValueError(f"axis: only the bridge and trolley shapers follow, not {axis!r}")
+        shaper_type(kind)  # ValueError names the types
+        if not per_mode(kind):  # one design over all modes: seconds, not for the live lock
+            raise ValueError(f"follow:{kind} cannot follow live: only per-mode types do "
+                             f"(zv, zvd, zvdd, ei, ei2, ei3, umzv); install a {kind} design, "
+                             "it stays fixed")  # fmt: skip
         with self._lock:
             if not self.axis_idle(axis):
                 raise ConflictError(f"the {axis} axis is moving; change its shaper at rest")
+            self._install_follow(axis, kind)  # validated whole before it is applied
             self.follow[axis] = True
-            self._install_follow(axis)
             return self.shaper(axis)
 
-    def _install_follow(self, axis: str) -> None:
+    def _install_follow(self, axis: str, kind: str | None = None) -> None:
+        kind = kind or self.follow_kind[axis]
         targets = [TargetMode(m.frequency_hz, m.damping_ratio)
                    for m in select_axis_modes(self.follower.modes, axis)]  # fmt: skip
         if not targets:
             return
-        seq = design_shaper("zv", targets)
-        self._seqs[axis], self.labels[axis] = seq, to_spec("zv", targets)
+        seq = design_shaper(kind, targets)
+        check_live_shaper(seq)
+        self.follow_kind[axis] = kind
+        self._seqs[axis], self.labels[axis] = seq, to_spec(kind, targets)
         for ch in SHAPER_AXES[axis]:
             self.channels[ch].set_shaper(seq, self.shaping[axis])
         self.pendant.log("runtime", "shaper", axis=axis, detail=f"follow {self.labels[axis]}")

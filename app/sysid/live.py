@@ -226,7 +226,8 @@ class LiveIdentification:
             unlisten()
             rt.set_time_scale(saved_scale)  # first: an operator who took over drives at 1x
             if rt.config is self._config:  # (a new configuration brought its own shapers)
-                rt.set_shaper_when_idle(s.axis, saved_seq, saved["spec"], saved["enabled"])
+                rt.set_shaper_when_idle(s.axis, saved_seq, saved["spec"], saved["enabled"],
+                                        follow=saved.get("follow_type"))  # fmt: skip
             self._notify(force=True)
 
     def _procedure(self) -> None:
@@ -328,6 +329,7 @@ class LiveIdentification:
         self.live_t, self.live_y = [], []
         self.state = "recording"
         self._recording = True
+        self._notify(force=True)  # a new state is told at once, not at the next throttle
         t_end = rt.sim_time + s.record_s
         t0 = rt.sim_time
 

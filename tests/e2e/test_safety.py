@@ -207,11 +207,19 @@ OVERSIZED = [
 ]  # fmt: skip
 
 
-def sim_rate(api: Api, seconds: float) -> float:
-    """Simulated seconds per wall second over a window."""
+BATCH_S = 1 / 30  # the physics runs in batches of at most this much simulated time
+
+
+def sim_and_wall(api: Api, seconds: float) -> tuple[float, float]:
+    """Simulated and wall seconds over a window of `seconds`."""
     t0, s0 = time.monotonic(), api.call("GET", "/api/health")[1]["sim_time"]
-    time.sleep(seconds)
-    return (api.call("GET", "/api/health")[1]["sim_time"] - s0) / (time.monotonic() - t0)
+    time.sleep(seconds)  # the window itself: what is measured is how far the clock ran
+    return api.call("GET", "/api/health")[1]["sim_time"] - s0, time.monotonic() - t0
+
+
+def kept_real_time(d_sim: float, d_wall: float) -> bool:
+    """Within 5 %, plus the two batches the clock is read between."""
+    return abs(d_sim - d_wall) <= 0.05 * d_wall + 2 * BATCH_S
 
 
 def test_oversized_and_file_reading_uploads_get_a_quick_4xx(api):
@@ -224,8 +232,9 @@ def test_oversized_and_file_reading_uploads_get_a_quick_4xx(api):
         assert 400 <= status < 500, (path, status, str(reply)[:200])
         assert time.monotonic() - t0 < 2.0, (path, body if len(str(body)) < 200 else "...")
         assert "root:" not in str(reply)  # nothing of the file comes back
-    rate = (api.call("GET", "/api/health")[1]["sim_time"] - s_all) / (time.monotonic() - t_all)
-    assert rate == pytest.approx(1.0, abs=0.05)  # the physics kept real time throughout
+    d_sim = api.call("GET", "/api/health")[1]["sim_time"] - s_all
+    d_wall = time.monotonic() - t_all
+    assert kept_real_time(d_sim, d_wall), (d_sim, d_wall)  # the physics kept real time
     assert api.call("GET", "/api/shapers/bridge")[1] == before_shaper
     assert api.call("GET", "/api/config")[1] == before_config
 
@@ -239,10 +248,10 @@ def test_the_physics_keeps_real_time_while_a_design_runs(api):
     other = Api(f"http://{api.host}:{api.port}")
     th = threading.Thread(target=lambda: out.update(r=other.call("POST", "/api/design", body)))
     th.start()
-    rate = sim_rate(api, 1.5)
+    d_sim, d_wall = sim_and_wall(api, 1.5)
     th.join(30)
     assert out["r"][0] in (200, 422)
-    assert rate == pytest.approx(1.0, abs=0.05)
+    assert kept_real_time(d_sim, d_wall), (d_sim, d_wall)
 
 
 # -- a token off loopback ------------------------------------------------------------------
