@@ -297,3 +297,28 @@ def test_the_live_bridge_follows_each_modes_phase_while_hoisting():
     assert follow <= eps * unshaped
     assert fixed > eps * unshaped
     assert follow <= 0.25 * fixed
+
+
+@pytest.mark.parametrize("direction", [1, -1])  # hoisting up, then lowering
+def test_a_live_fixed_step_while_hoisting_travels_the_commanded_distance(direction):
+    """A 1.2 m fixed-step bridge move pushed while both hoists run. A velocity change
+    leaves a shaper late by the taps' first moment sum(A_k D_k) (1/4 f per ZV factor),
+    so scheduled taps, whose moment drifts with the modes, would make the bridge travel
+    a different distance: 4 % here, the change of sum 1/4 f over the move. The runtime
+    holds the moment fixed, to first order (an input's moment is predicted from the
+    recent trend): within 2 %."""
+    rt = Runtime(build_mode_map=lambda c: ModeMap.build(c, 10))
+    assert rt.follower.wait_for_map(60)
+    x0 = rt.drive("bridge").position
+    rt.pendant.set_steps(step_x=1.2)
+    rt.pendant.press("hoist", direction, source="test", hold_s=60)
+    for _ in range(10):
+        rt.advance(0.03)
+    rt.pendant.step("bridge", 1, source="test")
+    for _ in range(170):  # 5 s: the move and its shaper, hoisting all along
+        rt.advance(0.03)
+    rt.pendant.release(source="test")
+    for _ in range(300):
+        rt.advance(0.03)
+    assert rt.axis_idle("bridge")
+    assert rt.drive("bridge").position - x0 == pytest.approx(1.2, rel=0.02)

@@ -180,6 +180,8 @@ class Runtime:
         self._mode_hist: dict[str, deque] = {}
         self._last_hoisting = -np.inf  # sim time the hoists last moved
         self._scheduled_s = 0.0  # the longest scheduled shaper since they started
+        self._moment_ref: dict[str, float] = {}  # per follow axis while scheduling (M)
+        self._delay_hist: dict[str, deque] = {}  # (t, taps' moment, delay given to inputs)
         self.bus = EventBus()
         self.trial: TrialChanged | None = None  # the trial loaded, if any (blind or not)
         self.pendant.on_change = self._pendant_changed
@@ -675,6 +677,8 @@ class Runtime:
             self._schedule_follow()
         else:
             self._mode_hist.clear()
+            self._moment_ref.clear()
+            self._delay_hist.clear()
             self._scheduled_s = 0.0
         for axis in sorted(self._retune):
             if self.axis_idle(axis):  # a shaper is swapped at rest only
@@ -704,7 +708,9 @@ class Runtime:
                 continue  # nothing in its shaper: fresh taps matter only for a new press
             t = np.array([h[0] for h in hist])
             f = np.array([h[1] for h in hist])
-            seq = phase_taps(kind, t, f, [m.damping_ratio for m in mine])
+            seq = self._distance_kept(
+                axis, kind, phase_taps(kind, t, f, [m.damping_ratio for m in mine])
+            )
             self._scheduled_s = max(self._scheduled_s, seq.duration)
             self._seqs[axis] = seq
             for ch in SHAPER_AXES[axis]:
@@ -713,6 +719,46 @@ class Runtime:
             if self.labels[axis] != label:  # say so once, not 30 times a second
                 self.labels[axis] = label
                 self._publish_shaper(axis)
+
+    def _distance_kept(self, axis: str, kind: str, seq: ImpulseSequence) -> ImpulseSequence:
+        """The taps delayed to one first moment M for the whole move. A velocity change
+        leaves the shaper late by the taps' moment sum(A_k D_k); changes met by different
+        moments travel a different distance than commanded (4 % on a fixed step while
+        hoisting). M is chosen while the axis is idle (nothing in flight): the present
+        moment when the cables shorten (moments only shrink), else the moment at the
+        longest cables (lowering makes them grow). The extra delay belongs to an input:
+        each tap takes the one recorded when its input was issued, so all impulses of
+        one input keep their phases."""
+        m = float(seq.amplitudes @ seq.times)
+        idle = self.axis_idle(axis)
+        if axis not in self._moment_ref or idle:
+            ref = m
+            if self.sim.dv[4] > 0 or self.sim.dv[5] > 0:  # lowering: moments grow
+                longest = self.config.limits.cable_max
+                ms = select_axis_modes(self.follower.modes_at(longest, longest), axis)
+                worst = design_shaper(kind, [TargetMode(x.frequency_hz, x.damping_ratio)
+                                             for x in ms])  # fmt: skip
+                ref = max(m, float(worst.amplitudes @ worst.times))
+            self._moment_ref[axis] = ref
+        hist = self._delay_hist.setdefault(axis, deque(maxlen=int(HISTORY_S * SNAPSHOT_HZ)))
+        # the taps' moment belongs to inputs about one moment old; an input issued now
+        # meets the modes a moment ahead: extrapolate along the recent trend
+        recent = [(t, mm) for t, mm, _ in hist if t >= self.sim_time - 0.5]
+        slope = 0.0
+        if len(recent) >= 2 and recent[-1][0] > recent[0][0]:
+            slope = (m - recent[0][1]) / (self.sim_time - recent[0][0])
+        ahead = m + slope * m
+        hist.append((self.sim_time, m, max(0.0, self._moment_ref[axis] - ahead)))
+        if hist[-1][2] <= 1e-9 and all(d <= 1e-9 for _, _, d in hist):
+            return seq
+        ht, _, hd = np.array(hist).T
+        delays = seq.times + np.interp(self.sim_time - seq.times, ht, hd)
+        amps = seq.amplitudes
+        if delays[0] > 1e-9:  # a sequence starts at 0: an empty impulse there
+            delays, amps = np.concatenate([[0.0], delays]), np.concatenate([[0.0], amps])
+        if np.any(np.diff(delays) <= 0):  # the delay grows far slower than time: never
+            return seq
+        return ImpulseSequence(delays, amps)
 
     def follow_shaper(self, axis: str, kind: str = "zv") -> dict:
         """Let the axis shaper follow the crane again: a shaper of this type at the
