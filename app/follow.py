@@ -175,11 +175,13 @@ def schedule(
         return float(seq.amplitudes @ seq.times)
 
     grid = np.arange(0.0, plan.t[-1] + MOMENT_GRID_S, MOMENT_GRID_S)
+    if not per_mode(kind):  # an optimized design takes a second: sample the plan coarsely
+        grid = np.linspace(0.0, plan.t[-1], 4)
     target = max(moment(design(float(s))) for s in grid)  # constant once the hoist ends
 
     def at(s: float) -> tuple[np.ndarray, np.ndarray]:
         delay = 0.0
-        for _ in range(20):  # delay = target - moment(s + delay): the moment drifts slowly
+        for _ in range(20 if per_mode(kind) else 3):  # delay = target - moment(s + delay)
             seq = design(s + delay)
             new = max(0.0, target - moment(seq))
             if abs(new - delay) < 1e-12:

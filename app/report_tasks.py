@@ -8,6 +8,8 @@ import numpy as np
 from app.follow import schedule
 from app.sysid.procedure import identify_amplitudes, identify_frequencies
 from plant import CraneConfig, axis_modes, modes, run_segments, simulate_move, step_amplitudes
+from plant.body import rigid_body
+from plant.geometry import crane_pose
 from plant.modal import displaced_state, modal_coordinates
 
 
@@ -38,13 +40,18 @@ def move_rows(_: object, chunk: list[tuple[int, dict]]) -> list[dict]:
 
 
 def coupling_rows(_: object, chunk: list[tuple[int, dict]]) -> list[dict]:
-    """A free swing released in one mode ({"config", "mode", "amplitude", "duration"}):
+    """A free swing released in one mode ({"config", "mode", "release_deg", "duration"}):
     the largest other modal coordinate over the released one's, and the record."""
     out = []
     for i, p in chunk:
         c = CraneConfig.from_dict(p["config"])
         w = np.zeros(4)
-        w[p["mode"]] = p["amplitude"]
+        w[p["mode"]] = 0.01
+        # scale the release so the largest hook angle is release_deg (linear in w)
+        y, dp, _ = displaced_state(c, w)
+        pose = crane_pose(y[0:3], y[3:7], dp, rigid_body(c), c.suspension_height)
+        seen = max(abs(float(pose.angles[k])) for k in ("phi_1", "phi_2", "theta_1", "theta_2"))
+        w[p["mode"]] = 0.01 * np.radians(p["release_deg"]) / seen
         tr = run_segments(c, np.array([0.0, p["duration"]]), np.zeros((1, 6)),
                           state=displaced_state(c, w), record_every=5)  # fmt: skip
         eta = modal_coordinates(c, tr.com, tr.quat)
@@ -80,6 +87,7 @@ def mode_rows(_: object, chunk: list[tuple[int, dict]]) -> list[dict]:
             if near:
                 idf, ida = min(near, key=lambda x: abs(x[0] - f))
             rows.append({"modal_hz": f, "identified_hz": idf, "model_deg": per_step[k].tolist(),
+                         "shape": {n: float(x) for n, x in m.shape.items()},
                          "identified_deg": list(ida), "damped_hz": d.frequency_hz,
                          "damped_zeta": d.damping_ratio})  # fmt: skip
         out.append({"index": i, "modes": rows})

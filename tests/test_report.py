@@ -7,18 +7,28 @@ import sys
 import numpy as np
 import pytest
 
+from plant import axis_modes, nominal
+
 FILES = ["residual_vs_distance", "l_shaped", "modal_coupling", "modes_vs_parameters", "mode_shapes",
          "residual_while_hoisting"]  # fmt: skip
 
 
-def test_report_quick_writes_everything(tmp_path):
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    """One `dualhoist report --quick`, read by every test here."""
+    out = tmp_path_factory.mktemp("report")
     p = subprocess.run(
-        [sys.executable, "-m", "app.cli", "report", "--quick", "--out", str(tmp_path)],
+        [sys.executable, "-m", "app.cli", "report", "--quick", "--out", str(out)],
         capture_output=True,
         text=True,
         timeout=300,
     )
     assert p.returncode == 0, p.stderr
+    return out, p
+
+
+def test_report_quick_writes_everything(quick):
+    tmp_path, p = quick
     for name in FILES:
         assert (tmp_path / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
         rows = list(csv.DictReader((tmp_path / f"{name}.csv").open()))
@@ -50,7 +60,7 @@ def test_report_quick_writes_everything(tmp_path):
     assert (tmp_path / "hoisting_schedule.png").read_bytes()[:4] == b"\x89PNG"
     # moves while hoisting: with no hoisting (final = start) follow is the fixed ZV, so
     # both leave the same; the unshaped move leaves what a move without hoist_to leaves
-    from plant import nominal, simulate_move
+    from plant import simulate_move
 
     hoisting = list(csv.DictReader((tmp_path / "residual_while_hoisting.csv").open()))
     assert {r["axis"] for r in hoisting} == {"bridge", "trolley"}
@@ -61,3 +71,98 @@ def test_report_quick_writes_everything(tmp_path):
             plain = simulate_move(nominal(), duration=30.0, **{r["axis"]: d}).residual_pp_m
             top = max(plain[h]["total"] for h in ("hook1", "hook2"))
             assert float(r["unshaped_m"]) == pytest.approx(top, rel=1e-9)
+
+
+def rows_of(path, **match):
+    return [r for r in csv.DictReader(path.open())
+            if all(r[k] == str(v) for k, v in match.items())]  # fmt: skip
+
+
+def test_the_twist_mode_is_not_excited_by_a_rectangle(quick):
+    """R_W = 1: the centre of mass sits midway between the hooks, so a bridge push is
+    symmetric about the payload's middle and cannot excite the antisymmetric twist."""
+    out, _ = quick
+    rows = rows_of(out / "modes_vs_parameters.csv", parameter="width_ratio", value="1.0")
+    assert {r["mode"] for r in rows} == {"swing", "twist", "roll"}
+    for r in rows:
+        per_impulse = [float(r[f"model_hook{h}_per_impulse_deg"]) for h in (1, 2)]
+        if r["mode"] == "twist":
+            assert max(per_impulse) < 1e-6
+        else:
+            assert min(per_impulse) > 0.1  # swing and roll are excited on both hooks
+
+
+def test_mode_names_stay_attached_to_their_shapes_across_the_sweeps(quick):
+    """Each named mode's shape, from a modal analysis of its own at each sweep point,
+    correlates best with the previous point's mode of the same name."""
+    from app.report_modes import _config, shape_vector
+
+    out, _ = quick
+    rows = list(csv.DictReader((out / "modes_vs_parameters.csv").open()))
+    for param, mass in {(r["parameter"], r["mass_kg"]) for r in rows}:
+        values = sorted({float(r["value"]) for r in rows
+                         if r["parameter"] == param and r["mass_kg"] == mass})  # fmt: skip
+        previous = None
+        for v in values:
+            c = _config(param, float(mass), v)
+            shapes = {}
+            for r in rows:
+                if r["parameter"] == param and r["mass_kg"] == mass and float(r["value"]) == v:
+                    m = min(axis_modes(c, "bridge"),
+                            key=lambda m: abs(m.frequency_hz - float(r["modal_hz"])))  # fmt: skip
+                    shapes[r["mode"]] = shape_vector(m.shape)
+            assert len(shapes) == 3, (param, mass, v)
+            if previous is not None:
+                for name, vec in shapes.items():
+                    corr = {n: abs(float(p @ vec)) for n, p in previous.items()}
+                    assert max(corr, key=corr.get) == name, (param, mass, v, name, corr)
+            previous = shapes
+
+
+def test_shaped_l_shaped_moves_leave_under_5_mm_everywhere(quick):
+    out, _ = quick
+    rows = list(csv.DictReader((out / "l_shaped.csv").open()))
+    shaped = [r for r in rows if r["setting"] == "shaped"]
+    unshaped = [r for r in rows if r["setting"] == "unshaped"]
+    assert len(shaped) == len(unshaped) >= 40 and all("si" in r["shaper"] for r in shaped)
+    assert {r["shaper"] for r in unshaped} == {"none"}
+    for r in shaped:
+        assert max(float(r["hook1_ra_total_m"]), float(r["hook2_ra_total_m"])) < 0.005, r
+    # the unshaped grid's mean is the thesis' half a metre (0.49 / 0.55 m p-p)
+    for h, thesis in (("hook1", 0.49), ("hook2", 0.55)):
+        mean = np.mean([float(r[f"{h}_ra_total_m"]) for r in unshaped])
+        assert mean == pytest.approx(thesis, rel=0.1)
+
+
+def test_the_70_kg_residual_differs_from_7_kg_as_the_linear_model_predicts(quick):
+    """Unshaped bridge moves: each mode's hook swing is its per-step amplitude (modal
+    analysis) times the BCB's four steps summed as phasors at its frequency; a long
+    record's p-p is twice the sum over the modes, times the cable length."""
+    from plant import modes, step_amplitudes
+    from plant.moves import bcb_steps
+
+    out, _ = quick
+
+    def linear_pp(mass: float, d: float) -> float:
+        c = nominal().replace(payload_mass=mass)
+        lim = c.limits
+        times, jumps = bcb_steps(d, lim.max_accel, lim.max_velocity)
+        per_step = step_amplitudes(c, "bridge")[:, 1]  # hook 2, rad per step of max_accel
+        total = 0.0
+        for a, m in zip(per_step, modes(c)):
+            w = 2 * np.pi * m.frequency_hz
+            total += a * abs(np.sum(jumps / lim.max_accel * np.exp(1j * w * times)))
+        return 2 * c.cable_length_2 * total
+
+    rows = rows_of(out / "residual_vs_distance.csv", axis="bridge", damping="undamped",
+                   setting="unshaped")  # fmt: skip
+    got = {(float(r["payload_mass"]), float(r["distance_m"])): float(r["hook2_pp_m"])
+           for r in rows}  # fmt: skip
+    checked = 0
+    for d in sorted({k[1] for k in got}):
+        if linear_pp(7.0, d) < 0.2:
+            continue  # near a distance that cancels the swing: a ratio of small numbers
+        predicted = linear_pp(70.0, d) / linear_pp(7.0, d)
+        assert got[(70.0, d)] / got[(7.0, d)] == pytest.approx(predicted, rel=0.1), d
+        checked += 1
+    assert checked >= 2
