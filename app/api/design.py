@@ -13,6 +13,8 @@ from app.api.deps import DesignsDep, RuntimeDep, budget_error, config_error, fie
 from app.api.schemas import (
     ApplyRequest,
     EvaluateRequest,
+    RecommendMode,
+    RecommendRequest,
     RobustnessRequest,
     SaveDesignRequest,
     TryRequest,
@@ -29,7 +31,9 @@ from app.design import (
 from app.design_jobs import DesignBudgetError, DesignBusyError, DesignRunner
 from app.jsonsafe import json_safe
 from app.live.runtime import ConflictError
+from app.recommend import recommend_payload
 from app.storage import Store
+from plant import select_axis_modes
 from shapers import ImpulseSequence
 
 router = APIRouter(tags=["design"])
@@ -110,6 +114,34 @@ def evaluate(body: EvaluateRequest, rt: RuntimeDep) -> dict:
     out = metrics(seq, req, _plant_modes(rt))
     out.pop("type")
     return {**seq.to_dict(), **out}
+
+
+@router.post("/api/design/recommend")
+async def post_recommend(body: RecommendRequest, rt: RuntimeDep, designs: DesignsDep) -> dict:
+    """Every candidate shaper (zv, zvd, ei, ei2, ei3, si) for the axis' modes over the
+    uncertainty: duration, worst V over it, the residual of a BCB move of the step; and
+    the recommended one, the shortest holding V_tol everywhere (null if none does)."""
+    if body.cable_range is not None and body.modes is not None:
+        raise field_error("cable_range", "give modes or cable_range, not both")
+    if body.cable_range is not None and not body.cable_range[0] <= body.cable_range[1]:
+        raise field_error("cable_range", "low must not exceed high")
+    modes = body.modes
+    current = rt.current_config()
+    if modes is None:
+        axis_now = select_axis_modes(rt.modes, body.axis)
+        modes = [RecommendMode(frequency_hz=m.frequency_hz, damping_ratio=m.damping_ratio)
+                 for m in axis_now]  # fmt: skip
+    step = body.step or (rt.pendant.step_x if body.axis == "bridge" else rt.pendant.step_y)
+    payload = {"config": current.to_dict(), "axis": body.axis, "uncertainty": body.uncertainty,
+               "modes": [[m.frequency_hz, m.damping_ratio] for m in modes], "vtol": body.vtol,
+               "cable_range": body.cable_range, "step": step}  # fmt: skip
+    try:
+        out = await run_in_threadpool(designs.call, recommend_payload, payload)
+    except ValueError as exc:
+        raise field_error("cable_range" if body.cable_range else "modes", str(exc)) from None
+    except (DesignBudgetError, DesignBusyError) as exc:
+        raise budget_error(exc, "uncertainty") from None
+    return json_safe(out)
 
 
 @router.post("/api/design/robustness")

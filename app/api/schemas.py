@@ -103,6 +103,29 @@ class RobustnessRequest(SequenceBody):
     n_2: int = Field(11, ge=2, le=41)
 
 
+class RecommendMode(BaseModel):
+    frequency_hz: float = Field(ge=0.01, le=50)
+    damping_ratio: float = Field(0.0, ge=0, lt=1)
+
+
+class RecommendRequest(BaseModel):
+    """The candidates over an uncertainty: +/- a fraction of each mode, or the modes over
+    a cable-length range (both cables)."""
+
+    axis: Literal["trolley", "bridge"]
+    modes: list[RecommendMode] | None = Field(
+        None, max_length=4, description="default: the axis' modes on the crane as it is now"
+    )
+    uncertainty: float = Field(0.1, ge=0, le=0.5, description="each mode within +/- this")
+    cable_range: tuple[float, float] | None = Field(
+        None, description="[low, high] m: the modes over these cable lengths instead"
+    )
+    vtol: float = Field(0.05, gt=0, lt=1)
+    step: float | None = Field(
+        None, gt=0, le=10, description="BCB distance for the residual, m (default: the pendant's)"
+    )
+
+
 class TryRequest(SequenceBody):
     axis: Literal["trolley", "bridge"]
     distance: float = Field(gt=0, le=8.0, description="move distance, m")

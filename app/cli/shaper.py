@@ -6,6 +6,8 @@ import argparse
 import json
 from pathlib import Path
 
+from app.cli import recommend as recommend_cli
+from app.cli.recommend import HELP as RECOMMEND_HELP
 from app.jsonsafe import json_safe
 from shapers import (
     SHAPER_TYPES,
@@ -19,7 +21,8 @@ from shapers import (
     trapezoid_shaper,
 )
 
-EPILOG = """examples:
+EPILOG = (
+    """examples:
   dualhoist shaper zv --freq 0.41 --json
   dualhoist shaper zv --freq 0.38 --freq 0.79          (convolved two-mode ZV)
   dualhoist shaper ei --freq 0.4 --vtol 0.05 --zeta 0.02 --plot ei.png
@@ -31,9 +34,13 @@ EPILOG = """examples:
   dualhoist shaper --spec @design.json                 (times and amplitudes from a file)
 frequencies in Hz, V_tol and V bounds as fractions (0.05 = 5 %).
 spec grammar (one factor per type, '*' convolves):
-""" + "\n".join(f"  {t.grammar}" for t in SHAPER_TYPES.values())
+"""
+    + "\n".join(f"  {t.grammar}" for t in SHAPER_TYPES.values())
+    + "\n"
+    + RECOMMEND_HELP
+)
 
-TYPES = [*SHAPER_TYPES, "trapezoid"]
+TYPES = [*SHAPER_TYPES, "trapezoid", "recommend"]
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -42,7 +49,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         help="design an input shaper and show its sensitivity",
         description="Design an input shaper. Types:\n"
         + "\n".join(f"  {t.name:10s} {t.about}" for t in SHAPER_TYPES.values())
-        + "\n  trapezoid  a BCB move as impulses (+1, -1, -1, +1)",
+        + "\n  trapezoid  a BCB move as impulses (+1, -1, -1, +1)"
+        + "\n  recommend  every candidate over an uncertainty, the shortest that holds marked",
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
@@ -83,6 +91,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--vmax", type=float, default=0.33, help="trapezoid: max velocity, m/s")
     p.add_argument("--plot", metavar="FILE.png", help="write the sensitivity curve as PNG")
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    recommend_cli.add_arguments(p)
     p.set_defaults(func=run)
 
 
@@ -157,6 +166,8 @@ def design(args: argparse.Namespace) -> tuple[ImpulseSequence, dict, list[Target
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.type == "recommend":
+        return recommend_cli.run(args)
     seq, extra, modes = design(args)
     out = {"type": args.type or "spec", **seq.to_dict(), "n_impulses": seq.n, **extra}
     marks = [m.frequency_hz for m in modes]
