@@ -8,6 +8,7 @@ from app.live.runtime import Runtime
 from app.storage import Store
 from app.viser.design_panel import LABELS, DesignPanel
 from plant import axis_modes
+from shapers import ImpulseSequence
 
 
 @pytest.fixture
@@ -115,3 +116,30 @@ def test_robustness_map_over_two_parameters(panel):
     panel.rob_param_2.value = "payload_mass"  # the same parameter twice: said, not drawn
     panel._robustness()
     assert "must differ" in panel.io_text.content and not panel.rob_map.visible
+
+
+def test_recommend_lists_the_candidates_and_applies_the_marked_one(panel):
+    """The Recommend folder: the candidates over +/- 10 % of the crane's bridge modes now;
+    the marked one holds V_tol over every band (V summed again here) and is the shortest
+    that does; one click puts it on the axis."""
+    from shapers import residual_vibration
+
+    rec = panel.recommend
+    rec.uncertainty.value, rec.vtol.value = 10.0, 5.0
+    rec.recommend()
+    out = rec.result
+    assert out is not None and not rec.apply.disabled
+    best = out["recommended"]
+    assert f"**{best['type']} (recommended)**" in rec.table.content
+
+    def worst(c) -> float:
+        seq = ImpulseSequence(c["times"], c["amplitudes"])
+        return max(float(np.max(residual_vibration(seq, np.linspace(lo, hi, 1001))))
+                   for lo, hi in out["bands_hz"])  # fmt: skip
+
+    holding = [c for c in out["candidates"] if "error" not in c and worst(c) <= 0.0501]
+    assert best["duration_s"] == min(c["duration_s"] for c in holding)
+    rec.apply_best()
+    sh = panel.rt.shaper("bridge")
+    assert sh["spec"] == f"recommended {best['type']}" and not sh["follow"]
+    assert sh["times"] == pytest.approx(best["times"])

@@ -31,6 +31,7 @@ from app.design_jobs import DesignBudgetError, DesignBusyError, DesignRunner
 from app.live.runtime import Runtime
 from app.storage import Store
 from app.viser.drive_panel import line_plot
+from app.viser.recommend_panel import RecommendSection
 from plant import axis_modes
 from shapers import SHAPER_TYPES, ImpulseSequence
 
@@ -141,6 +142,8 @@ class DesignPanel:
             self.rob_map = gui.add_image(np.full((8, 8, 3), 255, np.uint8), label="map",
                                          visible=False)  # fmt: skip
             self.rob_maps: dict | None = None  # {"design": map, "active": map}
+        with gui.add_folder("Recommend", expand_by_default=False):
+            self.recommend = RecommendSection(gui, rt, self.designs, self.jobs, self.axis)
         with gui.add_folder("Try it", expand_by_default=False):
             self.try_d = gui.add_number("move (m)", 1.2, min=0.05, max=8.0, step=0.05)
             self.try_run = gui.add_button("Simulate shaped vs unshaped")
