@@ -93,4 +93,8 @@ def create_app(
         def index() -> FileResponse:
             return FileResponse(STATIC / "index.html")
 
+        @app.get("/favicon.ico", include_in_schema=False)
+        def favicon() -> FileResponse:  # browsers ask for it whatever the page links
+            return FileResponse(STATIC / "favicon.svg", media_type="image/svg+xml")
+
     return app

@@ -60,6 +60,16 @@ class CraneScene:
                     position=(x, y, (H + 0.2) / 2),
                     color=RAIL_COLOR,
                 )
+        # the pendant's directions, on the floor at the workspace edges: +x / -x is the
+        # bridge's travel, +y / -y the trolleys' (the buttons say the same)
+        self.direction_labels = {
+            text: s.add_label(f"/directions/{name}", text, position=pos,
+                              anchor="center-center", font_screen_scale=1.4)
+            for name, text, pos in (("px", "+x (bridge)", (X + 0.5, Y / 2, 0.05)),
+                                    ("mx", "-x (bridge)", (-0.5, Y / 2, 0.05)),
+                                    ("py", "+y (trolley)", (X / 2, Y + 0.6, 0.05)),
+                                    ("my", "-y (trolley)", (X / 2, -0.6, 0.05)))
+        }  # fmt: skip
         self.bridge = s.add_box(
             "/bridge",
             dimensions=(0.25, Y + 0.3, 0.18),

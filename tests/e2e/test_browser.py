@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import re
 import time
+import urllib.request
 
 import pytest
 from conftest import ARTIFACTS, api
@@ -328,3 +329,22 @@ def test_identify_tab_reads_an_uploaded_lab_record(server, browser):
     assert [r["name"] for r in out["records"]] == ["lab1.csv"]
     for m, (f, _, _) in zip(out["modes"], MODES):
         assert abs(m["frequency_hz"] - f) / f < 0.005
+
+
+def test_the_pages_ask_for_nothing_missing(server, browser):
+    """Issue 18: neither page meets a 404 (the favicon included); the scene with its
+    direction labels (WebGL text: not in the DOM) is kept as a screenshot."""
+    missing = []
+    page = browser.new_page(viewport={"width": 1280, "height": 800})
+    page.on("response", lambda r: missing.append(r.url) if r.status == 404 else None)
+    page.goto(server["viser"])
+    page.get_by_role("button", name="Bridge +x").wait_for(timeout=30000)
+    page.wait_for_load_state("networkidle")
+    page.screenshot(path=str(ARTIFACTS / "scene_directions.png"))
+    page.goto(server["api"] + "/static/pendant.html")
+    page.locator("#link.ok").wait_for(timeout=20000)
+    page.wait_for_load_state("networkidle")
+    page.close()
+    assert missing == []
+    icon = urllib.request.urlopen(server["api"] + "/favicon.ico", timeout=10)
+    assert icon.headers["content-type"].startswith("image/svg") and b"<svg" in icon.read()

@@ -1,0 +1,23 @@
+"""Issue 18: the scene labels the pendant's directions where they point."""
+
+import numpy as np
+import viser
+
+from app.viser.scene import CraneScene
+from plant import nominal
+
+
+def test_direction_labels_sit_where_their_buttons_drive():
+    c = nominal()
+    server = viser.ViserServer(port=0, verbose=False)
+    try:
+        labels = CraneScene(server, c).direction_labels
+    finally:
+        server.stop()
+    assert set(labels) == {"+x (bridge)", "-x (bridge)", "+y (trolley)", "-y (trolley)"}
+    lim = c.limits
+    pos = {k: np.asarray(h.position) for k, h in labels.items()}
+    # past the workspace on the side each button moves the crane toward
+    assert pos["+x (bridge)"][0] > lim.workspace_x and pos["-x (bridge)"][0] < 0
+    assert pos["+y (trolley)"][1] > lim.workspace_y and pos["-y (trolley)"][1] < 0
+    assert all(abs(p[2]) < 0.2 for p in pos.values())  # on the floor
