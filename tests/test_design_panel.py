@@ -143,3 +143,32 @@ def test_recommend_lists_the_candidates_and_applies_the_marked_one(panel):
     sh = panel.rt.shaper("bridge")
     assert sh["spec"] == f"recommended {best['type']}" and not sh["follow"]
     assert sh["times"] == pytest.approx(best["times"])
+
+
+def test_the_curve_shows_vtol_bands_and_modes_and_blanks_when_infeasible(panel):
+    """An SI design: the V_tol line at the request's V_tol, the SI ranges shaded up to it
+    exactly where its ranges are, the 5 % band where V <= 5 % around the first mode, and
+    plant-mode spikes up to the curve's own top; an infeasible design leaves no curve."""
+    from shapers import residual_vibration
+
+    panel.type.value = LABELS["si"]
+    panel.params["vtol"].value = 5.0  # percent in the panel
+    redraw(panel)
+    f, v, _cmp, _tot, spikes, vtol, si, five = (np.asarray(d) for d in panel.plot.data)
+    assert np.allclose(vtol, 5.0)
+    for lo, hi, _ in panel.result["ranges"]:
+        inside = (f >= lo) & (f <= hi)
+        assert inside.any() and np.all(si[inside] == 5.0)
+        assert np.all(v[inside] <= 5.0 + 1e-6)  # the SI holds there: V summed by the design
+    assert np.all(si[~np.any([(f >= lo) & (f <= hi) for lo, hi, _ in panel.result["ranges"]],
+                             axis=0)] == 0)  # fmt: skip
+    band = five > 0
+    v_here = 100 * residual_vibration(panel.seq, f[band])
+    assert band.any() and np.all(v_here <= 5.0 + 1e-6)
+    assert spikes.max() >= v.max() and np.count_nonzero(spikes) == len(panel.rt.modes)
+    # now one the optimizer cannot meet: V_tol 0.1 % over wide bands
+    panel.params["vtol"].value = 0.1
+    panel.params["insensitivity"].value = 60.0
+    redraw(panel)
+    assert panel.seq is None and "Cannot design" in panel.summary.content
+    assert all(np.all(np.asarray(d) == 0) for d in panel.plot.data[1:])

@@ -36,6 +36,18 @@ from plant import axis_modes
 from shapers import SHAPER_TYPES, ImpulseSequence
 
 MAX_MODES = 4
+# the sensitivity plot's series after f: the design, the shaper it is compared with,
+# the total shaper of a BCB move, the plant modes (spikes up to the top of the curves),
+# V_tol, and shaded bands (SI ranges, the 5 % insensitivity band) filled up to V_tol
+PLOT_SERIES = (
+    {"label": "design %", "stroke": "#1f77b4", "width": 2},
+    {"label": "compare %", "stroke": "#999999", "dash": [6, 4]},
+    {"label": "total %", "stroke": "#2ca02c"},
+    {"label": "plant modes", "stroke": "#d62728", "width": 1},
+    {"label": "V_tol %", "stroke": "#9467bd", "dash": [3, 3], "width": 1},
+    {"label": "SI bands", "stroke": "rgba(148,103,189,0.0)", "fill": "rgba(148,103,189,0.18)"},
+    {"label": "5 % band", "stroke": "rgba(31,119,180,0.0)", "fill": "rgba(31,119,180,0.12)"},
+)
 MAP_N = 15  # grid points per parameter of the 2-D robustness map
 LABELS = {name: st.label for name, st in SHAPER_TYPES.items()}
 TYPE_OF = {v: k for k, v in LABELS.items()}
@@ -74,16 +86,11 @@ class DesignPanel:
         )
         n = 3
         self.plot = gui.add_uplot(
-            data=(np.linspace(0, 3, n), *[np.zeros(n)] * 4),
-            series=(
-                {"label": "f (Hz)"},
-                {"label": "design %", "stroke": "#1f77b4", "width": 2},
-                {"label": "compare %", "stroke": "#999999", "dash": [6, 4]},
-                {"label": "total %", "stroke": "#2ca02c"},
-                {"label": "plant modes", "stroke": "#d62728", "width": 1},
-            ),
+            data=(np.linspace(0, 3, n), *[np.zeros(n)] * len(PLOT_SERIES)),
+            series=({"label": "f (Hz)"}, *PLOT_SERIES),
             title="residual vibration (%) vs frequency",
             scales={"x": {"time": False}},
+            axes=({"label": "frequency (Hz)"}, {"label": "residual vibration V (%)"}),
             aspect=1.4,
         )
         self.summary = gui.add_markdown("")
@@ -333,6 +340,7 @@ class DesignPanel:
                 if gen == self.generation:
                     self.error = str(exc)
                     self.result, self.seq = None, None
+                    self._blank()
                     self.summary.content = f"**Cannot design this:** {exc}"
             with self._drawn:
                 self.curve_generation = gen
@@ -356,12 +364,26 @@ class DesignPanel:
                 metrics(ImpulseSequence(active["times"], active["amplitudes"]), req)["curve"]["v"]
             )
         tot = 100 * np.asarray(r["total_curve"]["v"]) if "total_curve" in r else np.zeros_like(f)
+        top = max(100.0, float(np.max(v)), float(np.max(cmp)), float(np.max(tot)))
         spikes = np.zeros_like(f)
-        for m in self.rt.modes:
-            k = int(np.argmin(np.abs(f - m.frequency_hz)))
-            spikes[k] = 100.0
-        self.plot.data = (f, v, cmp, tot, spikes)
+        for m in self.rt.modes:  # reaching the curves' own scale
+            spikes[int(np.argmin(np.abs(f - m.frequency_hz)))] = top
+        takes_vtol = any(p.name == "vtol" for p in SHAPER_TYPES[req.type].params)
+        vtol = 100 * float((getattr(req, "vtol", None) if takes_vtol else None) or 0.05)
+        si = np.zeros_like(f)
+        for lo, hi, _ in r.get("ranges", []):
+            si[(f >= lo) & (f <= hi)] = vtol
+        five = np.zeros_like(f)
+        ins = r.get("insensitivity_5pct") or {}
+        if ins.get("f_low") is not None:
+            five[(f >= ins["f_low"]) & (f <= ins["f_high"])] = 5.0
+        self.plot.data = (f, v, cmp, tot, spikes, np.full_like(f, vtol), si, five)
         self.summary.content = self._summary_text()
+
+    def _blank(self) -> None:
+        """No design: no curve of one left standing beside the reason."""
+        f = np.asarray(self.plot.data[0])
+        self.plot.data = (f, *[np.zeros_like(f)] * len(PLOT_SERIES))
 
     def _summary_text(self) -> str:
         r = self.result
