@@ -320,3 +320,28 @@ def test_the_predicted_stop_is_where_the_axis_stops(shaped, mode):
     assert coasting["stop_at"] == pytest.approx(final, abs=1e-9)
     if mode == "step":  # a fixed step ends where it ends, whenever it is asked
         assert held == pytest.approx(final, abs=1e-9)
+
+
+def test_the_compiled_chain_follows_the_python_rules_it_compiles():
+    """app.live.chain runs the servo law and the streaming shaper compiled; on random
+    inputs they give what plant.drives.AxisServo and shapers.StreamingShaper give."""
+    import numpy as np
+
+    from app.live import chain
+    from plant.drives import AxisServo
+    from shapers import StreamingShaper, parse_spec
+
+    rng = np.random.default_rng(7)
+    servo = AxisServo(1.0, 0.33, 0.0, 10.0)
+    for _ in range(2000):
+        v_cmd, x, v = rng.uniform(-0.5, 0.5), rng.uniform(-0.2, 10.2), rng.uniform(-0.4, 0.4)
+        a = chain.accel_at(v_cmd, 1e-3, x, v, 1.0, 0.33, 0.0, 10.0)
+        assert a == servo.accel_at(v_cmd, 1e-3, x, v)
+    ref = StreamingShaper(parse_spec("zv:0.384*zv:0.454"), 1e-3, 4.0)
+    mine = StreamingShaper(parse_spec("zv:0.384*zv:0.454"), 1e-3, 4.0)
+    for k in range(5000):
+        u = float(rng.normal()) if k < 3000 else 0.0
+        assert chain.push(*mine.state, u) == ref.step(u)
+        if k % 250 == 0:
+            assert chain.pending(*mine.state) == pytest.approx(ref.pending(0.0), abs=1e-9)
+    assert mine.quiet == ref.quiet and mine.empty == ref.empty

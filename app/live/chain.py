@@ -25,7 +25,7 @@ _opts = {"cache": True, "nogil": True, "error_model": "numpy"}
 
 
 @njit(**_opts)
-def _push(ints, floats, buf, sums, tm, tw0, tw1, u):
+def push(ints, floats, buf, sums, tm, tw0, tw1, u):
     """StreamingShaper.step on its state arrays (layout in shapers.streaming)."""
     k = ints[0]
     size = ints[2]
@@ -103,7 +103,7 @@ def _channel_step(held, f, s, prof, fi, ff, buf, sums, tm, tw0, tw1, x, v, h):
         target = held * f[VMAX]
         dv = f[AMAX] * h
         f[LIMITED] += max(-dv, min(dv, target - f[LIMITED]))
-    shaped = _push(fi, ff, buf, sums, tm, tw0, tw1, f[LIMITED])
+    shaped = push(fi, ff, buf, sums, tm, tw0, tw1, f[LIMITED])
     f[SHAPED] = shaped if s[SHAPING] != 0 else f[LIMITED]
     return accel_at(f[SHAPED], h, x, v, f[AMAX], f[VMAX], f[LOWER], f[UPPER])
 
