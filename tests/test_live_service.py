@@ -234,3 +234,33 @@ def test_rest_imports_no_command_line_module():
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.ImportFrom) and node.module:
                 assert not node.module.startswith("app.cli"), f"{path.name}: {node.module}"
+
+
+def test_drive_tab_pause_step_speed_and_sway_readout(drive):
+    """Crane folder: a paused crane steps exactly 0.1 s per press; Speed sets the
+    runtime's clock; the readout gives the sway's peak-to-peak over the last 10 s, the
+    same as the record's own angles there."""
+    import numpy as np
+
+    rt, panel = drive
+    rt.pendant.press("bridge", 1, source="test", hold_s=60)
+    for _ in range(40):
+        rt.advance(0.05)
+    rt.pendant.release(source="test")
+    rt.pause()
+    t0 = rt.sim_time
+    panel.step_paused()
+    assert rt.sim_time == pytest.approx(t0 + 0.1, abs=1e-9)
+    rt.resume()
+    panel.step_paused()  # not paused: nothing
+    assert rt.sim_time == pytest.approx(t0 + 0.1, abs=1e-9)
+    panel.set_speed("0.25x")
+    assert rt.time_scale == 0.25
+    panel.set_speed("1x")
+    for _ in range(20):
+        rt.advance(0.05)
+    panel.update_readout(rt.snapshot().to_dict())
+    hist = np.array(rt.history)
+    last = hist[hist[:, 0] >= hist[-1, 0] - 10.0]
+    want = np.ptp(last[:, 1], axis=0)  # phi_1 over the last 10 s of the record
+    assert f"phi {want:.2f} /" in panel.readout.content and want > 0.1

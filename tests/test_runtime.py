@@ -345,3 +345,21 @@ def test_the_compiled_chain_follows_the_python_rules_it_compiles():
         if k % 250 == 0:
             assert chain.pending(*mine.state) == pytest.approx(ref.pending(0.0), abs=1e-9)
     assert mine.quiet == ref.quiet and mine.empty == ref.empty
+
+
+def test_live_rows_show_hoisting_up_as_positive():
+    """The Drive tab's plots and CSV: a hoist's drive position is its cable length, so
+    hoisting up is a negative rate there; the panel shows it as positive."""
+    from app.viser.drive_panel import CSV_HEADER, live_csv, live_rows
+
+    rt = Runtime()
+    rt.pendant.press("hoist", 1, source="test", hold_s=60)
+    for _ in range(30):
+        rt.advance(0.05)
+    raw = np.array(rt.history, dtype=float)
+    shown = live_rows(rt.history, 60.0)
+    k = CSV_HEADER.index("hoist_1_up_m_s")
+    assert raw[-1, k] < 0 < shown[-1, k] and shown[-1, k] == -raw[-1, k]
+    assert rt.cable_lengths()[0] < rt.config.cable_length_1  # it did go up
+    lines = live_csv(rt.history).decode().splitlines()
+    assert lines[0].split(",") == list(CSV_HEADER) and len(lines) == len(shown) + 1

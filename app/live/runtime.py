@@ -69,7 +69,8 @@ SHAPER_AXES = {
     "trolley": ("trolley_1", "trolley_2"),
     "hoist": ("hoist_1", "hoist_2"),
 }
-HISTORY_S = 20.0
+HISTORY_S = 20.0  # the schedules' frequency history, s of snapshots
+LIVE_HISTORY_S = 120.0  # the live plots' record (the Drive tab exports the last 60 s)
 REACH_MAX = 0.5  # |sep - L| / (L1 + L2): about 30 degrees of cable tilt at most
 # the separation guard (app.live.chain) brakes trolleys and hoists together, before the
 # four-bar runs out of reach: their places in CHANNELS
@@ -168,7 +169,7 @@ class Runtime:
         self._running = False
         self._snapshot: Snapshot | None = None
         self._snap_seq = 0
-        self.history: deque = deque(maxlen=int(HISTORY_S * SNAPSHOT_HZ))
+        self.history: deque = deque(maxlen=int(LIVE_HISTORY_S * SNAPSHOT_HZ))
         self.labels: dict[str, str] = {}
         self._seqs: dict[str, ImpulseSequence] = {}
         self.shaping: dict[str, bool] = {"bridge": True, "trolley": True, "hoist": True}

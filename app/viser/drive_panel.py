@@ -7,6 +7,8 @@ Buttons hold-to-run through on_hold ticks (20 Hz); the pendant treats a gap of
 from __future__ import annotations
 
 import contextlib
+import time
+from collections import deque
 
 import numpy as np
 import viser
@@ -16,6 +18,35 @@ from app.viser.text import short_spec
 
 HOLD_HZ = 20.0
 UNITS = {"both": "both", "1": 1, "2": 2}
+
+
+PLOT_S = 20.0  # the live plots show this much of the record
+SWAY_S = 10.0  # the readout's residual sway: peak-to-peak over this much
+STEP_S = 0.1  # one press of *Step* while paused
+SPEEDS = ("0.1x", "0.25x", "0.5x", "1x", "2x", "4x", "8x", "16x")
+EXPORT_S = 60.0  # Export CSV writes this much
+CSV_HEADER = ("t_s", "phi_1_deg", "phi_2_deg", "theta_1_deg", "theta_2_deg", "bridge_m_s",
+              "trolley_1_m_s", "trolley_2_m_s", "hoist_1_up_m_s", "hoist_2_up_m_s")  # fmt: skip
+
+
+def live_rows(history, seconds: float) -> np.ndarray:
+    """The runtime's snapshot record (t, phi_1, phi_2, theta_1, theta_2, then channel
+    velocities) over its last `seconds` of simulated time, the hoists' velocity as "up"
+    (their drive position is the cable length, so up is a negative rate)."""
+    hist = np.array(history, dtype=float)
+    if hist.size == 0:
+        return np.zeros((0, len(CSV_HEADER)))
+    hist = hist[hist[:, 0] >= hist[-1, 0] - seconds].copy()
+    for k, name in enumerate(CHANNELS):
+        if name.startswith("hoist"):
+            hist[:, 5 + k] = -hist[:, 5 + k]
+    return hist
+
+
+def live_csv(history) -> bytes:
+    rows = live_rows(history, EXPORT_S)
+    lines = [",".join(CSV_HEADER)] + [",".join(f"{x:.6g}" for x in r) for r in rows]
+    return ("\n".join(lines) + "\n").encode()
 
 
 def line_plot(gui, title: str, x_label: str, series: list[tuple[str, str]]) -> viser.GuiUplotHandle:
@@ -75,13 +106,19 @@ class ControlPanel:
                  ("theta2", "#aec7e8")],
             )  # fmt: skip
             self.vel_plot = line_plot(
-                gui, "axis velocities (m/s)", "t (s)",
+                gui, "axis velocities (m/s; hoists: up positive)", "t (s)",
                 [("bridge", "#e6a100"), ("trolley1", "#1f77b4"), ("trolley2", "#9467bd"),
-                 ("hoist1", "#2ca02c"), ("hoist2", "#98df8a")],
+                 ("hoist1 up", "#2ca02c"), ("hoist2 up", "#98df8a")],
             )  # fmt: skip
+            self.export = gui.add_button("Export CSV (last 60 s)", icon=viser.Icon.DOWNLOAD)
         with gui.add_folder("Crane", expand_by_default=False):
             self.pause = gui.add_button("Pause / resume")
+            self.step_once = gui.add_button("Step 0.1 s (while paused)")
+            self.speed = gui.add_dropdown("Speed", SPEEDS, initial_value="1x",
+                                          hint="simulated time per wall second; the "
+                                          "pendant's leases stay on the wall clock")  # fmt: skip
             self.restart = gui.add_button("Reset crane")
+        self._rate: deque = deque(maxlen=64)  # (wall, sim) at each readout: the real-time factor
         self._wire()
         self.refresh_text()
         self.show_estop(rt.pendant.estop)
@@ -174,9 +211,14 @@ class ControlPanel:
 
             box.on_update(toggle)
 
+        self.export.on_click(self.export_csv)
+
         @self.pause.on_click
         def _(_: viser.GuiEvent) -> None:
             rt.resume() if rt.paused else rt.pause()
+
+        self.step_once.on_click(lambda _: self.step_paused())
+        self.speed.on_update(lambda _: self.set_speed(self.speed.value))
 
         @self.restart.on_click
         def _(_: viser.GuiEvent) -> None:
@@ -216,8 +258,18 @@ class ControlPanel:
         flag = " **E-STOP LATCHED**" if snap["estop"] else ""
         if status != "ok":
             flag += f" **FAULT: {status} (Crane > Reset crane)**"
+        now = time.monotonic()
+        self._rate.append((now, snap["time"]))
+        old = next((r for r in reversed(self._rate) if now - r[0] >= 1.0), None)  # 1 s back
+        rtf = "-" if old is None else f"{(snap['time'] - old[1]) / (now - old[0]):.2f}x real time"
+        if snap.get("paused"):
+            rtf = "paused"
+        sway = live_rows(self.rt.history, SWAY_S)
+        pp = np.ptp(sway[:, 1:5], axis=0) if sway.shape[0] > 1 else np.zeros(4)
         self.readout.content = (
-            f"t = {snap['time']:.1f} s, status `{status}`{flag}\n\n"
+            f"t = {snap['time']:.1f} s ({rtf}), status `{status}`{flag}\n\n"
+            f"sway p-p, last {SWAY_S:g} s: phi {pp[0]:.2f} / {pp[1]:.2f} deg, "
+            f"theta {pp[2]:.2f} / {pp[3]:.2f} deg (hook 1 / 2)\n\n"
             f"modes (Hz): {modes}\n\n"
             f"tensions: {t[0]:.1f} N, {t[1]:.1f} N\n\n"
             f"phi {a['phi_1']:+.2f} / {a['phi_2']:+.2f} deg, theta {a['theta_1']:+.2f} / "
@@ -226,9 +278,21 @@ class ControlPanel:
         )
 
     def update_plots(self) -> None:
-        hist = np.array(self.rt.history, dtype=float)
+        hist = live_rows(self.rt.history, PLOT_S)
         if hist.shape[0] < 2:
             return
         t = hist[:, 0]
         self.angle_plot.data = (t, hist[:, 1], hist[:, 2], hist[:, 3], hist[:, 4])
         self.vel_plot.data = (t, *[hist[:, 5 + i] for i in range(len(CHANNELS))])
+
+    def step_paused(self) -> None:
+        """While paused: one look at the next tenth of a second, then still again."""
+        if self.rt.paused:
+            self.rt.advance(STEP_S)
+
+    def set_speed(self, text: str) -> None:
+        self.rt.set_time_scale(float(text.rstrip("x")))
+
+    def export_csv(self, event: viser.GuiEvent) -> None:
+        if event.client is not None:
+            event.client.send_file_download("dualhoist-live.csv", live_csv(self.rt.history))

@@ -348,3 +348,29 @@ def test_the_pages_ask_for_nothing_missing(server, browser):
     assert missing == []
     icon = urllib.request.urlopen(server["api"] + "/favicon.ico", timeout=10)
     assert icon.headers["content-type"].startswith("image/svg") and b"<svg" in icon.read()
+
+
+def test_the_live_plot_csv_download_has_the_last_60_s(server, browser):
+    """Issue 18: *Export CSV* on the Drive tab downloads the live record's last 60 s of
+    simulated time, one row per snapshot."""
+    import csv as csv_module
+    import io
+
+    deadline = time.time() + 90
+    while api(server, "/api/health")["sim_time"] < 62 and time.time() < deadline:
+        time.sleep(0.5)  # the crane must have run for a minute first (it runs in real time)
+    page = browser.new_page(viewport={"width": 1280, "height": 900})
+    page.goto(server["viser"])
+    button = page.get_by_role("button", name="Export CSV (last 60 s)")
+    button.wait_for(timeout=30000)
+    with page.expect_download(timeout=30000) as info:
+        button.click()
+    from pathlib import Path
+
+    text = Path(info.value.path()).read_text()
+    page.close()
+    rows = list(csv_module.DictReader(io.StringIO(text)))
+    t = [float(r["t_s"]) for r in rows]
+    assert list(rows[0])[:2] == ["t_s", "phi_1_deg"] and "hoist_1_up_m_s" in rows[0]
+    assert 59.0 <= t[-1] - t[0] <= 60.0 and t == sorted(t)
+    assert len(rows) >= 60 * 10  # snapshots at about 30 Hz (10 Hz at the least)
