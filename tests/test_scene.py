@@ -21,3 +21,19 @@ def test_direction_labels_sit_where_their_buttons_drive():
     assert pos["+x (bridge)"][0] > lim.workspace_x and pos["-x (bridge)"][0] < 0
     assert pos["+y (trolley)"][1] > lim.workspace_y and pos["-y (trolley)"][1] < 0
     assert all(abs(p[2]) < 0.2 for p in pos.values())  # on the floor
+
+
+def test_camera_presets_look_where_they_say():
+    from app.viser.camera import VIEWS, view
+
+    c = nominal()
+    lim = c.limits
+    over = view(VIEWS[1], c)
+    d = np.subtract(over["look_at"], over["position"])
+    assert d[0] == d[1] == 0 and d[2] < -10  # straight down from above the whole floor
+    assert over["look_at"][:2] == (lim.workspace_x / 2, lim.workspace_y / 2)
+    com = np.array([3.0, 2.0, 0.5])
+    follow = view(VIEWS[2], c, com)
+    assert follow["look_at"] == tuple(com)
+    assert np.linalg.norm(np.subtract(follow["position"], com)) > 3  # from a little away
+    assert view(VIEWS[0], c)["up"] == (0.0, 0.0, 1.0)

@@ -6,6 +6,7 @@ import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 
+import numpy as np
 import viser
 
 from app.access import AccessPolicy
@@ -14,6 +15,7 @@ from app.live.runtime import Runtime
 from app.storage import Store
 from app.study.session import StudySlot
 from app.sysid.live import LiveRuns
+from app.viser import camera
 from app.viser.design_panel import DesignPanel
 from app.viser.drive_panel import ControlPanel
 from app.viser.identify_panel import IdentifyPanel
@@ -65,11 +67,17 @@ class ViserApp:
 
         @self.server.on_client_connect
         def _(client: viser.ClientHandle) -> None:
-            # a three-quarter view of the whole workspace from the start corner
-            lim = rt.config.limits
-            client.camera.position = (-3.5, -4.0, 7.0)
-            client.camera.look_at = (lim.workspace_x / 2, lim.workspace_y / 2, 0.8)
-            client.camera.up_direction = (0.0, 0.0, 1.0)
+            camera.apply(client, camera.view(self.panel.view.value, rt.config, self._com()))
+
+        @self.panel.view.on_update
+        def _(_: viser.GuiEvent) -> None:  # every open page takes the preset
+            cam = camera.view(self.panel.view.value, rt.config, self._com())
+            for client in self.server.get_clients().values():
+                camera.apply(client, cam)
+
+    def _com(self) -> np.ndarray | None:
+        snap = self.rt.snapshot()
+        return None if snap is None else np.asarray(snap["payload"]["com"], float)
 
     @property
     def port(self) -> int:
@@ -91,6 +99,10 @@ class ViserApp:
                     snap = self.rt.snapshot()
                     self.scene.update(snap)
                     self.frames += 1
+                    if self.panel.view.value == camera.VIEWS[2]:  # follow the payload
+                        cam = camera.view(camera.VIEWS[2], self._config, self._com())
+                        for client in self.server.get_clients().values():
+                            camera.apply(client, cam)
                     if t0 - last_plot >= 1.0 / PLOT_HZ:
                         self.panel.update_readout(snap)
                         self.panel.update_plots()

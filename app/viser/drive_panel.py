@@ -14,6 +14,7 @@ import numpy as np
 import viser
 
 from app.live.runtime import CHANNELS, Runtime
+from app.viser.camera import VIEWS
 from app.viser.text import short_spec
 
 HOLD_HZ = 20.0
@@ -118,6 +119,8 @@ class ControlPanel:
                                           hint="simulated time per wall second; the "
                                           "pendant's leases stay on the wall clock")  # fmt: skip
             self.restart = gui.add_button("Reset crane")
+            self.view = gui.add_dropdown("View", VIEWS, initial_value=VIEWS[0],
+                                         hint="camera for every open page")  # fmt: skip
         self._rate: deque = deque(maxlen=64)  # (wall, sim) at each readout: the real-time factor
         self._wire()
         self.refresh_text()

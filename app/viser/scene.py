@@ -17,6 +17,8 @@ BRIDGE_COLOR = (240, 190, 40)
 TROLLEY_COLOR = (60, 90, 160)
 PAYLOAD_COLOR = (200, 110, 60)
 LASER_COLOR = (255, 30, 30)
+HOOK_R = 0.1  # m
+LASER_R = 0.09  # m
 
 
 def plate_mesh(c: CraneConfig) -> tuple[np.ndarray, np.ndarray]:
@@ -88,16 +90,18 @@ class CraneScene:
         self.cables = s.add_line_segments(
             "/cables", points=np.zeros((2, 2, 3)), colors=(30, 30, 30), thickness=0.015
         )
-        self.hooks = [s.add_icosphere(f"/hook{i}", radius=0.06, color=(70, 70, 70)) for i in (1, 2)]
+        # hooks and laser dots big enough to follow from the default three-quarter view
+        self.hooks = [s.add_icosphere(f"/hook{i}", radius=HOOK_R, color=(70, 70, 70))
+                      for i in (1, 2)]  # fmt: skip
         self.lasers = [
-            s.add_icosphere(f"/laser{i}", radius=0.05, color=LASER_COLOR) for i in (1, 2)
+            s.add_icosphere(f"/laser{i}", radius=LASER_R, color=LASER_COLOR) for i in (1, 2)
         ]
         self.beams = s.add_line_segments(
             "/laser_beams", points=np.zeros((2, 2, 3)), colors=LASER_COLOR, thickness=0.004
         )
         # where the crane will stop if let go now: ghost marks and payload outline
         self.ghost_marks = [
-            s.add_icosphere(f"/ghost/laser{i}", radius=0.05, color=LASER_COLOR, opacity=0.35,
+            s.add_icosphere(f"/ghost/laser{i}", radius=LASER_R, color=LASER_COLOR, opacity=0.35,
                             visible=False)
             for i in (1, 2)
         ]  # fmt: skip

@@ -99,13 +99,19 @@ class StudyPanel:
             self.scene.show_contacts(s.monitor.contacts)
 
     def _session_changed(self, session: StudySession) -> None:
-        # called on the physics thread at a trial's end: draw (a figure) on another
+        # the buttons at once (a trial that runs must not be startable again, whatever
+        # the pool is busy with); the text and figures, slower, on the pool (this is
+        # called on the physics thread at a trial's end)
+        self._buttons(session)
         self.finishing = self.jobs.submit(self._redraw, session)
+
+    def _buttons(self, s: StudySession) -> None:
+        self.abort.disabled = not s.running
+        self.start.disabled = s.running or s.complete
 
     def _redraw(self, s: StudySession) -> None:
         self.blind.value = s.blind
-        self.abort.disabled = not s.running
-        self.start.disabled = s.running or s.complete
+        self._buttons(s)
         r = s.last_result
         if r is not None:
             ct = r["completion_time_s"]

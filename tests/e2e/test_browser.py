@@ -374,3 +374,34 @@ def test_the_live_plot_csv_download_has_the_last_60_s(server, browser):
     assert list(rows[0])[:2] == ["t_s", "phi_1_deg"] and "hoist_1_up_m_s" in rows[0]
     assert 59.0 <= t[-1] - t[0] <= 60.0 and t == sorted(t)
     assert len(rows) >= 60 * 10  # snapshots at about 30 Hz (10 Hz at the least)
+
+
+def test_start_next_trial_is_disabled_while_a_trial_runs(server, browser):
+    """Issue 18: the Study tab's *Start next trial* greys out as a trial starts (started
+    over REST here) and comes back when it is aborted."""
+    before = api(server, "/api/config")  # a trial loads the study's crane: put it back
+    page = browser.new_page(viewport={"width": 1280, "height": 900})
+    page.goto(server["viser"])
+    page.get_by_role("tab", name="Study").click()
+    api(server, "/api/study/session", {"protocol": "mbo", "participant": "E2E", "seed": 1})
+    start = page.get_by_role("button", name="Start next trial")
+    page.wait_for_function(
+        "() => { const b = [...document.querySelectorAll('button')].find("
+        "x => x.textContent.includes('Start next trial')); return b && !b.disabled; }",
+        timeout=20000,
+    )
+    api(server, "/api/study/session/next", {})
+    page.wait_for_function(
+        "() => [...document.querySelectorAll('button')].find("
+        "x => x.textContent.includes('Start next trial')).disabled", timeout=20000,
+    )  # fmt: skip
+    assert start.is_disabled()
+    page.screenshot(path=str(ARTIFACTS / "study_tab.png"))
+    api(server, "/api/study/session/abort", {})
+    page.wait_for_function(
+        "() => ![...document.querySelectorAll('button')].find("
+        "x => x.textContent.includes('Start next trial')).disabled", timeout=20000,
+    )  # fmt: skip
+    page.close()
+    api(server, "/api/config", before, method="PUT")
+    assert api(server, "/api/config") == before
