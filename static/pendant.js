@@ -29,9 +29,15 @@ function send(msg) {
   if (ws && ws.readyState === WebSocket.OPEN) ws.send(JSON.stringify(msg));
 }
 
+let mode = "hold"; // the server's, as the last snapshot said
+
 function press(id, axis, direction) {
   if (active.has(id) || !linkFresh()) return; // no driving over a stale link
   const cmd = { axis, direction, unit: unitFor(axis) };
+  if (mode === "step") { // a push is one fixed-step move: nothing is held
+    send({ type: "step", ...cmd });
+    return;
+  }
   active.set(id, cmd);
   send({ type: "press", ...cmd });
 }
@@ -87,12 +93,19 @@ window.addEventListener("keyup", (e) => release("k" + e.key));
 window.addEventListener("blur", releaseAll);
 document.addEventListener("visibilitychange", () => { if (document.hidden) releaseAll(); });
 
+$("mode-select").addEventListener("change", (e) => send({ type: "mode", mode: e.target.value }));
 $("estop").addEventListener("click", () => send({ type: "estop" }));
 $("reset").addEventListener("click", () => send({ type: "reset" }));
 
 function show(s) {
   const a = s.axes;
-  $("mode").textContent = s.pendant.mode;
+  mode = s.pendant.mode;
+  if (document.activeElement !== $("mode-select")) $("mode-select").value = mode;
+  // a light per axis: shaping on, off, or hidden (null during a blind study trial)
+  for (const [axis, ch] of [["bridge", "bridge"], ["trolley", "trolley_1"], ["hoist", "hoist_1"]]) {
+    const on = a[ch].shaping;
+    $("shape-" + axis).className = "light " + (on === null ? "hidden" : (on ? "on" : "off"));
+  }
   $("x").textContent = a.bridge.position.toFixed(2);
   // where the bridge and trolleys stop if let go now (shaped axes coast for seconds)
   const known = [a.bridge, a.trolley_1, a.trolley_2].every((d) => d.stop_at != null);

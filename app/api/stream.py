@@ -1,7 +1,8 @@
 """WS /api/stream: snapshots out (~30 Hz), pendant presses and releases in.
 
 Messages in: {"type": "press"|"release"|"step", "axis", "direction", "unit"},
-{"type": "estop"}, {"type": "reset"}, {"type": "heartbeat"}, {"type": "ping"}.
+{"type": "mode", "mode": "hold"|"step"}, {"type": "estop"}, {"type": "reset"},
+{"type": "heartbeat"}, {"type": "ping"}.
 Every message renews this client's holds for WS_LEASE_S; a client that goes silent
 (or away) has its holds released: the pendant page sends a heartbeat every 100 ms
 while anything is held. A message that is not a JSON object gets an error reply,
@@ -53,6 +54,8 @@ def _act(rt, msg: dict, source: str) -> dict | None:
         rt.pendant.release(msg.get("axis"), unit, source)
     elif kind == "step":
         rt.pendant.step(msg.get("axis"), msg.get("direction"), unit, source)
+    elif kind == "mode":
+        rt.pendant.set_mode(msg.get("mode"), source)
     elif kind == "estop":
         rt.pendant.emergency_stop(source)
     elif kind == "reset":

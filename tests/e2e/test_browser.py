@@ -405,3 +405,23 @@ def test_start_next_trial_is_disabled_while_a_trial_runs(server, browser):
     page.close()
     api(server, "/api/config", before, method="PUT")
     assert api(server, "/api/config") == before
+
+
+def test_standalone_pendant_switches_mode_and_lights_shaping(server, browser):
+    """Issue 18: the stand-alone pendant's mode switch sets the server's mode, and a
+    light per axis says whether its shaper is on (here switched off over REST)."""
+    page = browser.new_page()
+    page.goto(server["api"] + "/static/pendant.html")
+    page.locator("#link.ok").wait_for(timeout=20000)
+    page.wait_for_function("() => document.getElementById('shape-bridge').className"
+                           " === 'light on'", timeout=10000)  # fmt: skip
+    page.select_option("#mode-select", "step")
+    deadline = time.time() + 10
+    while api(server, "/api/pendant")["mode"] != "step" and time.time() < deadline:
+        time.sleep(0.05)
+    assert api(server, "/api/pendant")["mode"] == "step"
+    api(server, "/api/shapers/bridge", {"enabled": False}, method="PUT")
+    page.wait_for_function("() => document.getElementById('shape-bridge').className"
+                           " === 'light off'", timeout=10000)  # fmt: skip
+    assert page.locator("#shape-trolley").get_attribute("class") == "light on"
+    page.close()
