@@ -264,3 +264,28 @@ def test_drive_tab_pause_step_speed_and_sway_readout(drive):
     last = hist[hist[:, 0] >= hist[-1, 0] - 10.0]
     want = np.ptp(last[:, 1], axis=0)  # phi_1 over the last 10 s of the record
     assert f"phi {want:.2f} /" in panel.readout.content and want > 0.1
+
+
+def test_drive_plots_keep_sensible_ranges(drive):
+    """Idle: angles at +/- 5 deg (not an autoscaled -0 / -0 / -0), velocities to the
+    axes' limit; a swing larger than 5 deg widens the angle scale to hold it."""
+    import numpy as np
+
+    rt, panel = drive
+    rt.advance(1.0)
+    panel.update_plots()
+    assert panel.angle_plot.scales["y"]["range"] == [-5.0, 5.0]
+    v_max = max(rt.drive(ch).max_velocity for ch in ("bridge", "trolley_1", "hoist_1"))
+    lo, hi = panel.vel_plot.scales["y"]["range"]
+    assert -lo == hi >= v_max
+    rt.set_shaper("bridge", None, None, False)
+    rt.pendant.press("bridge", 1, source="test", hold_s=60)
+    for _ in range(60):
+        rt.advance(0.05)
+    rt.pendant.release(source="test")
+    for _ in range(60):
+        rt.advance(0.05)
+    panel.update_plots()
+    peak = float(np.max(np.abs(np.array(rt.history)[-300:, 1:5])))
+    assert peak > 5.0  # an unshaped bridge move swings more than the idle range
+    assert panel.angle_plot.scales["y"]["range"][1] >= peak

@@ -22,6 +22,7 @@ UNITS = {"both": "both", "1": 1, "2": 2}
 
 
 PLOT_S = 20.0  # the live plots show this much of the record
+ANGLE_MIN_DEG = 5.0  # the angle plot's least half-range
 SWAY_S = 10.0  # the readout's residual sway: peak-to-peak over this much
 STEP_S = 0.1  # one press of *Step* while paused
 SPEEDS = ("0.1x", "0.25x", "0.5x", "1x", "2x", "4x", "8x", "16x")
@@ -50,16 +51,32 @@ def live_csv(history) -> bytes:
     return ("\n".join(lines) + "\n").encode()
 
 
-def line_plot(gui, title: str, x_label: str, series: list[tuple[str, str]]) -> viser.GuiUplotHandle:
+def y_scales(y_range: tuple[float, float] | None = None) -> dict:
+    """uPlot scales: a numeric (not date) x axis, and y auto or fixed to y_range."""
+    if y_range is None:
+        return {"x": {"time": False}}
+    return {"x": {"time": False}, "y": {"auto": False, "range": list(y_range)}}
+
+
+def line_plot(
+    gui, title: str, x_label: str, series: list[tuple[str, str]],
+    y_range: tuple[float, float] | None = None,
+) -> viser.GuiUplotHandle:  # fmt: skip
     """A uPlot of len(series) lines against a numeric (not date) x axis; data set later."""
     n = 2
     return gui.add_uplot(
         data=(np.zeros(n), *[np.zeros(n)] * len(series)),
         series=({"label": x_label}, *[{"label": lab, "stroke": col} for lab, col in series]),
         title=title,
-        scales={"x": {"time": False}},
+        scales=y_scales(y_range),
         aspect=1.5,
     )
+
+
+def angle_range(peak_deg: float) -> float:
+    """The angle plot's half-range: at least ANGLE_MIN_DEG (an idle crane's -0 / -0 / -0
+    ticks said nothing), else the peak with a margin, in whole degrees."""
+    return float(max(ANGLE_MIN_DEG, np.ceil(1.15 * peak_deg)))
 
 
 class ControlPanel:
@@ -101,15 +118,17 @@ class ControlPanel:
         with gui.add_folder("Readout"):
             self.readout = gui.add_markdown("")
         with gui.add_folder("Live plots"):
+            self._angle_half = ANGLE_MIN_DEG
             self.angle_plot = line_plot(
                 gui, "hook angles (deg)", "t (s)",
                 [("phi1", "#d62728"), ("phi2", "#ff9896"), ("theta1", "#1f77b4"),
-                 ("theta2", "#aec7e8")],
+                 ("theta2", "#aec7e8")], (-ANGLE_MIN_DEG, ANGLE_MIN_DEG),
             )  # fmt: skip
+            v = 1.1 * max(d.max_velocity for d in (rt.drive(ch) for ch in CHANNELS))
             self.vel_plot = line_plot(
                 gui, "axis velocities (m/s; hoists: up positive)", "t (s)",
                 [("bridge", "#e6a100"), ("trolley1", "#1f77b4"), ("trolley2", "#9467bd"),
-                 ("hoist1 up", "#2ca02c"), ("hoist2 up", "#98df8a")],
+                 ("hoist1 up", "#2ca02c"), ("hoist2 up", "#98df8a")], (-v, v),
             )  # fmt: skip
             self.export = gui.add_button("Export CSV (last 60 s)", icon=viser.Icon.DOWNLOAD)
         with gui.add_folder("Crane", expand_by_default=False):
@@ -285,6 +304,10 @@ class ControlPanel:
         if hist.shape[0] < 2:
             return
         t = hist[:, 0]
+        half = angle_range(float(np.max(np.abs(hist[:, 1:5]))))
+        if half != self._angle_half:  # the scale follows the swing, never below +/- 5 deg
+            self._angle_half = half
+            self.angle_plot.scales = y_scales((-half, half))
         self.angle_plot.data = (t, hist[:, 1], hist[:, 2], hist[:, 3], hist[:, 4])
         self.vel_plot.data = (t, *[hist[:, 5 + i] for i in range(len(CHANNELS))])
 
