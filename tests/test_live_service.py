@@ -259,7 +259,7 @@ def test_drive_tab_pause_step_speed_and_sway_readout(drive):
     panel.set_speed("1x")
     for _ in range(20):
         rt.advance(0.05)
-    panel.update_readout(rt.snapshot().to_dict())
+    panel.update_readout(rt.snapshot())  # the Snapshot itself, as the scene loop passes it
     hist = np.array(rt.history)
     last = hist[hist[:, 0] >= hist[-1, 0] - 10.0]
     want = np.ptp(last[:, 1], axis=0)  # phi_1 over the last 10 s of the record

@@ -134,7 +134,7 @@ class ControlPanel:
         with gui.add_folder("Crane", expand_by_default=False):
             self.pause = gui.add_button("Pause / resume")
             self.step_once = gui.add_button("Step 0.1 s (while paused)")
-            self.speed = gui.add_dropdown("Speed", SPEEDS, initial_value="1x",
+            self.speed = gui.add_dropdown("Time scale", SPEEDS, initial_value="1x",
                                           hint="simulated time per wall second; the "
                                           "pendant's leases stay on the wall clock")  # fmt: skip
             self.restart = gui.add_button("Reset crane")
@@ -284,9 +284,9 @@ class ControlPanel:
         self._rate.append((now, snap["time"]))
         old = next((r for r in reversed(self._rate) if now - r[0] >= 1.0), None)  # 1 s back
         rtf = "-" if old is None else f"{(snap['time'] - old[1]) / (now - old[0]):.2f}x real time"
-        if snap.get("paused"):
+        if snap["paused"]:
             rtf = "paused"
-        sway = live_rows(self.rt.history, SWAY_S)
+        sway = live_rows(list(self.rt.history), SWAY_S)
         pp = np.ptp(sway[:, 1:5], axis=0) if sway.shape[0] > 1 else np.zeros(4)
         self.readout.content = (
             f"t = {snap['time']:.1f} s ({rtf}), status `{status}`{flag}\n\n"
@@ -300,7 +300,7 @@ class ControlPanel:
         )
 
     def update_plots(self) -> None:
-        hist = live_rows(self.rt.history, PLOT_S)
+        hist = live_rows(list(self.rt.history), PLOT_S)
         if hist.shape[0] < 2:
             return
         t = hist[:, 0]
@@ -321,4 +321,5 @@ class ControlPanel:
 
     def export_csv(self, event: viser.GuiEvent) -> None:
         if event.client is not None:
-            event.client.send_file_download("dualhoist-live.csv", live_csv(self.rt.history))
+            rows = live_csv(list(self.rt.history))  # a copy: the physics thread appends
+            event.client.send_file_download("dualhoist-live.csv", rows, save_immediately=True)

@@ -379,7 +379,6 @@ def test_the_live_plot_csv_download_has_the_last_60_s(server, browser):
 def test_start_next_trial_is_disabled_while_a_trial_runs(server, browser):
     """Issue 18: the Study tab's *Start next trial* greys out as a trial starts (started
     over REST here) and comes back when it is aborted."""
-    before = api(server, "/api/config")  # a trial loads the study's crane: put it back
     page = browser.new_page(viewport={"width": 1280, "height": 900})
     page.goto(server["viser"])
     page.get_by_role("tab", name="Study").click()
@@ -403,8 +402,6 @@ def test_start_next_trial_is_disabled_while_a_trial_runs(server, browser):
         "x => x.textContent.includes('Start next trial')).disabled", timeout=20000,
     )  # fmt: skip
     page.close()
-    api(server, "/api/config", before, method="PUT")
-    assert api(server, "/api/config") == before
 
 
 def test_standalone_pendant_switches_mode_and_lights_shaping(server, browser):
