@@ -4,6 +4,7 @@ event, the Drive tab follows events, and nothing outside app/live reads its inte
 import ast
 import json
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -289,3 +290,25 @@ def test_drive_plots_keep_sensible_ranges(drive):
     peak = float(np.max(np.abs(np.array(rt.history)[-300:, 1:5])))
     assert peak > 5.0  # an unshaped bridge move swings more than the idle range
     assert panel.angle_plot.scales["y"]["range"][1] >= peak
+
+
+def test_the_scene_loop_draws_every_frame_without_an_error(tmp_path):
+    """The viser side's loop (scene, readout, plots) on a running crane: frames come,
+    none raises, and the readout shows the live figures."""
+    from app.viser.app import ViserApp
+
+    rt = Runtime()
+    rt.start()
+    ui = ViserApp(rt, Store(tmp_path), port=0)
+    try:
+        rt.pendant.press("bridge", 1, source="test", hold_s=60)
+        deadline = time.monotonic() + 30
+        while ui.frames < 40 and time.monotonic() < deadline:
+            time.sleep(0.05)  # counting the loop's frames, with a deadline
+        rt.pendant.release(source="test")
+        assert ui.frames >= 40
+        assert ui.errors == 0, ui.last_error
+        assert "real time" in ui.panel.readout.content and "sway p-p" in ui.panel.readout.content
+    finally:
+        ui.stop()
+        rt.stop()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -62,6 +63,8 @@ class ViserApp:
         self._config = rt.config
         self._running = True
         self.frames = 0
+        self.errors = 0  # frames that raised (the loop goes on; the first of a kind is told)
+        self.last_error = ""
         self._thread = threading.Thread(target=self._loop, name="dualhoist-scene", daemon=True)
         self._thread.start()
 
@@ -107,8 +110,11 @@ class ViserApp:
                         self.panel.update_readout(snap)
                         self.panel.update_plots()
                         last_plot = t0
-            except Exception as exc:  # keep drawing whatever one frame did
-                print(f"dualhoist scene: {exc!r}", flush=True)
+            except Exception as exc:  # keep drawing whatever one frame did; say it once
+                self.errors += 1
+                if repr(exc) != self.last_error:
+                    self.last_error = repr(exc)
+                    print(f"dualhoist scene: {exc!r}", file=sys.stderr, flush=True)
             time.sleep(max(0.0, 1.0 / SCENE_HZ - (time.monotonic() - t0)))
 
     def stop(self) -> None:
