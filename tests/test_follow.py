@@ -129,10 +129,10 @@ def test_follow_schedules_the_trolley_shaper_along_the_hoist():
     """A trolley move while hoisting 1.5 -> 0.7 m. Bounds from the pendulum itself:
     - a ZV fixed at the start frequency f0, met by a pulse whose window midpoint sees
       the frequency f, leaves |cos(pi f / 2 f0)| of that pulse's sway;
-    - the scheduled ZV meets the midpoint frequency, and what it leaves comes from the
-      swing growing while the cable shortens between its two impulses (amplitude
-      ~ L^-3/4, the adiabatic invariant E/w): at most (3/8) dL / L of the sway, dL the
-      hoisting over the window."""
+    - the scheduled ZV places its second impulse where the mode's phase has advanced
+      by pi, weighted for the swing's adiabatic growth; what it leaves is bounded by
+      the growth term alone, at most (3/8) dL / L of the sway (amplitude ~ L^-3/4, the
+      adiabatic invariant E/w), dL the hoisting over the window."""
     from app.follow import follow_design, schedule
     from plant import cable_length_at
 
