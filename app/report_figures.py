@@ -14,7 +14,7 @@ import numpy as np  # noqa: E402
 from app.report_moves import convolved_zv  # noqa: E402
 from app.sysid.procedure import amplifier  # noqa: E402
 from plant import axis_modes, nominal, simulate_move  # noqa: E402
-from shapers import ImpulseSequence, residual_vibration, zv_shaper  # noqa: E402
+from shapers import half_bcb_shaper, residual_vibration, zv_shaper  # noqa: E402
 
 EXAMPLES = (("trolley", 1.0), ("bridge", 1.2))  # m: the thesis' example moves
 
@@ -52,13 +52,6 @@ def time_responses(path: Path) -> dict:
     return out
 
 
-def half_bcb(c) -> ImpulseSequence:
-    """The 1/2 BCB (accelerate for t_a, then coast): the trapezoid's first two impulses
-    (+1 at 0, -1 at t_a), the identification's reference command."""
-    ta = c.limits.max_velocity / c.limits.max_accel
-    return ImpulseSequence([0.0, ta], [1.0, -1.0])
-
-
 def shaper_factors(path: Path) -> None:
     """Fig. 3.3: total shaper factors V(f) of the 1/2 BCB alone and convolved with the
     shapers of the identification: a ZV at the swing mode, the convolved ZV over the
@@ -66,7 +59,7 @@ def shaper_factors(path: Path) -> None:
     c = nominal()
     ms = axis_modes(c, "bridge")
     found = [{"frequency_hz": m.frequency_hz} for m in ms]
-    base = half_bcb(c)
+    base = half_bcb_shaper(c.limits.max_velocity / c.limits.max_accel)  # accelerate, coast
     f = np.linspace(0.02, 1.5, 1500)
     curves = {
         "1/2 BCB": base,

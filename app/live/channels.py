@@ -128,12 +128,6 @@ class AxisChannel:
         self._profile = np.concatenate([self.profile, more])
         self.s[chain.PPOS], self.s[chain.PLEN] = 0, self._profile.size
 
-    def _forget(self) -> None:
-        self.s[chain.PPOS] = self.s[chain.PLEN]
-        self.f[chain.LIMITED] = 0.0
-        self.f[chain.SHAPED] = 0.0
-        self._filter.reset()
-
     def predicted_stop(self, compiled: bool = False) -> float:
         """Where the axis stops if its command ends now: the held direction released
         (the rate limiter ramps to 0 at max_accel) or the queued fixed step run out,
@@ -161,14 +155,14 @@ class AxisChannel:
         still = chain.pending(*self._filter.state) + self.shaper.gain * future
         return x + (still + 0.5 * self.shaped) * self.h
 
-    def brake(self) -> None:
-        """A supervisor stops this axis: forget the command, so the channel's own state
-        says what the drive does."""
-        self._forget()
-
     def emergency_stop(self) -> None:
+        """Brake at full deceleration, the command and the shaper's history forgotten
+        (the separation guard's brake does the same inside app.live.chain)."""
         self.s[chain.STOPPING] = 1
-        self._forget()
+        self.s[chain.PPOS] = self.s[chain.PLEN]
+        self.f[chain.LIMITED] = 0.0
+        self.f[chain.SHAPED] = 0.0
+        self._filter.reset()
 
 
 def run_ticks(
