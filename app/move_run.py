@@ -1,15 +1,22 @@
-"""One point-to-point move from its settings: what `dualhoist move` and every row of
-`dualhoist sweep` compute (one function, so a sweep row is exactly that move)."""
+"""One point-to-point move from its settings: the one path of `dualhoist move`,
+`POST /api/moves` and every row of `dualhoist sweep` (so a sweep row, a REST move and
+the CLI's move are exactly the same computation, with the same refusals)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
-from app.follow import follow_design, parse_follow, schedule
+from app.design.follow import follow_design, parse_follow, schedule
 from plant import CraneConfig, simulate_move
-from plant.moves import MoveResult, Shaper
+from plant.moves import MoveResult
+from shapers import ImpulseSequence, parse_spec
 
 MOVE_FIELDS = ("trolley", "bridge", "pause", "duration")  # sweepable beside config fields
+NOTHING_TO_MOVE = "nothing to move: give a trolley and/or bridge distance, or a hoist target"
+
+# a shaper setting: a spec string (or follow[:TYPE]), a sequence already designed (the
+# CLI's @FILE, REST's specs parsed on the design budget), or None
+ShaperSetting = str | ImpulseSequence | None
 
 
 @dataclass(frozen=True)
@@ -17,31 +24,41 @@ class MoveSettings:
     trolley: float = 0.0
     bridge: float = 0.0
     pause: float = 0.5
-    trolley_shaper: str | None = None
-    bridge_shaper: str | None = None
+    trolley_shaper: ShaperSetting = None
+    bridge_shaper: ShaperSetting = None
     duration: float = 60.0
     hoist_to: tuple[float | None, float | None] = (None, None)
 
 
-def shaper_for(spec: str | None, cfg: CraneConfig, axis: str, hoist_to: tuple) -> Shaper:
-    """A spec (or follow[:TYPE], designed from the modes the crane has) as (times, amps)."""
-    from app.cli.shaper import read_spec
-
-    if not spec:
+def shaper_for(setting: ShaperSetting, cfg: CraneConfig, axis: str, hoist_to: tuple):
+    """A setting as (times, amplitudes): follow[:TYPE] is designed from the modes the
+    crane has (length-scheduled along a hoist); ValueError reads '<axis>_shaper: ...'."""
+    if setting is None or (isinstance(setting, str) and not setting.strip()):
         return None
-    kind = parse_follow(spec)
-    if kind is not None:
+    if isinstance(setting, ImpulseSequence):
+        return setting.times, setting.amplitudes
+    try:
+        kind = parse_follow(setting)
+        if kind is None:
+            s = parse_spec(setting)
+            return s.times, s.amplitudes
         if hoist_to == (None, None):
             s = follow_design(cfg, axis, kind)
             return s.times, s.amplitudes
         return schedule(cfg, axis, hoist_to, kind)
-    s = read_spec(spec)
-    return s.times, s.amplitudes
+    except ValueError as exc:
+        raise ValueError(f"{axis}_shaper: {exc}") from None
+
+
+def check_move(m: MoveSettings) -> None:
+    """ValueError unless the settings move something."""
+    if m.trolley == 0 and m.bridge == 0 and m.hoist_to == (None, None):
+        raise ValueError(NOTHING_TO_MOVE)
 
 
 def run_move(cfg: CraneConfig, m: MoveSettings) -> MoveResult:
-    if m.trolley == 0 and m.bridge == 0:
-        raise ValueError("nothing to move: give --trolley D and/or --bridge D")
+    """Simulate the move (plant.simulate_move) with its shapers resolved."""
+    check_move(m)
     return simulate_move(
         cfg,
         m.trolley,

@@ -92,6 +92,10 @@ class ShaperType:
     build: Callable[[Sequence[TargetMode], Mapping[str, float | None]], ImpulseSequence]
     roles: bool = False  # modes carry suppress/amplify roles (SMA)
     bands: bool = False  # modes may carry explicit bands (SI)
+    # designed mode by mode (a product of one-mode factors): a live shaper of this type
+    # can follow each mode's phase while the cables change length
+    per_mode: bool = False
+    recommend: bool = False  # a candidate of the recommender (robust single-purpose types)
 
     def checked_params(self, params: Mapping[str, object] | None) -> dict[str, float | None]:
         """The row's parameters with defaults filled in; ValueError names a bad one."""
@@ -173,19 +177,67 @@ def _bounded(m: TargetMode, bound: float) -> TargetMode:
 SHAPER_TYPES: dict[str, ShaperType] = {
     t.name: t
     for t in [
-        ShaperType("zv", "ZV", "zero vibration, 0.5 period", (), _each(zv_shaper)),
-        ShaperType("zvd", "ZVD", "ZV + zero derivative, 1 period", (), _each(zvd_shaper)),
-        ShaperType("zvdd", "ZVDD", "second derivative too, 1.5 periods", (), _each(zvdd_shaper)),
         ShaperType(
-            "ei", "EI", "extra insensitive, V(f) = V_tol, 1 period", (VTOL,), _each_vtol(ei_shaper)
-        ),  # fmt: skip
+            "zv",
+            "ZV",
+            "zero vibration, 0.5 period",
+            (),
+            _each(zv_shaper),
+            per_mode=True,
+            recommend=True,
+        ),
         ShaperType(
-            "ei2", "2-hump EI", "two humps of V_tol, 1.5 periods", (VTOL,), _each_vtol(ei2_shaper)
-        ),  # fmt: skip
+            "zvd",
+            "ZVD",
+            "ZV + zero derivative, 1 period",
+            (),
+            _each(zvd_shaper),
+            per_mode=True,
+            recommend=True,
+        ),
         ShaperType(
-            "ei3", "3-hump EI", "three humps of V_tol, 2 periods", (VTOL,), _each_vtol(ei3_shaper)
-        ),  # fmt: skip
-        ShaperType("umzv", "UM-ZV", "unity magnitude +1-1+1, 1/3 period", (), _each(umzv_shaper)),
+            "zvdd",
+            "ZVDD",
+            "second derivative too, 1.5 periods",
+            (),
+            _each(zvdd_shaper),
+            per_mode=True,
+        ),
+        ShaperType(
+            "ei",
+            "EI",
+            "extra insensitive, V(f) = V_tol, 1 period",
+            (VTOL,),
+            _each_vtol(ei_shaper),
+            per_mode=True,
+            recommend=True,
+        ),
+        ShaperType(
+            "ei2",
+            "2-hump EI",
+            "two humps of V_tol, 1.5 periods",
+            (VTOL,),
+            _each_vtol(ei2_shaper),
+            per_mode=True,
+            recommend=True,
+        ),
+        ShaperType(
+            "ei3",
+            "3-hump EI",
+            "three humps of V_tol, 2 periods",
+            (VTOL,),
+            _each_vtol(ei3_shaper),
+            per_mode=True,
+            recommend=True,
+        ),
+        ShaperType(
+            "umzv",
+            "UM-ZV",
+            "unity magnitude +1-1+1, 1/3 period",
+            (),
+            _each(umzv_shaper),
+            per_mode=True,
+        ),
         ShaperType(
             "ummv", "UM-MV", "unity magnitude, amplifies f (300 %)", (), _each(ummv_shaper)
         ),  # fmt: skip
@@ -196,6 +248,7 @@ SHAPER_TYPES: dict[str, ShaperType] = {
             (VTOL, INSENSITIVITY),
             _si,
             bands=True,
+            recommend=True,
         ),  # fmt: skip
         ShaperType("sma", "SMA", "suppress modes, amplify one", (VA, VJ, KA), _sma, roles=True),
     ]

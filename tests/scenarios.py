@@ -15,20 +15,20 @@ def live_axis_while_hoisting(axis: str, kind: str, grid: int = 20, to: float = 0
     kind: "follow" (the default shaper), "fixed" (the start's shaper as a custom one),
     "unshaped"."""
     rt = Runtime(build_mode_map=lambda c: ModeMap.build(c, grid))
-    if not rt.follower.wait_for_map(60):  # built in the follower's background thread
+    if not rt.wait_for_mode_map(60):  # built in the follower's background thread
         raise TimeoutError("the mode map was not built")
     if kind == "fixed":
         rt.set_shaper(axis, rt.shaper_sequence(axis), "fixed at 1.5 m", True)
     elif kind == "unshaped":
         rt.set_shaper(axis, None, None, False)
-    rt.pendant.press("hoist", 1, source="scenario", hold_s=60)
-    rt.pendant.press(axis, 1, source="scenario", hold_s=60)
+    rt.press("hoist", 1, source="scenario", hold_s=60)
+    rt.press(axis, 1, source="scenario", hold_s=60)
     for _ in range(100):  # 3 s in snapshot-sized steps: the schedule runs at 30 Hz
         rt.advance(0.03)
-    rt.pendant.release(axis, source="scenario")
+    rt.release(axis, source="scenario")
     while rt.cable_lengths()[0] > to:
         rt.advance(0.03)
-    rt.pendant.release(source="scenario")
+    rt.release(source="scenario")
     for _ in range(200):
         rt.advance(0.03)
     names = ("theta_1",) if axis == "trolley" else ("phi_1", "phi_2")

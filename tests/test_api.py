@@ -9,16 +9,19 @@ with warnings.catch_warnings():
     warnings.simplefilter("ignore")
     from fastapi.testclient import TestClient
 
+from wall_clock import HandClock
+
 from app.api import create_app
+from app.infra.storage import Store
 from app.live.runtime import Runtime
-from app.storage import Store
 
 
 @pytest.fixture
 def client(tmp_path):
-    rt = Runtime()  # stepped by hand: rt.advance()
+    clock = HandClock()  # leases: the wall clock moves only when the test moves it
+    rt = Runtime(clock=clock)  # stepped by hand: rt.advance()
     with TestClient(create_app(rt, store=Store(tmp_path))) as c:
-        c.rt = rt
+        c.rt, c.clock = rt, clock
         yield c
 
 
@@ -108,12 +111,10 @@ def test_press_release_step_estop_reset(client):
 
 
 def test_hold_lease_expires(client):
-    now = [1000.0]
-    client.rt.pendant.clock = lambda: now[0]  # the wall clock, moved by hand
     client.post("/api/pendant/press", json={"axis": "bridge", "direction": 1, "hold_s": 0.05})
     client.rt.advance(0.01)
     assert client.get("/api/pendant").json()["held"] == ["bridge+1"]
-    now[0] += 0.051
+    client.clock.advance(0.051)
     client.rt.advance(0.01)
     assert client.get("/api/pendant").json()["held"] == []
 
@@ -236,20 +237,20 @@ def test_websocket_stream_press_release_and_dead_man(client):
         ws.send_json({"type": "ping"})
         while ws.receive_json()["type"] != "pong":
             pass
-        assert rt.pendant.state()["held"] == ["bridge+1"]
+        assert rt.pendant_state().held == ("bridge+1",)
         ws.send_json({"type": "release", "axis": "bridge"})
         ws.send_json({"type": "bogus"})
         while (m := ws.receive_json())["type"] != "error":
             pass
         assert "bogus" in m["msg"]
-        assert rt.pendant.state()["held"] == []
+        assert rt.pendant_state().held == ()
         ws.send_json({"type": "press", "axis": "hoist", "direction": 1, "unit": 1})
         ws.send_json({"type": "ping"})
         while ws.receive_json()["type"] != "pong":
             pass
     # the socket closed with hoist 1 held: the dead man released it
-    assert rt.pendant.state()["held"] == []
-    assert rt.pendant.events[-1].action == "deadman"
+    assert rt.pendant_state().held == ()
+    assert rt.pendant_log()[-1].action == "deadman"
 
 
 def test_drive_limits_rise_only_within_physically_sound_bounds(client):

@@ -10,9 +10,9 @@ with warnings.catch_warnings():
     from fastapi.testclient import TestClient
 
 from app.api import create_app
-from app.design import design_modes
+from app.design.service import design_modes
+from app.infra.storage import Store
 from app.live.runtime import Runtime
-from app.storage import Store
 from plant import axis_modes, nominal
 from shapers import ImpulseSequence, residual_vibration
 
@@ -190,7 +190,7 @@ def test_a_design_over_its_budget_is_cancelled_and_says_so(client):
     import multiprocessing
     import time
 
-    from app.design_jobs import DesignRunner
+    from app.design.jobs import DesignRunner
 
     eight = [{"frequency_hz": 0.3 + 0.15 * i} for i in range(8)]
     # the same request on the normal budget needs seconds of SI optimizer work
@@ -209,7 +209,7 @@ def test_busy_design_workers_answer_503(client):
     import threading
     import time
 
-    from app.design_jobs import DesignRunner
+    from app.design.jobs import DesignRunner
 
     runner = DesignRunner(budget_s=30, workers=1)
     client.app.state.designs = runner

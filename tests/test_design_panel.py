@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 import viser
 
+from app.infra.storage import Store
 from app.live.runtime import Runtime
-from app.storage import Store
 from app.viser.design_panel import LABELS, DesignPanel
 from plant import axis_modes
 from shapers import ImpulseSequence

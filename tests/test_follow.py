@@ -16,10 +16,10 @@ from shapers import ImpulseSequence, residual_vibration
 
 def hoist(rt: Runtime, to: float) -> None:
     """Hold hoist-up until both cables are at most `to`, then let the crane settle."""
-    rt.pendant.press("hoist", 1, source="test", hold_s=60)
+    rt.press("hoist", 1, source="test", hold_s=60)
     while rt.cable_lengths()[0] > to:
         rt.advance(0.05)
-    rt.pendant.release(source="test")
+    rt.release(source="test")
     rt.advance(2.0)
 
 
@@ -83,7 +83,7 @@ def test_follow_of_another_per_mode_type_over_rest(tmp_path):
         from fastapi.testclient import TestClient
 
     from app.api import create_app
-    from app.storage import Store
+    from app.infra.storage import Store
 
     rt = Runtime()
     with TestClient(create_app(rt, store=Store(tmp_path))) as client:
@@ -133,7 +133,7 @@ def test_follow_schedules_the_trolley_shaper_along_the_hoist():
       by pi, weighted for the swing's adiabatic growth; what it leaves is bounded by
       the growth term alone, at most (3/8) dL / L of the sway (amplitude ~ L^-3/4, the
       adiabatic invariant E/w), dL the hoisting over the window."""
-    from app.follow import follow_design, schedule
+    from app.design.follow import follow_design, schedule
     from plant import cable_length_at
 
     c, hoist = CraneConfig(), (0.7, 0.7)
@@ -176,7 +176,7 @@ def test_follow_shapes_a_bridge_move_while_hoisting_in_each_modes_phase():
     - follow places every impulse in its mode's phase, with the adiabatic amplitude
       weights, so what is left is of the order of the non-adiabatic term, the largest
       |dw/dt| / w^2 of the modes along the hoist (the WKB error), of the unshaped sway."""
-    from app.follow import follow_design, schedule
+    from app.design.follow import follow_design, schedule
     from plant import cable_length_at
 
     c, plan = CraneConfig(), (0.7, 0.7)
@@ -229,9 +229,9 @@ def test_the_scene_shows_a_ghost_where_the_crane_will_stop():
         scene = CraneScene(server, rt.config)
         rest_mark = np.array(rt.snapshot()["laser"][0])
         x0 = rt.drive("bridge").position
-        rt.pendant.press("bridge", 1, source="test", hold_s=60)
+        rt.press("bridge", 1, source="test", hold_s=60)
         rt.advance(1.5)
-        rt.pendant.release(source="test")
+        rt.release(source="test")
         rt.advance(0.3)  # coasting through the bridge shaper
         scene.update(rt.snapshot())
         ghost = np.array(scene.ghost_marks[0].position)
@@ -308,16 +308,16 @@ def test_a_live_fixed_step_while_hoisting_travels_the_commanded_distance(directi
     holds the moment fixed, to first order (an input's moment is predicted from the
     recent trend): within 2 %."""
     rt = Runtime(build_mode_map=lambda c: ModeMap.build(c, 10))
-    assert rt.follower.wait_for_map(60)
+    assert rt.wait_for_mode_map(60)
     x0 = rt.drive("bridge").position
-    rt.pendant.set_steps(step_x=1.2)
-    rt.pendant.press("hoist", direction, source="test", hold_s=60)
+    rt.set_steps(step_x=1.2)
+    rt.press("hoist", direction, source="test", hold_s=60)
     for _ in range(10):
         rt.advance(0.03)
-    rt.pendant.step("bridge", 1, source="test")
+    rt.step("bridge", 1, source="test")
     for _ in range(170):  # 5 s: the move and its shaper, hoisting all along
         rt.advance(0.03)
-    rt.pendant.release(source="test")
+    rt.release(source="test")
     for _ in range(300):
         rt.advance(0.03)
     assert rt.axis_idle("bridge")

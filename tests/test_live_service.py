@@ -13,8 +13,8 @@ import viser
 from fastapi.testclient import TestClient
 
 from app.api import create_app
+from app.infra.storage import Store
 from app.live.runtime import Runtime
-from app.storage import Store
 from app.viser.drive_panel import ControlPanel
 
 APP = Path(__file__).resolve().parents[1] / "app"
@@ -111,19 +111,19 @@ def test_refused_trial_load_changes_nothing(client):
 
     rt, cfg = client.rt, study_config(7.0)
     shapers = protocol_shapers(load_protocol("cbo"), cfg)
-    before = (*observed(client), rt.pendant.state()["mode"], rt.pendant.step_x)
+    before = (*observed(client), rt.pendant_state().mode, rt.pendant_state().step_x)
     for mode, step in (("sideways", 1.7), ("step", 0.0), ("step", 11.0)):
         with pytest.raises(ValueError):
             rt.load_trial(cfg, shapers, True, mode, step)
-        assert (*observed(client), rt.pendant.state()["mode"], rt.pendant.step_x) == before
+        assert (*observed(client), rt.pendant_state().mode, rt.pendant_state().step_x) == before
 
 
 def test_refused_press_is_logged_once(client):
     rt = client.rt
-    rt.pendant.emergency_stop("test")
+    rt.emergency_stop("test")
     n0 = rt.pendant_log_length()
     for _ in range(11):  # a second of viser hold ticks at 20 Hz, half of it
-        rt.pendant.tick("bridge", 1, "both", "viser:1")
+        rt.tick("bridge", 1, "both", "viser:1")
     refused = [e for e in rt.pendant_log(n0) if e.action == "refused"]
     assert len(refused) == 1
 
@@ -143,14 +143,14 @@ def test_drive_tab_follows_changes_made_elsewhere(drive):
     rt.set_shaper("bridge", None, None, False)  # as REST or another browser would
     assert panel.shape_boxes["bridge"].value is False
     assert "bridge: **off**" in panel.shaper_text.content
-    rt.pendant.set_mode("step", source="rest")
+    rt.set_pendant_mode("step", source="rest")
     assert panel.mode.value == "fixed-step"
-    rt.pendant.set_steps(step_x=1.7)
+    rt.set_steps(step_x=1.7)
     assert panel.step_x.value == pytest.approx(1.7)
-    rt.pendant.emergency_stop("rest")
+    rt.emergency_stop("rest")
     assert "E-STOP LATCHED" in panel.banner.content
     assert all(b.disabled for b in panel.buttons)
-    rt.pendant.reset("rest")
+    rt.reset_estop("rest")
     assert panel.banner.content == "" and not any(b.disabled for b in panel.buttons)
 
 
@@ -166,9 +166,9 @@ def test_blind_trial_hides_the_condition_on_the_drive_tab(drive):
         assert "shaped" not in text and " on:" not in text and "off" not in text
         assert not any(b.visible for b in panel.shape_boxes.values())
         # the snapshot the pendant page and REST clients stream carries no condition
-        assert {a["shaping"] for a in rt.snapshot()["axes"].values()} == {None}
+        assert {a.shaping for a in rt.snapshot().axes.values()} == {None}
     rt.load_trial(cfg, protocol_shapers(proto, cfg), True, "hold", 1.2, blind=False)
-    assert rt.snapshot()["axes"]["bridge"]["shaping"] is True
+    assert rt.snapshot().axes["bridge"].shaping is True
 
 
 def test_viser_and_runtime_threads_end_with_the_server(tmp_path):
@@ -225,7 +225,7 @@ def test_snapshot_is_one_immutable_value_serialized_once(client):
     assert client.get("/api/state").json() == json.loads(snap.json)
     # the hooks it reports are where the cables end: cable length from the cable top
     for i in (1, 2):
-        d = np.subtract(snap.hooks[f"hook{i}"], snap.trolleys[f"trolley{i}"])
+        d = np.subtract(getattr(snap.hooks, f"hook{i}"), getattr(snap.trolleys, f"trolley{i}"))
         assert np.linalg.norm(d) == pytest.approx(client.rt.config.cable_length_1)
 
 
@@ -244,10 +244,10 @@ def test_drive_tab_pause_step_speed_and_sway_readout(drive):
     import numpy as np
 
     rt, panel = drive
-    rt.pendant.press("bridge", 1, source="test", hold_s=60)
+    rt.press("bridge", 1, source="test", hold_s=60)
     for _ in range(40):
         rt.advance(0.05)
-    rt.pendant.release(source="test")
+    rt.release(source="test")
     rt.pause()
     t0 = rt.sim_time
     panel.step_paused()
@@ -261,7 +261,7 @@ def test_drive_tab_pause_step_speed_and_sway_readout(drive):
     for _ in range(20):
         rt.advance(0.05)
     panel.update_readout(rt.snapshot())  # the Snapshot itself, as the scene loop passes it
-    hist = np.array(rt.history)
+    hist = rt.history()
     last = hist[hist[:, 0] >= hist[-1, 0] - 10.0]
     want = np.ptp(last[:, 1], axis=0)  # phi_1 over the last 10 s of the record
     assert f"phi {want:.2f} /" in panel.readout.content and want > 0.1
@@ -280,14 +280,14 @@ def test_drive_plots_keep_sensible_ranges(drive):
     lo, hi = panel.vel_plot.scales["y"]["range"]
     assert -lo == hi >= v_max
     rt.set_shaper("bridge", None, None, False)
-    rt.pendant.press("bridge", 1, source="test", hold_s=60)
+    rt.press("bridge", 1, source="test", hold_s=60)
     for _ in range(60):
         rt.advance(0.05)
-    rt.pendant.release(source="test")
+    rt.release(source="test")
     for _ in range(60):
         rt.advance(0.05)
     panel.update_plots()
-    peak = float(np.max(np.abs(np.array(rt.history)[-300:, 1:5])))
+    peak = float(np.max(np.abs(rt.history()[-300:, 1:5])))
     assert peak > 5.0  # an unshaped bridge move swings more than the idle range
     assert panel.angle_plot.scales["y"]["range"][1] >= peak
 
@@ -301,11 +301,11 @@ def test_the_scene_loop_draws_every_frame_without_an_error(tmp_path):
     rt.start()
     ui = ViserApp(rt, Store(tmp_path), port=0)
     try:
-        rt.pendant.press("bridge", 1, source="test", hold_s=60)
+        rt.press("bridge", 1, source="test", hold_s=60)
         deadline = time.monotonic() + 30
         while ui.frames < 40 and time.monotonic() < deadline:
             time.sleep(0.05)  # counting the loop's frames, with a deadline
-        rt.pendant.release(source="test")
+        rt.release(source="test")
         assert ui.frames >= 40
         assert ui.errors == 0, ui.last_error
         assert "real time" in ui.panel.readout.content and "sway p-p" in ui.panel.readout.content
@@ -328,13 +328,13 @@ def test_drive_velocity_plot_marks_press_release_estop_and_trial_start(drive):
     rt.trial_state("running")  # a trial monitor's report, which the panel hears by event
     rt.advance(0.5)
     when["press"] = rt.sim_time
-    rt.pendant.press("bridge", 1, source="test", hold_s=60)
+    rt.press("bridge", 1, source="test", hold_s=60)
     rt.advance(1.0)
     when["release"] = rt.sim_time
-    rt.pendant.release(source="test")
+    rt.release(source="test")
     rt.advance(1.0)
     when["e-stop"] = rt.sim_time
-    rt.pendant.emergency_stop("test")
+    rt.emergency_stop("test")
     rt.advance(0.5)
     panel.update_plots()
     data = [np.asarray(d) for d in panel.vel_plot.data]

@@ -75,8 +75,8 @@ def test_rest_recommends_over_a_cable_length_range(tmp_path):
         from fastapi.testclient import TestClient
 
     from app.api import create_app
+    from app.infra.storage import Store
     from app.live.runtime import Runtime
-    from app.storage import Store
 
     rt = Runtime()
     with TestClient(create_app(rt, store=Store(tmp_path))) as client:

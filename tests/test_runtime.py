@@ -4,6 +4,7 @@ import time
 
 import numpy as np
 import pytest
+from wall_clock import HandClock
 
 from app.live.runtime import ConflictError, Runtime
 
@@ -20,99 +21,98 @@ def run(rt: Runtime, seconds: float, every: float = 0.01) -> list[dict]:
 
 
 def test_held_button_runs_bridge_at_commanded_velocity_within_limits():
-    rt = Runtime()
+    rt = Runtime(clock=HandClock())
     rt.set_shaper("bridge", None, None, enabled=False)
-    x0 = rt.snapshot()["axes"]["bridge"]["position"]
-    rt.pendant.press("bridge", +1, source="test", hold_s=60)
+    x0 = rt.snapshot().axes["bridge"].position
+    rt.press("bridge", +1, source="test", hold_s=60)
     snaps = run(rt, 4.0)
-    v = np.array([s["axes"]["bridge"]["velocity"] for s in snaps])
+    v = np.array([s.axes["bridge"].velocity for s in snaps])
     t = np.array([s["time"] for s in snaps])
     assert v.max() == pytest.approx(V, abs=1e-12)
     assert np.all(np.abs(np.diff(v) / np.diff(t)) <= A + 1e-9)
     # unshaped trapezoid: ramp V/A at A, then cruise
     expect = V**2 / (2 * A) + V * (t[-1] - V / A)
-    assert snaps[-1]["axes"]["bridge"]["position"] - x0 == pytest.approx(expect, abs=1e-6)
+    assert snaps[-1].axes["bridge"].position - x0 == pytest.approx(expect, abs=1e-6)
 
 
 def test_release_and_lost_connection_stop():
-    rt = Runtime()
-    rt.pendant.press("bridge", +1, source="ws:7")
+    rt = Runtime(clock=HandClock())
+    rt.press("bridge", +1, source="ws:7")
     run(rt, 4.0)
-    assert rt.snapshot()["axes"]["bridge"]["velocity"] > 0.3
-    rt.pendant.disconnect("ws:7")  # the page went away
+    assert rt.snapshot().axes["bridge"].velocity > 0.3
+    rt.disconnect("ws:7")  # the page went away
     run(rt, 6.0)
-    assert rt.snapshot()["axes"]["bridge"]["velocity"] == 0.0
-    assert rt.pendant.events[-1].action == "deadman"
-    rt.pendant.press("trolley", -1, unit=1, source="rest")
+    assert rt.snapshot().axes["bridge"].velocity == 0.0
+    assert rt.pendant_log()[-1].action == "deadman"
+    rt.press("trolley", -1, unit=1, source="rest")
     run(rt, 2.0)
-    assert rt.snapshot()["axes"]["trolley_1"]["velocity"] < -0.1
-    assert rt.snapshot()["axes"]["trolley_2"]["velocity"] == 0.0
-    rt.pendant.release("trolley", 1)
+    assert rt.snapshot().axes["trolley_1"].velocity < -0.1
+    assert rt.snapshot().axes["trolley_2"].velocity == 0.0
+    rt.release("trolley", 1)
     run(rt, 4.0)
-    assert rt.snapshot()["axes"]["trolley_1"]["velocity"] == 0.0
+    assert rt.snapshot().axes["trolley_1"].velocity == 0.0
 
 
 def test_viser_tick_gap_is_a_release():
-    rt = Runtime()
     now = [1000.0]
-    rt.pendant.clock = lambda: now[0]  # the wall clock, moved by hand
-    rt.pendant.tick("bridge", +1, "both", "viser:1")
+    rt = Runtime(clock=lambda: now[0])  # the wall clock, moved by hand (leases)
+    rt.tick("bridge", +1, "both", "viser:1")
     run(rt, 0.1)
     now[0] += 0.29  # a tick gap shorter than the 0.3 s dead-man gap holds on
     run(rt, 0.01)
-    assert rt.pendant.state()["held"] == ["bridge+1"]
+    assert rt.pendant_state().held == ("bridge+1",)
     now[0] += 0.02  # past it: released
     run(rt, 0.01)
-    assert rt.pendant.state()["held"] == []
-    assert rt.pendant.events[-1].detail == "tick gap"
+    assert rt.pendant_state().held == ()
+    assert rt.pendant_log()[-1].detail == "tick gap"
 
 
 def test_estop_stops_all_axes_within_decel_limit_and_latches():
-    rt = Runtime()
-    rt.pendant.press("bridge", +1, source="test", hold_s=60)
-    rt.pendant.press("trolley", +1, source="test", hold_s=60)
+    rt = Runtime(clock=HandClock())
+    rt.press("bridge", +1, source="test", hold_s=60)
+    rt.press("trolley", +1, source="test", hold_s=60)
     run(rt, 5.0)
-    v0 = rt.snapshot()["axes"]["bridge"]["velocity"]
+    v0 = rt.snapshot().axes["bridge"].velocity
     assert v0 == pytest.approx(V)
-    rt.pendant.emergency_stop("test")
+    rt.emergency_stop("test")
     snaps = run(rt, 1.0, every=0.001)
-    vb = np.array([s["axes"]["bridge"]["velocity"] for s in snaps])
-    vt = np.array([s["axes"]["trolley_1"]["velocity"] for s in snaps])
+    vb = np.array([s.axes["bridge"].velocity for s in snaps])
+    vt = np.array([s.axes["trolley_1"].velocity for s in snaps])
     stop_time = (np.argmax(vb == 0.0) + 1) * 0.001
     # straight deceleration, no shaper delay: V / A
     assert stop_time == pytest.approx(V / A, abs=0.003)
     assert np.all(np.abs(np.diff(vb)) <= A * 0.001 + 1e-12)
     assert vt[-1] == 0.0
-    assert rt.pendant.press("bridge", +1, source="test", hold_s=60) is False  # latched
+    assert rt.press("bridge", +1, source="test", hold_s=60) is False  # latched
     run(rt, 1.0)
-    assert rt.snapshot()["axes"]["bridge"]["velocity"] == 0.0
-    rt.pendant.reset("test")
-    assert rt.pendant.press("bridge", +1, source="test", hold_s=60) is True
+    assert rt.snapshot().axes["bridge"].velocity == 0.0
+    rt.reset_estop("test")
+    assert rt.press("bridge", +1, source="test", hold_s=60) is True
     run(rt, 1.0)
-    assert rt.snapshot()["axes"]["bridge"]["velocity"] > 0
+    assert rt.snapshot().axes["bridge"].velocity > 0
 
 
 def test_fixed_step_push_moves_exactly_lx():
-    rt = Runtime()
-    rt.pendant.set_mode("step")
-    rt.pendant.set_steps(step_x=1.3)
-    x0 = rt.snapshot()["axes"]["bridge"]["position"]
-    rt.pendant.press("bridge", +1, source="test", hold_s=60)  # a push in step mode
+    rt = Runtime(clock=HandClock())
+    rt.set_pendant_mode("step")
+    rt.set_steps(step_x=1.3)
+    x0 = rt.snapshot().axes["bridge"].position
+    rt.press("bridge", +1, source="test", hold_s=60)  # a push in step mode
     run(rt, 12.0, every=0.1)
     assert rt.at_rest()
-    assert rt.snapshot()["axes"]["bridge"]["position"] - x0 == pytest.approx(1.3, abs=1e-6)
-    rt.pendant.step("trolley", -1, source="test")
-    y0 = rt.snapshot()["axes"]["trolley_1"]["position"]
+    assert rt.snapshot().axes["bridge"].position - x0 == pytest.approx(1.3, abs=1e-6)
+    rt.step("trolley", -1, source="test")
+    y0 = rt.snapshot().axes["trolley_1"].position
     run(rt, 10.0, every=0.1)
-    assert rt.snapshot()["axes"]["trolley_1"]["position"] - y0 == pytest.approx(-0.6, abs=1e-6)
+    assert rt.snapshot().axes["trolley_1"].position - y0 == pytest.approx(-0.6, abs=1e-6)
 
 
 def residual_sway(shaped: bool) -> float:
-    rt = Runtime()
+    rt = Runtime(clock=HandClock())
     rt.set_shaper("bridge", None, None, enabled=shaped)
-    rt.pendant.press("bridge", +1, source="test", hold_s=60)
+    rt.press("bridge", +1, source="test", hold_s=60)
     run(rt, 3.0, every=0.05)
-    rt.pendant.release()
+    rt.release()
     run(rt, 5.0, every=0.05)  # the shaped stop finishes inside this
     assert rt.at_rest()
     tail = run(rt, 15.0, every=0.02)
@@ -126,14 +126,14 @@ def test_shaped_jog_leaves_less_sway():
 
 
 def test_fault_stops_and_is_reported_not_raised():
-    rt = Runtime()
-    rt.pendant.press("bridge", +1, source="test", hold_s=60)
+    rt = Runtime(clock=HandClock())
+    rt.press("bridge", +1, source="test", hold_s=60)
     run(rt, 1.0)
-    rt.sim.y[7] = np.nan  # a numerical fault inside the plant
+    rt._sim.y[7] = np.nan  # fault injection: only a test poisons the plant from outside
     run(rt, 0.5)
     snap = rt.snapshot()
     assert snap["status"] == "numerical_fault"
-    assert any(e.action == "fault" for e in rt.pendant.events)
+    assert any(e.action == "fault" for e in rt.pendant_log())
     rt.reset()
     assert rt.snapshot()["status"] == "ok"
 
@@ -143,15 +143,15 @@ def test_at_rest_waits_for_a_negative_impulse_shaper_to_finish():
     # impulse still to come: "at rest" then would let a config swap happen mid-move
     from shapers import ImpulseSequence
 
-    rt = Runtime()
+    rt = Runtime(clock=HandClock())
     rt.set_shaper("bridge", ImpulseSequence([0.0, 1.5, 3.0], [1.0, -1.0, 1.0]), None, True)
-    rt.pendant.press("bridge", +1, source="test", hold_s=60)
+    rt.press("bridge", +1, source="test", hold_s=60)
     rt.advance(0.2)  # a short jog: the three pulses do not overlap, silence between them
-    rt.pendant.release(source="test")
+    rt.release(source="test")
     rested_at = None
     for _ in range(400):
         rt.advance(0.01)
-        x = rt.sim.dp[0]
+        x = rt.drive("bridge").position
         if rested_at is None and rt.at_rest():
             rested_at = x
         if rested_at is not None:
@@ -162,23 +162,23 @@ def test_at_rest_waits_for_a_negative_impulse_shaper_to_finish():
 def test_switching_shaping_on_at_rest_never_moves_the_crane():
     # the shaper keeps its input history while off (a switch mid-move stays smooth);
     # switched on at rest, that stale history must not replay as motion
-    rt = Runtime()
+    rt = Runtime(clock=HandClock())
     rt.set_shaper("bridge", None, None, False)
-    rt.pendant.press("bridge", +1, source="test", hold_s=60)
+    rt.press("bridge", +1, source="test", hold_s=60)
     rt.advance(2.0)
-    rt.pendant.release(source="test")
+    rt.release(source="test")
     rt.advance(0.5)
     assert rt.at_rest()
-    x = rt.sim.dp[0]
+    x = rt.drive("bridge").position
     rt.set_shaper("bridge", None, None, True)
     rt.advance(4.0)
-    assert rt.sim.dp[0] == x
+    assert rt.drive("bridge").position == x
 
 
 def test_custom_shaper_survives_reset():
     from shapers import ImpulseSequence
 
-    rt = Runtime()
+    rt = Runtime(clock=HandClock())
     seq = ImpulseSequence([0.0, 0.7, 1.9], [0.25, 0.5, 0.25])
     rt.set_shaper("bridge", seq, None, True)  # no spec: labelled "custom"
     rt.reset()
@@ -189,12 +189,12 @@ def test_custom_shaper_survives_reset():
 
 
 def test_config_changes_only_at_rest():
-    rt = Runtime()
-    rt.pendant.press("bridge", +1, source="test", hold_s=60)
+    rt = Runtime(clock=HandClock())
+    rt.press("bridge", +1, source="test", hold_s=60)
     run(rt, 0.5)
     with pytest.raises(ConflictError):
         rt.set_config(rt.config.replace(cable_length_1=1.0, cable_length_2=1.0))
-    rt.pendant.release()
+    rt.release()
     run(rt, 5.0)
     rt.set_config(rt.config.replace(cable_length_1=1.0, cable_length_2=1.0))
     f = min(abs(m.frequency_hz - np.sqrt(9.81) / (2 * np.pi)) for m in rt.modes)
@@ -218,82 +218,81 @@ def test_thread_keeps_wall_clock():
 
 
 def test_min_trolley_separation_and_hoist_limits_hold():
-    rt = Runtime()
-    rt.pendant.press("trolley", +1, unit=1, source="test", hold_s=60)  # trolley 1 toward trolley 2
+    rt = Runtime(clock=HandClock())
+    rt.press("trolley", +1, unit=1, source="test", hold_s=60)  # trolley 1 toward trolley 2
     run(rt, 8.0, every=0.05)
-    a = rt.snapshot()["axes"]
-    assert a["trolley_2"]["position"] - a["trolley_1"]["position"] >= 1.65 - 1e-9
-    assert a["trolley_1"]["velocity"] == 0.0
+    a = rt.snapshot().axes
+    assert a["trolley_2"].position - a["trolley_1"].position >= 1.65 - 1e-9
+    assert a["trolley_1"].velocity == 0.0
     # the guard's stop is the channel's own state too: no command left winding down
     assert rt.drive("trolley_1").commanded == 0.0
-    rt.pendant.release()
+    rt.release()
     rt.advance(0.001)
     assert rt.axis_idle("trolley")
     # trolleys 0.65 m closer than the payload is long: hoisting up splays the cables,
     # and the reach guard stops it before the four-bar locks
-    rt.pendant.press("hoist", +1, unit="both", source="test", hold_s=60)
+    rt.press("hoist", +1, unit="both", source="test", hold_s=60)
     run(rt, 20.0, every=0.1)
-    a = rt.snapshot()["axes"]
-    sep = a["trolley_2"]["position"] - a["trolley_1"]["position"]
-    reach = abs(sep - 2.3) / (a["hoist_1"]["position"] + a["hoist_2"]["position"])
+    a = rt.snapshot().axes
+    sep = a["trolley_2"].position - a["trolley_1"].position
+    reach = abs(sep - 2.3) / (a["hoist_1"].position + a["hoist_2"].position)
     assert 0.45 < reach <= 0.5 + 1e-6
     assert rt.snapshot()["status"] == "ok"
-    assert a["hoist_1"]["velocity"] == 0.0
+    assert a["hoist_1"].velocity == 0.0
 
 
 def test_hoist_stops_at_cable_minimum():
-    rt = Runtime()
-    rt.pendant.press("hoist", +1, unit="both", source="test", hold_s=60)  # up: cables shorten
+    rt = Runtime(clock=HandClock())
+    rt.press("hoist", +1, unit="both", source="test", hold_s=60)  # up: cables shorten
     run(rt, 16.0, every=0.1)
-    a = rt.snapshot()["axes"]
+    a = rt.snapshot().axes
     lo = rt.config.limits.cable_min
-    assert lo - 1e-9 <= a["hoist_1"]["position"] <= lo + 1e-3
-    assert a["hoist_1"]["velocity"] == 0.0
-    rt.pendant.release()
-    rt.pendant.press("hoist", -1, unit=2, source="test", hold_s=60)  # lower hoist 2 only
+    assert lo - 1e-9 <= a["hoist_1"].position <= lo + 1e-3
+    assert a["hoist_1"].velocity == 0.0
+    rt.release()
+    rt.press("hoist", -1, unit=2, source="test", hold_s=60)  # lower hoist 2 only
     run(rt, 3.0, every=0.1)
-    a = rt.snapshot()["axes"]
-    assert a["hoist_2"]["position"] > a["hoist_1"]["position"] + 0.2
+    a = rt.snapshot().axes
+    assert a["hoist_2"].position > a["hoist_1"].position + 0.2
     assert rt.snapshot()["status"] == "ok"
 
 
 def test_every_hold_lapses_on_the_wall_clock_unless_renewed():
-    rt = Runtime()
     now = [50.0]
-    rt.pendant.clock = lambda: now[0]  # leases run on the wall clock, moved by hand here
-    rt.pendant.press("bridge", +1, source="rest")  # no hold_s: the 0.5 s REST lease
-    rt.pendant.press("trolley", +1, source="ws:3", hold_s=0.5)
+    rt = Runtime(clock=lambda: now[0])  # leases run on the wall clock, moved by hand here
+    rt.press("bridge", +1, source="rest")  # no hold_s: the 0.5 s REST lease
+    rt.press("trolley", +1, source="ws:3", hold_s=0.5)
     now[0] += 0.4
-    rt.pendant.press("bridge", +1, source="rest")  # the same press again renews it
-    rt.pendant.renew("ws:3")  # any websocket message does
+    rt.press("bridge", +1, source="rest")  # the same press again renews it
+    rt.renew("ws:3")  # any websocket message does
     now[0] += 0.4  # 0.8 s after the first presses: both still held
     run(rt, 0.01)
-    assert rt.pendant.state()["held"] == ["bridge+1", "trolley_1+1", "trolley_2+1"]
-    assert rt.pendant.counts["press:bridge+1"] == 1  # a renewal is no new push
+    assert rt.pendant_state().held == ("bridge+1", "trolley_1+1", "trolley_2+1")
+    assert rt.pendant_state().counts["press:bridge+1"] == 1  # a renewal is no new push
     now[0] += 0.11  # past both leases: released, logged as the dead man
     run(rt, 0.01)
-    assert rt.pendant.state()["held"] == []
-    lapsed = [e for e in rt.pendant.events if e.action == "deadman"]
+    assert rt.pendant_state().held == ()
+    lapsed = [e for e in rt.pendant_log() if e.action == "deadman"]
     assert {e.source for e in lapsed} == {"rest", "ws:3"}
     with pytest.raises(ValueError, match="hold_s"):
-        rt.pendant.press("bridge", +1, source="rest", hold_s=61)
+        rt.press("bridge", +1, source="rest", hold_s=61)
 
 
 def test_the_in_memory_log_is_a_ring_but_a_trial_keeps_its_whole_log(tmp_path):
+    from app.infra.storage import Store
     from app.live.pendant import LOG_KEEP
-    from app.storage import Store
     from app.study.course import Course
     from app.study.trials import TrialMonitor, TrialSpec
 
-    rt = Runtime()
+    rt = Runtime(clock=HandClock())
     store = Store(tmp_path)
     mon = TrialMonitor(rt, Course(), TrialSpec(1.0, True), participant="p1", store=store)
     n = LOG_KEEP + 2500
     for _ in range(n):
-        rt.pendant.release("bridge", source="ws:9")  # each one is logged
+        rt.release("bridge", source="ws:9")  # each one is logged
     assert rt.pendant_log_length() == n
     assert len(rt.pendant_log(0)) == LOG_KEEP  # memory holds the latest LOG_KEEP only
-    assert rt.pendant_log(0)[0] is rt.pendant.events[n - LOG_KEEP]
+    assert rt.pendant_log(0)[0] is rt.pendant_log(n - LOG_KEEP)[0]
     mon.abort("test")
     logged = store.events(mon.trial_id)
     assert sum(e["action"] == "release" for e in logged) == n  # SQLite has all of it
@@ -304,20 +303,20 @@ def test_the_in_memory_log_is_a_ring_but_a_trial_keeps_its_whole_log(tmp_path):
 def test_the_predicted_stop_is_where_the_axis_stops(shaped, mode):
     """Taken while the axis still runs (held, coasting through its shaper, or in a fixed
     step), the prediction must be the position the physics ends at."""
-    rt = Runtime()
+    rt = Runtime(clock=HandClock())
     rt.set_shaper("bridge", None, None, shaped)
-    rt.pendant.set_mode(mode)
-    rt.pendant.press("bridge", +1, source="test", hold_s=60)
+    rt.set_pendant_mode(mode)
+    rt.press("bridge", +1, source="test", hold_s=60)
     rt.advance(1.5)
-    held = rt.snapshot()["axes"]["bridge"]["stop_at"]  # if let go now
-    rt.pendant.release(source="test")
+    held = rt.snapshot().axes["bridge"].stop_at  # if let go now
+    rt.release(source="test")
     rt.advance(0.2)  # an unshaped stop from full speed takes 0.33 s
-    coasting = rt.snapshot()["axes"]["bridge"]
-    assert coasting["velocity"] != 0.0  # still moving when predicted
+    coasting = rt.snapshot().axes["bridge"]
+    assert coasting.velocity != 0.0  # still moving when predicted
     run(rt, 12.0)
     final = rt.drive("bridge").position
     assert rt.at_rest() and final > 2.3
-    assert coasting["stop_at"] == pytest.approx(final, abs=1e-9)
+    assert coasting.stop_at == pytest.approx(final, abs=1e-9)
     if mode == "step":  # a fixed step ends where it ends, whenever it is asked
         assert held == pytest.approx(final, abs=1e-9)
 
@@ -352,14 +351,14 @@ def test_live_rows_show_hoisting_up_as_positive():
     hoisting up is a negative rate there; the panel shows it as positive."""
     from app.viser.drive_panel import CSV_HEADER, live_csv, live_rows
 
-    rt = Runtime()
-    rt.pendant.press("hoist", 1, source="test", hold_s=60)
+    rt = Runtime(clock=HandClock())
+    rt.press("hoist", 1, source="test", hold_s=60)
     for _ in range(30):
         rt.advance(0.05)
-    raw = np.array(rt.history, dtype=float)
-    shown = live_rows(rt.history, 60.0)
+    raw = rt.history()
+    shown = live_rows(rt.history(60.0))
     k = CSV_HEADER.index("hoist_1_up_m_s")
     assert raw[-1, k] < 0 < shown[-1, k] and shown[-1, k] == -raw[-1, k]
     assert rt.cable_lengths()[0] < rt.config.cable_length_1  # it did go up
-    lines = live_csv(rt.history).decode().splitlines()
+    lines = live_csv(rt.history()).decode().splitlines()
     assert lines[0].split(",") == list(CSV_HEADER) and len(lines) == len(shown) + 1

@@ -61,7 +61,7 @@ def test_tension_arrows_run_along_the_cables_and_balance_the_weight_at_rest():
     rise = (pts[:, 1, 2] - pts[:, 0, 2]).sum() / TENSION_M
     assert rise == pytest.approx(1.0, rel=1e-4)
     for i, (tk, hk) in enumerate((("trolley1", "hook1"), ("trolley2", "hook2"))):
-        along = np.subtract(snap["trolleys"][tk], snap["hooks"][hk])
+        along = np.subtract(getattr(snap.trolleys, tk), getattr(snap.hooks, hk))
         arrow = pts[i, 1] - pts[i, 0]
-        assert np.allclose(pts[i, 0], snap["hooks"][hk], atol=1e-5)
+        assert np.allclose(pts[i, 0], getattr(snap.hooks, hk), atol=1e-5)
         assert np.dot(arrow, along) == pytest.approx(np.linalg.norm(arrow) * np.linalg.norm(along))

@@ -11,9 +11,9 @@ import pytest
 from fastapi.testclient import TestClient
 
 from app.api import create_app
-from app.design import DesignRequest, design
+from app.design.service import DesignRequest, design
+from app.infra.storage import Store
 from app.live.runtime import Runtime
-from app.storage import Store
 from shapers import SHAPER_TYPES, TargetMode, parse_design, parse_spec, sma_design, to_spec
 
 # design targets: two bridge-like modes, the second damped (SPEC thesis-like values)

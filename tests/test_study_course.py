@@ -62,10 +62,10 @@ def test_a_swinging_payload_is_counted_once_per_contact():
     cfg = cfg.replace(start_x=0.5 * (post.x0 + post.x1), start_y=park_y + 0.3)
     rt = Runtime(cfg, rate_hz=200)
     rt.set_shaper("trolley", None, None, False)  # unshaped: the move leaves a swing
-    rt.pendant.set_mode("step")
-    rt.pendant.set_steps(step_y=0.3)
+    rt.set_pendant_mode("step")
+    rt.set_steps(step_y=0.3)
     mon = TrialMonitor(rt, course, TrialSpec(d, shaped=False))
-    rt.pendant.press("trolley", -1, source="test")  # 0.3 m toward the post: it swings on
+    rt.press("trolley", -1, source="test")  # 0.3 m toward the post: it swings on
     contacts, was, ticks_in = 0, False, 0
     for _ in range(int(20 / 0.02)):
         rt.advance(0.02, publish=False)

@@ -3,8 +3,8 @@
 import pytest
 import viser
 
+from app.infra.storage import Store
 from app.live.runtime import Runtime
-from app.storage import Store
 from app.viser.scene import CraneScene
 from app.viser.study_panel import StudyPanel
 
@@ -37,11 +37,11 @@ def test_session_trial_runs_and_is_stored(panel):
     assert panel.start.disabled and not panel.abort.disabled  # one trial at a time
     rt = panel.rt
     assert rt.config.payload_length == 2.4 and rt.config.damping  # the study crane
-    assert rt.pendant.mode == "step"
-    rt.pendant.press("trolley", 1, source="viser:test", hold_s=60)  # the trolley leg: a step
+    assert rt.pendant_state().mode == "step"
+    rt.press("trolley", 1, source="viser:test", hold_s=60)  # the trolley leg: a step
     while not rt.axis_idle("trolley") and rt.sim_time < 60:
         rt.advance(0.5)
-    rt.pendant.press("bridge", 1, source="viser:test", hold_s=60)  # then the bridge leg
+    rt.press("bridge", 1, source="viser:test", hold_s=60)  # then the bridge leg
     while panel.session.monitor.state != "done" and rt.sim_time < 120:
         rt.advance(0.5)
     redrawn(panel)
@@ -55,7 +55,7 @@ def test_session_trial_runs_and_is_stored(panel):
 def test_abort_marks_trial_aborted(panel):
     panel._new_session()
     panel._start_trial()
-    panel.rt.pendant.press("bridge", 1, source="viser:test", hold_s=60)
+    panel.rt.press("bridge", 1, source="viser:test", hold_s=60)
     panel.rt.advance(1.0)
     panel._abort()
     rows = panel.store.trials(panel.session.study_id)

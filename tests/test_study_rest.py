@@ -8,8 +8,8 @@ import viser
 from fastapi.testclient import TestClient
 
 from app.api import create_app
+from app.infra.storage import Store
 from app.live.runtime import Runtime
-from app.storage import Store
 from app.viser.scene import CraneScene
 from app.viser.study_panel import StudyPanel
 
@@ -69,7 +69,7 @@ def test_rest_study_stores_the_same_trials_as_the_study_tab(rest_run, tmp_path):
         s = panel.session
         while not s.complete:
             panel._start_trial()
-            drive_trial(rt, lambda a: rt.pendant.step(a, 1, source="viser:test"))
+            drive_trial(rt, lambda a: rt.step(a, 1, source="viser:test"))
         panel.finishing.result(timeout=30)
         tab = rows(store, s.study_id)
     finally:

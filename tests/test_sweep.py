@@ -141,8 +141,8 @@ def test_the_2d_robustness_map_matches_separate_modal_analyses(tmp_path):
         from fastapi.testclient import TestClient
 
     from app.api import create_app
+    from app.infra.storage import Store
     from app.live.runtime import Runtime
-    from app.storage import Store
     from plant import axis_modes
     from shapers import parse_spec
 
@@ -174,10 +174,10 @@ def test_the_reports_sweeps_run_on_the_given_scheduler(cluster, tmp_path):
     the report's own task."""
     import csv
 
-    from app.follow import schedule
-    from app.report import sweep
-    from app.report_hoisting import residual_while_hoisting
-    from app.report_tasks import move_rows
+    from app.design.follow import schedule
+    from app.report.document import sweep
+    from app.report.hoisting import residual_while_hoisting
+    from app.report.tasks import move_rows
     from app.sweep.engine import Engine
     from plant import nominal, simulate_move
 
@@ -189,7 +189,7 @@ def test_the_reports_sweeps_run_on_the_given_scheduler(cluster, tmp_path):
         lambda dask_scheduler: dict(dask_scheduler.task_prefixes["move_rows"].state_counts)
     )
     assert ran["memory"] >= 2  # chunks computed on the worker the test started
-    assert move_rows.__module__ == "app.report_tasks"
+    assert move_rows.__module__ == "app.report.tasks"
     rows = list(csv.DictReader((tmp_path / "residual_while_hoisting.csv").open()))
     c = nominal()
     for r in (rows[0], rows[-1]):  # bridge to 0.5 m, trolley to 2.5 m

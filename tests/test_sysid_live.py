@@ -13,8 +13,8 @@ with warnings.catch_warnings():
     from fastapi.testclient import TestClient
 
 from app.api import create_app
-from app.live.runtime import ConflictError, Runtime
-from app.storage import Store
+from app.infra.storage import Store
+from app.live.runtime import CHANNELS, ConflictError, Runtime
 from app.sysid.camera import Camera
 from app.sysid.live import (
     IdentificationAbortedError,
@@ -24,6 +24,10 @@ from app.sysid.live import (
 )
 from plant import axis_modes
 from shapers import residual_vibration
+
+
+def drive_positions(rt) -> np.ndarray:
+    return np.array([rt.drive(ch).position for ch in CHANNELS])
 
 
 def nearest_error(found_hz, ref_hz):
@@ -54,12 +58,12 @@ def test_bridge_run_recovers_modal_frequencies_and_puts_everything_back():
     after = rt.shaper("bridge")
     assert after["spec"] == before["spec"] and after["enabled"] is False
     assert after["times"] == pytest.approx(before["times"])
-    assert not any(k[1] == "sysid" for k in rt.pendant.holds)
+    assert "sysid" not in rt.pendant_state().sources
     # the axis was following the crane's modes, and follows them again: a hoist retunes it
     assert before["follow"] and after["follow"] and after["follow_type"] == "zv"
-    rt.pendant.press("hoist", 1, source="test", hold_s=60)
+    rt.press("hoist", 1, source="test", hold_s=60)
     rt.advance(3.0)
-    rt.pendant.release(source="test")
+    rt.release(source="test")
     rt.advance(2.0)
     f_now = [m.frequency_hz for m in axis_modes(rt.current_config(), "bridge")]
     retuned = rt.shaper_sequence("bridge")
@@ -92,14 +96,14 @@ def test_operator_press_aborts_releases_and_restores():
 
     def take_over(run):
         if run.state == "recording" and not pressed:
-            pressed.append(rt.pendant.press("trolley", 1, source="rest"))
+            pressed.append(rt.press("trolley", 1, source="rest"))
 
     run = LiveIdentification(rt, LiveSettings(record_s=20.0), on_change=take_over)
     with pytest.raises(IdentificationAbortedError, match="operator took over"):
         run.run()
     assert run.state == "aborted"
     assert rt.shaper("bridge")["spec"] == spec
-    assert not any(k[1] == "sysid" for k in rt.pendant.holds)
+    assert "sysid" not in rt.pendant_state().sources
     assert rt.axis_idle("bridge")
 
 
@@ -110,7 +114,7 @@ def test_operator_driving_the_same_axis_gets_the_shaper_back_when_it_stops():
 
     def take_over(rt):  # physics thread: grab the bridge once it is under way
         if not pressed and rt.drive("bridge").velocity > 0.2:
-            pressed.append(rt.pendant.press("bridge", 1, source="rest"))
+            pressed.append(rt.press("bridge", 1, source="rest"))
 
     rt.add_observer(take_over)
     run = LiveIdentification(rt, LiveSettings(record_s=20.0))
@@ -119,7 +123,7 @@ def test_operator_driving_the_same_axis_gets_the_shaper_back_when_it_stops():
     rt.advance(1.0)
     assert not rt.axis_idle("bridge")  # the operator still holds the bridge
     assert rt.shaper("bridge")["spec"].startswith("sysid")  # cannot change while moving
-    rt.pendant.release(source="rest")
+    rt.release(source="rest")
     rt.advance(6.0)
     assert rt.axis_idle("bridge")
     assert rt.shaper("bridge")["spec"] == spec  # put back as soon as it stopped
@@ -147,17 +151,17 @@ def test_reset_or_new_configuration_mid_run_aborts(action):
 
 def test_refuses_a_moving_or_stopped_crane_and_bad_settings():
     rt = Runtime()
-    rt.pendant.press("bridge", 1, source="test", hold_s=60)
+    rt.press("bridge", 1, source="test", hold_s=60)
     rt.advance(0.5)
     with pytest.raises(ConflictError, match="at rest"):
         LiveIdentification(rt, LiveSettings()).start()
-    rt.pendant.release(source="test")
+    rt.release(source="test")
     rt.advance(6.0)  # stop through the bridge shaper (about 3 s long)
     assert rt.at_rest()
-    rt.pendant.emergency_stop()
+    rt.emergency_stop()
     with pytest.raises(ConflictError, match="e-stop"):
         LiveIdentification(rt, LiveSettings()).start()
-    rt.pendant.reset()
+    rt.reset_estop()
     for bad, field in [
         ({"axis": "hoist"}, "axis"),
         ({"distance_m": 20.0}, "distance_m"),
@@ -175,22 +179,22 @@ def test_refuses_a_moving_or_stopped_crane_and_bad_settings():
 def test_steady_puts_the_load_at_equilibrium_in_place():
     rt = Runtime()
     rt.set_shaper("bridge", None, None, False)
-    rt.pendant.press("bridge", 1, source="test", hold_s=60)
+    rt.press("bridge", 1, source="test", hold_s=60)
     rt.advance(2.0)
-    rt.pendant.release(source="test")
+    rt.release(source="test")
     swing = []
     for _ in range(30):
         rt.advance(0.1)
         swing.append(abs(rt.hook_angles()[0]))
     assert rt.at_rest() and max(swing) > math.radians(1.0)  # it swings after the move
-    dp = rt.sim.dp.copy()
+    dp = drive_positions(rt)
     rt.steady()
-    assert np.allclose(rt.sim.dp, dp)
+    assert np.allclose(drive_positions(rt), dp)
     a0 = np.array(rt.hook_angles())
     rt.advance(5.0)
     # at rest means at equilibrium: nothing moves in the next 5 s
     assert np.allclose(rt.hook_angles(), a0, atol=1e-7)
-    assert np.allclose(rt.sim.dp, dp)
+    assert np.allclose(drive_positions(rt), dp)
 
 
 def test_listed_cancelled_frequency_really_leaves_no_residual():

@@ -15,8 +15,8 @@ with warnings.catch_warnings():
     from fastapi.testclient import TestClient
 
 from app.api import create_app
+from app.infra.storage import Store
 from app.live.runtime import Runtime
-from app.storage import Store
 from shapers import parse_spec
 
 

@@ -16,8 +16,8 @@ with warnings.catch_warnings():
     from fastapi.testclient import TestClient
 
 from app.api import create_app
+from app.infra.storage import Store
 from app.live.runtime import Runtime
-from app.storage import Store
 from app.study.collision import crane_hits_box, segment_hits_box, sphere_hits_box, triangle_hits_box
 from app.study.course import Box, Course, inside
 from app.study.protocols import cbo, load_protocol, mbo, pmbt, study_config
@@ -96,8 +96,8 @@ def test_course_geometry():
 def new_trial(tmp_path=None, distance=1.0, shaped=True, mode="hold"):
     rt = Runtime(study_config(), rate_hz=500)
     rt.set_shaper("bridge", None, None, shaped)
-    rt.pendant.set_mode(mode)
-    rt.pendant.set_steps(step_x=distance)
+    rt.set_pendant_mode(mode)
+    rt.set_steps(step_x=distance)
     store = Store(tmp_path) if tmp_path else None
     return rt, TrialMonitor(
         rt, Course(), TrialSpec(distance, shaped), participant="p1", store=store
@@ -109,7 +109,7 @@ def test_ready_until_first_motion_then_completion_rule():
     for _ in range(50):
         rt.advance(0.02)
         assert mon.update() == "ready"  # nobody touched anything
-    rt.pendant.press("bridge", 1, source="test", hold_s=60)  # one fixed step of exactly 1.0 m
+    rt.press("bridge", 1, source="test", hold_s=60)  # one fixed step of exactly 1.0 m
     while mon.update() in ("ready", "running") and rt.sim_time < 60:
         rt.advance(0.02)
     assert mon.state == "done"
@@ -124,7 +124,7 @@ def test_ready_until_first_motion_then_completion_rule():
 
 def test_marks_leaving_target_restart_the_settle_clock():
     rt, mon = new_trial(mode="step", shaped=False)
-    rt.pendant.press("bridge", 1, source="test", hold_s=60)
+    rt.press("bridge", 1, source="test", hold_s=60)
     entries = 0
     was_in = False
     while mon.update() in ("ready", "running") and rt.sim_time < 120:
@@ -138,7 +138,7 @@ def test_marks_leaving_target_restart_the_settle_clock():
 
 def test_abort_and_restart_marks_open_trial_aborted(tmp_path):
     rt, mon = new_trial(tmp_path)
-    rt.pendant.press("bridge", 1, source="test", hold_s=60)
+    rt.press("bridge", 1, source="test", hold_s=60)
     rt.advance(0.5)
     mon.update()
     assert mon.state == "running"
@@ -151,7 +151,7 @@ def test_abort_and_restart_marks_open_trial_aborted(tmp_path):
     assert t["status"] == "running"
     # an explicit abort records the reason and the events so far
     rt2, mon2 = new_trial(tmp_path)
-    rt2.pendant.press("bridge", 1, source="test", hold_s=60)
+    rt2.press("bridge", 1, source="test", hold_s=60)
     rt2.advance(0.3)
     mon2.update()
     mon2.abort("experimenter stopped it")
@@ -167,14 +167,14 @@ def test_abort_and_restart_marks_open_trial_aborted(tmp_path):
 def test_collision_counted_once_per_episode():
     rt, mon = new_trial(mode="hold")
     # an obstacle right in the payload's path, low enough for the plate to strike
-    x = rt.sim.y[0] + 0.8
+    x = rt.payload_state()[0] + 0.8
     mon.posts = [Box(x, x + 0.2, 3.0, 5.5, 0.0, 2.5)]
-    rt.pendant.press("bridge", 1, source="test", hold_s=60)
+    rt.press("bridge", 1, source="test", hold_s=60)
     for _ in range(300):
         rt.advance(0.02)
         mon.update()
     assert mon.collisions == 1  # one long contact, not one per step
-    assert any(e.action == "collision" for e in rt.pendant.events)
+    assert any(e.action == "collision" for e in rt.pendant_log())
 
 
 # -- statistics against scipy on known data -------------------------------------------------

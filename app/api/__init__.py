@@ -9,15 +9,16 @@ from fastapi.encoders import jsonable_encoder
 from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
+from fastapi_offline import FastAPIOffline
 
 from app import __version__
-from app.access import AccessGuard, AccessPolicy
 from app.api import crane, design, identify, moves, pendant, shapers, stream, study, trials
 from app.api.body_limit import BodyLimit
-from app.design_jobs import DesignRunner
-from app.jsonsafe import json_safe
+from app.design.jobs import DesignRunner
+from app.infra.access import AccessGuard, AccessPolicy
+from app.infra.jsonsafe import json_safe
+from app.infra.storage import Store
 from app.live.runtime import Runtime
-from app.storage import Store
 from app.study.session import StudySlot
 from app.sysid.live import LiveRuns
 
@@ -39,9 +40,12 @@ def create_app(
 ) -> FastAPI:
     """Build the REST app around a runtime and a store (fresh ones by default).
 
-    `access` says who may drive: origins, loopback host names, a token (app.access).
+    `access` says who may drive: origins, loopback host names, a token (app.infra.access).
     """
-    app = FastAPI(
+    # /docs and /redoc from the package's own copies of Swagger UI and ReDoc: a crane's
+    # network has no internet, and FastAPI's default pages load them from a CDN
+    app = FastAPIOffline(
+        favicon_url="/favicon.ico",
         title="dualhoist",
         version=__version__,
         description="Live dual-hoist bridge crane: pendant, state, configuration, shapers, moves.",
@@ -66,7 +70,9 @@ def create_app(
     def health() -> dict:
         rt = app.state.runtime
         return {
-            "status": "ok",
+            # a latched fault (a slack cable, a numerical or internal error) is not ok
+            "status": "fault" if rt.fault else "ok",
+            "fault": rt.fault or None,
             "version": __version__,
             "sim_time": rt.sim_time,
             "viser": app.state.viser_url,

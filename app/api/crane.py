@@ -7,6 +7,7 @@ from typing import Annotated
 from fastapi import APIRouter, Body, HTTPException, Response
 
 from app.api.deps import RuntimeDep, config_error, field_error
+from app.api.schemas import RuntimeSettings
 from app.live.runtime import ConflictError
 from plant import CraneConfig
 
@@ -15,8 +16,9 @@ router = APIRouter(prefix="/api", tags=["crane"])
 
 @router.get("/state")
 def state(rt: RuntimeDep) -> Response:
-    """The live snapshot (axes, hooks, angles, tensions, pendant), its JSON made once."""
-    return Response(rt.snapshot().json, media_type="application/json")
+    """The live crane now (axes, shapers, hooks, angles, tensions, pendant): built at the
+    request from the owner's present state, so it shows every command already answered."""
+    return Response(rt.state().json, media_type="application/json")
 
 
 @router.get("/config")
@@ -52,13 +54,31 @@ def put_config(
 def get_modes(rt: RuntimeDep) -> dict:
     """The modes at the cable lengths the crane has now: they follow hoisting (`exact`:
     a modal analysis at these lengths; false while hoisting: the interpolated map)."""
-    f = rt.follower
-    return {
-        "modes": [m.to_dict() for m in f.modes],
-        "cable_lengths": list(f.lengths),
-        "exact": f.exact,
-        "map_ready": f.has_map,  # the interpolant over cable lengths (built at start)
-    }
+    return rt.modes_state().to_dict()
+
+
+def _runtime(rt) -> dict:
+    return {"paused": rt.paused, "time_scale": rt.time_scale, "status": rt.status,
+            "time": rt.sim_time}  # fmt: skip
+
+
+@router.get("/runtime")
+def get_runtime(rt: RuntimeDep) -> dict:
+    """The clock: paused or not, its time scale (simulated s per wall s), the time."""
+    return _runtime(rt)
+
+
+@router.put("/runtime")
+def put_runtime(body: RuntimeSettings, rt: RuntimeDep) -> dict:
+    """Pause or resume the clock and/or set its time scale (0.1-16)."""
+    if body.time_scale is not None:
+        try:
+            rt.set_time_scale(body.time_scale)
+        except ValueError as exc:
+            raise field_error("time_scale", str(exc)) from None
+    if body.paused is not None:
+        rt.pause() if body.paused else rt.resume()
+    return _runtime(rt)
 
 
 @router.post("/runtime/{action}")
@@ -72,4 +92,4 @@ def runtime_action(action: str, rt: RuntimeDep) -> dict:
         rt.reset()
     else:
         raise HTTPException(404, detail=f"unknown action {action!r}: pause, resume or reset")
-    return {"paused": rt.paused, "status": rt.status, "time": rt.sim_time}
+    return _runtime(rt)

@@ -7,7 +7,7 @@ from typing import Annotated
 from fastapi import Depends, HTTPException, Path, Query, Request
 from fastapi.concurrency import run_in_threadpool
 
-from app.design_jobs import DesignBudgetError, DesignBusyError, DesignRunner
+from app.design.jobs import DesignBudgetError, DesignBusyError, DesignRunner
 from app.live.runtime import Runtime
 from shapers import ImpulseSequence, parse_spec
 

@@ -13,13 +13,15 @@ from app.api.deps import DesignsDep, RuntimeDep, budget_error, config_error, fie
 from app.api.schemas import (
     ApplyRequest,
     EvaluateRequest,
-    RecommendMode,
     RecommendRequest,
     RobustnessRequest,
     SaveDesignRequest,
     TryRequest,
 )
-from app.design import (
+from app.design.jobs import DesignBudgetError, DesignBusyError, DesignRunner
+from app.design.modes import mode_body
+from app.design.recommend import recommend_payload
+from app.design.service import (
     DesignRequest,
     ModeSpec,
     design_modes,
@@ -28,11 +30,9 @@ from app.design import (
     robustness_map,
     try_move,
 )
-from app.design_jobs import DesignBudgetError, DesignBusyError, DesignRunner
-from app.jsonsafe import json_safe
+from app.infra.jsonsafe import json_safe
+from app.infra.storage import Store
 from app.live.runtime import ConflictError
-from app.recommend import recommend_payload
-from app.storage import Store
 from plant import select_axis_modes
 from shapers import ImpulseSequence
 
@@ -129,9 +129,9 @@ async def post_recommend(body: RecommendRequest, rt: RuntimeDep, designs: Design
     current = rt.current_config()
     if modes is None:
         axis_now = select_axis_modes(rt.modes, body.axis)
-        modes = [RecommendMode(frequency_hz=m.frequency_hz, damping_ratio=m.damping_ratio)
-                 for m in axis_now]  # fmt: skip
-    step = body.step or (rt.pendant.step_x if body.axis == "bridge" else rt.pendant.step_y)
+        modes = [mode_body(m) for m in axis_now]
+    p = rt.pendant_state()
+    step = body.step or (p.step_x if body.axis == "bridge" else p.step_y)
     payload = {"config": current.to_dict(), "axis": body.axis, "uncertainty": body.uncertainty,
                "modes": [[m.frequency_hz, m.damping_ratio] for m in modes], "vtol": body.vtol,
                "cable_range": body.cable_range, "step": step}  # fmt: skip

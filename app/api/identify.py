@@ -9,7 +9,7 @@ from fastapi.concurrency import run_in_threadpool
 from pydantic import BaseModel, Field
 
 from app.api.deps import budget_error, field_error
-from app.design_jobs import DesignBusyError
+from app.design.jobs import DesignBusyError
 from app.live.runtime import ConflictError
 from app.sysid.camera import Camera
 from app.sysid.live import LiveRuns, LiveSettings

@@ -1,4 +1,5 @@
-"""/api/moves: a headless move on a copy of the plant (same JSON as `dualhoist move`)."""
+"""/api/moves: a headless move on a copy of the plant: the one move path of
+`dualhoist move` (app.move_run), so both give the same JSON and the same refusals."""
 
 from __future__ import annotations
 
@@ -7,11 +8,13 @@ from fastapi.concurrency import run_in_threadpool
 
 from app.api.deps import DesignsDep, RuntimeDep, config_error, field_error, spec_field
 from app.api.schemas import MoveRequest
-from app.follow import follow_design, parse_follow, schedule
-from app.jsonsafe import json_safe
-from plant import CraneConfig, simulate_move
+from app.design.follow import parse_follow
+from app.infra.jsonsafe import json_safe
+from app.move_run import MoveSettings, check_move, run_move
+from plant import CraneConfig
 
 router = APIRouter(prefix="/api", tags=["moves"])
+FIELDS = ("trolley", "bridge", "hoist_to", "trolley_shaper", "bridge_shaper", "pause")
 
 
 @router.post("/moves")
@@ -31,35 +34,18 @@ async def post_move(body: MoveRequest, rt: RuntimeDep, designs: DesignsDep) -> d
     shapers = {}
     for name in ("trolley_shaper", "bridge_shaper"):
         spec = getattr(body, name)
-        axis = name.removesuffix("_shaper")
         try:
-            kind = parse_follow(spec)
-            if kind is not None and hoist_to == (None, None):  # the modes it has
-                s = follow_design(cfg, axis, kind)
-                shapers[name] = (s.times, s.amplitudes)
-            elif kind is not None:  # designed along the hoist (length scheduling)
-                shapers[name] = schedule(cfg, axis, hoist_to, kind)
-        except ValueError as exc:
-            raise field_error(name, str(exc)) from None
-        if kind is None and spec:
-            s = await spec_field(designs, name, spec)
-            shapers[name] = (s.times, s.amplitudes)
-    if body.trolley == 0 and body.bridge == 0 and hoist_to == (None, None):
-        raise field_error("bridge", "nothing to move: give trolley and/or bridge distances")
+            follow = parse_follow(spec) is not None
+        except ValueError as exc:  # worded as the one move path words it
+            raise field_error(name, f"{name}: {exc}") from None
+        # a design spec is parsed in a child on the time budget; follow is the move's own
+        shapers[name] = spec if (follow or not spec) else await spec_field(designs, name, spec)
+    move = MoveSettings(body.trolley, body.bridge, body.pause, shapers["trolley_shaper"],
+                        shapers["bridge_shaper"], body.duration, hoist_to)  # fmt: skip
     try:
-        res = await run_in_threadpool(
-            simulate_move,
-            cfg,
-            body.trolley,
-            body.bridge,
-            body.pause,
-            shapers.get("trolley_shaper"),
-            shapers.get("bridge_shaper"),
-            body.duration,
-            hoist_to=hoist_to,
-        )
+        check_move(move)
+        res = await run_in_threadpool(run_move, cfg, move)
     except ValueError as exc:
-        field = str(exc).split(":")[0] if ":" in str(exc) else "bridge"
-        known = ("trolley", "bridge", "hoist_to")
-        raise field_error(field if field in known else "bridge", str(exc)) from None
+        field, sep, _ = str(exc).partition(":")
+        raise field_error(field if sep and field in FIELDS else "bridge", str(exc)) from None
     return json_safe(res.to_dict())

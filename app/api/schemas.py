@@ -4,9 +4,10 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import BaseModel, Field
+from pydantic import BaseModel, ConfigDict, Field
 
-from app.live.pendant import MAX_HOLD_S, REST_LEASE_S
+from app.design.modes import ModeBody
+from app.live.limits import MAX_HOLD_S, REST_LEASE_S, STEP_MAX_M, STEP_MIN_M, TIME_SCALE_RANGE
 from shapers import MAX_DURATION_S, MAX_SPEC_IMPULSES
 from shapers.registry import MAX_SPEC_CHARS
 
@@ -35,10 +36,23 @@ class ReleaseRequest(BaseModel):
     unit: Literal[1, 2, "both"] = "both"
 
 
+class RuntimeSettings(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True)
+    time_scale: float | None = Field(
+        None, ge=TIME_SCALE_RANGE[0], le=TIME_SCALE_RANGE[1],
+        description="simulated seconds per wall second",
+    )  # fmt: skip
+    paused: bool | None = None
+
+
 class PendantSettings(BaseModel):
     mode: Literal["hold", "step"] | None = None
-    step_x: float | None = Field(None, gt=0, le=10, description="fixed-step bridge distance, m")
-    step_y: float | None = Field(None, gt=0, le=8.5, description="fixed-step trolley distance, m")
+    step_x: float | None = Field(
+        None, ge=STEP_MIN_M, le=STEP_MAX_M["step_x"], description="fixed-step bridge distance, m"
+    )
+    step_y: float | None = Field(
+        None, ge=STEP_MIN_M, le=STEP_MAX_M["step_y"], description="fixed-step trolley distance, m"
+    )
 
 
 SPEC = Field(
@@ -103,17 +117,12 @@ class RobustnessRequest(SequenceBody):
     n_2: int = Field(11, ge=2, le=41)
 
 
-class RecommendMode(BaseModel):
-    frequency_hz: float = Field(ge=0.01, le=50)
-    damping_ratio: float = Field(0.0, ge=0, lt=1)
-
-
 class RecommendRequest(BaseModel):
     """The candidates over an uncertainty: +/- a fraction of each mode, or the modes over
     a cable-length range (both cables)."""
 
     axis: Literal["trolley", "bridge"]
-    modes: list[RecommendMode] | None = Field(
+    modes: list[ModeBody] | None = Field(
         None, max_length=4, description="default: the axis' modes on the crane as it is now"
     )
     uncertainty: float = Field(0.1, ge=0, le=0.5, description="each mode within +/- this")

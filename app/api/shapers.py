@@ -6,7 +6,7 @@ from fastapi import APIRouter, HTTPException
 
 from app.api.deps import DesignsDep, RuntimeDep, field_error, spec_field
 from app.api.schemas import ShaperUpdate
-from app.follow import parse_follow
+from app.design.follow import parse_follow
 from app.live.runtime import SHAPER_AXES, ConflictError
 from shapers import ImpulseSequence
 

@@ -6,7 +6,7 @@ Messages in: {"type": "press"|"release"|"step", "axis", "direction", "unit"},
 Every message renews this client's holds for WS_LEASE_S; a client that goes silent
 (or away) has its holds released: the pendant page sends a heartbeat every 100 ms
 while anything is held. A message that is not a JSON object gets an error reply,
-and the connection stays open. The access guard (app.access) has already
+and the connection stays open. The access guard (app.infra.access) has already
 refused foreign origins and missing tokens before the handshake.
 """
 
@@ -18,8 +18,7 @@ import json
 
 from fastapi import APIRouter, WebSocket, WebSocketDisconnect
 
-from app.live.pendant import WS_LEASE_S
-from app.live.runtime import SNAPSHOT_HZ
+from app.live.limits import SNAPSHOT_HZ, WS_LEASE_S
 
 router = APIRouter(tags=["stream"])
 _ids = itertools.count(1)
@@ -49,17 +48,17 @@ def _act(rt, msg: dict, source: str) -> dict | None:
     kind = msg.get("type")
     unit = msg.get("unit", "both")
     if kind == "press":
-        rt.pendant.press(msg.get("axis"), msg.get("direction"), unit, source, hold_s=WS_LEASE_S)
+        rt.press(msg.get("axis"), msg.get("direction"), unit, source, hold_s=WS_LEASE_S)
     elif kind == "release":
-        rt.pendant.release(msg.get("axis"), unit, source)
+        rt.release(msg.get("axis"), unit, source)
     elif kind == "step":
-        rt.pendant.step(msg.get("axis"), msg.get("direction"), unit, source)
+        rt.step(msg.get("axis"), msg.get("direction"), unit, source)
     elif kind == "mode":
-        rt.pendant.set_mode(msg.get("mode"), source)
+        rt.set_pendant_mode(msg.get("mode"), source)
     elif kind == "estop":
-        rt.pendant.emergency_stop(source)
+        rt.emergency_stop(source)
     elif kind == "reset":
-        rt.pendant.reset(source)
+        rt.reset_estop(source)
     elif kind == "ping":
         return {"type": "pong"}
     elif kind != "heartbeat":
@@ -70,7 +69,7 @@ def _act(rt, msg: dict, source: str) -> dict | None:
 async def _handle(ws: WebSocket, rt, source: str) -> None:
     while True:
         msg = await _receive(ws)
-        rt.pendant.renew(source)  # any message at all says the client is alive
+        rt.renew(source)  # any message at all says the client is alive
         if isinstance(msg, str):
             await ws.send_json({"type": "error", "msg": msg})
             continue
@@ -116,4 +115,4 @@ async def stream(ws: WebSocket) -> None:
     finally:
         for t in tasks:
             t.cancel()
-        rt.pendant.disconnect(source)  # dead man: a lost page stops its motions
+        rt.disconnect(source)  # dead man: a lost page stops its motions

@@ -7,7 +7,7 @@ from fastapi import APIRouter, HTTPException, Request
 from pydantic import BaseModel, Field
 
 from app.api.deps import field_error
-from app.jsonsafe import json_safe
+from app.infra.jsonsafe import json_safe
 from app.live.runtime import ConflictError
 from app.study.session import StudySession, StudySlot
 

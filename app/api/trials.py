@@ -50,6 +50,6 @@ def stats(study_id: RowId, store: StoreDep) -> dict:
     trials = store.trials(study_id)
     if not trials:
         raise HTTPException(404, detail=f"no trials in study {study_id}")
-    from app.jsonsafe import json_safe
+    from app.infra.jsonsafe import json_safe
 
     return json_safe(study_statistics(trials))

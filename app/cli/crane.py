@@ -8,10 +8,12 @@ import json
 
 import numpy as np
 
-from app.jsonsafe import json_safe
+from app.cli.shaper import read_spec
+from app.infra.jsonsafe import json_safe
 from app.move_run import MoveSettings
 from app.move_run import run_move as run_move_settings
 from plant import CraneConfig, modes, preset
+from shapers import ImpulseSequence
 
 MOVE_EPILOG = """examples:
   dualhoist move --bridge 1.2 --json
@@ -154,9 +156,15 @@ def run_modes(args: argparse.Namespace) -> int:
 
 
 def move_settings(args: argparse.Namespace) -> MoveSettings:
-    """The move options of `dualhoist move` (and `sweep`) as settings."""
-    return MoveSettings(args.trolley, args.bridge, args.pause, args.trolley_shaper,
-                        args.bridge_shaper, args.duration, hoist_targets(args))  # fmt: skip
+    """The move options of `dualhoist move` (and `sweep`) as settings; an @FILE shaper is
+    read here, at the edge (only the CLI reads files)."""
+
+    def shaper(spec: str | None) -> str | ImpulseSequence | None:
+        return read_spec(spec) if spec and spec.strip().startswith("@") else spec
+
+    return MoveSettings(args.trolley, args.bridge, args.pause, shaper(args.trolley_shaper),
+                        shaper(args.bridge_shaper), args.duration,
+                        hoist_targets(args))  # fmt: skip
 
 
 def hoist_targets(args: argparse.Namespace) -> tuple[float | None, float | None]:
@@ -191,7 +199,7 @@ def run_move(args: argparse.Namespace) -> int:
             w.writerows(np.column_stack(list(cols.values())).tolist())
         out["csv"] = args.csv
     if args.plot:
-        from app.plots import hooks_png
+        from app.figures.hooks import hooks_png
 
         hooks_png(args.plot, tr, res.command_end_s)
         out["plot"] = args.plot

@@ -90,7 +90,7 @@ def run(args: argparse.Namespace) -> int:
     with blas_limit(args.blas_threads):
         out = _from_csv(args) if args.csv else _simulated(args)
     if args.json:
-        from app.jsonsafe import json_safe
+        from app.infra.jsonsafe import json_safe
 
         print(json.dumps(json_safe(out), indent=2))
         return 0

@@ -6,7 +6,8 @@ from __future__ import annotations
 import argparse
 import json
 
-from app.jsonsafe import json_safe
+from app.design.modes import design_targets
+from app.infra.jsonsafe import json_safe
 
 HELP = """recommend: every candidate (zv, zvd, ei, ei2, ei3, si) over the uncertainty,
   the shortest that holds V_tol over all of it marked:
@@ -45,7 +46,7 @@ def _fraction(text: str, what: str) -> float:
 
 
 def run(args: argparse.Namespace) -> int:
-    from app.recommend import bands_from_fraction, bands_from_lengths, recommend
+    from app.design.recommend import bands_from_fraction, bands_from_lengths, recommend
     from plant import axis_modes, nominal
     from shapers import TargetMode
 
@@ -62,9 +63,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         u = _fraction(args.uncertainty or "0", "--uncertainty")
         model = axis_modes(c, args.axis)  # the nominal crane's, without --freq
-        base = [TargetMode(f, args.zeta) for f in args.freq] or [
-            TargetMode(m.frequency_hz, m.damping_ratio) for m in model
-        ]
+        base = [TargetMode(f, args.zeta) for f in args.freq] or design_targets(model)
         modes = bands_from_fraction(base, u)
     if not 0 < args.step <= 10:
         raise ValueError(f"--step must be in (0, 10] m, got {args.step:g}")

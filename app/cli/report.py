@@ -30,7 +30,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from app.cli.threads import blas_limit
-    from app.report import build_report
+    from app.report.document import build_report
 
     if args.workers is not None and not 1 <= args.workers <= 256:
         raise ValueError("--workers must be within 1-256")

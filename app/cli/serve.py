@@ -82,9 +82,9 @@ def run(args: argparse.Namespace) -> int:
 
     import uvicorn
 
-    from app.access import TOKEN_ENV, policy_for
     from app.api import create_app
-    from app.design_jobs import DesignRunner
+    from app.design.jobs import DesignRunner
+    from app.infra.access import TOKEN_ENV, policy_for
     from app.live.runtime import Runtime
     from app.study.session import StudySlot
     from app.sysid.live import LiveRuns
@@ -102,7 +102,7 @@ def run(args: argparse.Namespace) -> int:
     viser_host = "127.0.0.1" if access.token else args.host
     sock = listen_socket(args.host, args.api_port)  # a bad host or busy port fails first
     Path(args.data_dir).mkdir(parents=True, exist_ok=True)
-    from app.storage import Store
+    from app.infra.storage import Store
 
     store = Store(args.data_dir)
     if store.aborted_at_open:

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from app.cli import recommend as recommend_cli
 from app.cli.recommend import HELP as RECOMMEND_HELP
-from app.jsonsafe import json_safe
+from app.infra.jsonsafe import json_safe
 from shapers import (
     SHAPER_TYPES,
     ImpulseSequence,
@@ -180,7 +180,7 @@ def run(args: argparse.Namespace) -> int:
             out["insensitivity_5pct"] = {"f_low": lo, "f_high": hi, "relative_width": width}
             out["duration_periods"] = seq.duration * min(marks)
     if args.plot:
-        from app.plots import sensitivity_png
+        from app.figures.hooks import sensitivity_png
 
         sensitivity_png(args.plot, seq, f"{out['type']} shaper", marks, args.zeta)
         out["plot"] = args.plot

@@ -87,7 +87,7 @@ def _bar(done: int, total: int, t0: float, last: dict, unit: str = "trials") -> 
 def run(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from app.storage import Store
+    from app.infra.storage import Store
     from app.study.bot import Population
     from app.study.protocols import load_protocol
     from app.study.runner import run_study
@@ -125,12 +125,12 @@ def run(args: argparse.Namespace) -> int:
     )
     stats["elapsed_s"] = time.perf_counter() - t0
     if args.plot:
-        from app.study.figures import study_png
+        from app.figures.study import study_png
 
         study_png(args.plot, store.trials(stats["study_id"]))
         stats["plot"] = args.plot
     if args.json:
-        from app.jsonsafe import json_safe
+        from app.infra.jsonsafe import json_safe
 
         print(json.dumps(json_safe(stats), indent=2))
         return 0
@@ -195,7 +195,7 @@ def calibrate(args: argparse.Namespace) -> int:
 
 
 def export(args: argparse.Namespace) -> int:
-    from app.storage import Store
+    from app.infra.storage import Store
 
     store = Store(args.data_dir)
     _say_aborted(store)

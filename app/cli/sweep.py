@@ -102,11 +102,11 @@ def run(args: argparse.Namespace) -> int:
             writer.close()
     kept.sort(key=lambda r: r["index"])
     if args.plot:
-        from app.sweep.plot import sweep_png
+        from app.figures.sweep import sweep_png
 
         sweep_png(args.plot, kept, [s.split("=")[0].strip() for s in args.set])
     if args.json:
-        from app.jsonsafe import json_safe
+        from app.infra.jsonsafe import json_safe
 
         print(json.dumps(json_safe({"rows": kept, **info}), indent=2))
         return 0

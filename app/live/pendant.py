@@ -21,12 +21,11 @@ from collections import Counter, deque
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from app.live.limits import DEAD_MAN_GAP_S, MAX_HOLD_S, REST_LEASE_S, check_step
+from app.live.snapshot import PendantState
+
 AXES = ("bridge", "trolley", "hoist")
 MODES = ("hold", "step")
-DEAD_MAN_GAP_S = 0.3  # a viser hold whose ticks stop for this long is released
-WS_LEASE_S = 0.5  # a websocket hold lives this long past the client's last message
-REST_LEASE_S = 0.5  # a press without hold_s; repeating the press renews it
-MAX_HOLD_S = 60.0  # the longest lease a press may ask for
 LOG_KEEP = 10_000  # pendant log entries kept in memory
 
 
@@ -313,14 +312,12 @@ class Pendant:
         self._changed("mode")
 
     def set_steps(self, step_x: float | None = None, step_y: float | None = None) -> None:
-        """Fixed-step distances, m; both checked before either changes."""
-        for name, v in (("step_x", step_x), ("step_y", step_y)):
-            if v is not None and not 0 < v <= 10:
-                raise ValueError(f"{name} must be in (0, 10] m, got {v!r}")
+        """Fixed-step distances, m (app.live.limits); both checked before either changes."""
+        new = {n: check_step(n, v) for n, v in (("step_x", step_x), ("step_y", step_y))
+               if v is not None}  # fmt: skip
         with self._lock:
-            for name, v in (("step_x", step_x), ("step_y", step_y)):
-                if v is not None:
-                    setattr(self, name, float(v))
+            for name, v in new.items():
+                setattr(self, name, v)
         self._changed("steps")
 
     # -- read by the runtime ------------------------------------------------------------
@@ -343,15 +340,16 @@ class Pendant:
             steps, self._steps = self._steps, []
         return {ch: (d > 0) - (d < 0) for ch, d in dirs.items()}, steps
 
-    def state(self) -> dict:
+    def state(self) -> PendantState:
         with self._lock:
-            return {
-                "mode": self.mode,
-                "estop": self.estop,
-                "held": sorted({f"{ch}{h.direction:+d}" for (ch, _), h in self.holds.items()}),
-                "step_x": self.step_x,
-                "step_y": self.step_y,
-                "button_pushes": self.button_pushes,
-                "counts": dict(self.counts),
-                "events": self.events.total,
-            }
+            return PendantState(
+                mode=self.mode,
+                estop=self.estop,
+                held=tuple(sorted({f"{ch}{h.direction:+d}" for (ch, _), h in self.holds.items()})),
+                step_x=self.step_x,
+                step_y=self.step_y,
+                button_pushes=self.button_pushes,
+                counts=dict(self.counts),
+                events=self.events.total,
+                sources=tuple(sorted({src for _, src in self.holds})),
+            )

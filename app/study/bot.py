@@ -100,7 +100,7 @@ class OperatorBot:
         self.max_trial_s = max_trial_s
 
     def run_trial(self, rt: Runtime, mon: TrialMonitor) -> dict:
-        tr, p = self.traits, rt.pendant
+        tr, mode = self.traits, rt.pendant_state().mode
         a_max = rt.config.limits.max_accel
         x0, x1, y0, y1 = mon.target
         goal = {"bridge": 0.5 * (x0 + x1), "trolley": 0.5 * (y0 + y1)}
@@ -114,11 +114,11 @@ class OperatorBot:
         next_decision = t0 + self._reaction()
         while mon.update() not in ("done", "aborted"):
             if rt.sim_time - t0 > self.max_trial_s:
-                p.release(source="bot")
+                rt.release(source="bot")
                 mon.abort("bot gave up: time limit")
                 break
             rt.advance(TICK_S, publish=False)
-            p.renew("bot")  # the bot's hold has a lease like any other driver's
+            rt.renew("bot")  # the bot's hold has a lease like any other driver's
             if rt.sim_time < next_decision:
                 continue
             next_decision = rt.sim_time + self._reaction()
@@ -132,21 +132,21 @@ class OperatorBot:
                     stop = v * v / (2 * a_max) + v * tr.lag_known * lag[axis] + v * tr.reaction_s
                     stop *= 1 + tr.stop_bias + self.rng.normal(0, tr.stop_sd)
                     if holding[axis] * err[axis] <= stop:
-                        p.release(axis, source="bot")
+                        rt.release(axis, source="bot")
                         holding[axis] = 0
                     continue
                 if axis == "bridge" and not self._bridge_ready(rt, err, tol, seen_sway):
                     continue
                 if abs(err[axis]) <= tol[axis] or not rt.axis_idle(axis) or seen_sway:
                     continue
-                if p.mode == "step" and pushed[axis]:
+                if mode == "step" and pushed[axis]:
                     continue  # a fixed step is the whole leg: a second one overshoots
                 direction = 1 if err[axis] > 0 else -1
-                p.press(axis, direction, source="bot")  # in fixed-step mode: one step
+                rt.press(axis, direction, source="bot")  # in fixed-step mode: one step
                 pushed[axis] += 1
-                if p.mode == "hold":
+                if mode == "hold":
                     holding[axis] = direction
-        p.release(source="bot")
+        rt.release(source="bot")
         return mon.result or {}
 
     def _bridge_ready(self, rt: Runtime, err: dict, tol: dict, seen_sway: bool) -> bool:

@@ -28,7 +28,7 @@ SWAY_GRID = (0.3, 0.6, 1.2, 2.4)  # median sway threshold, deg
 
 def evaluate(pop: Population, seed: int, participants: int) -> dict:
     """The population on CBO and MBO with `participants` each: the targets' statistics."""
-    from app.storage import Store
+    from app.infra.storage import Store
     from app.study.protocols import load_protocol
     from app.study.runner import run_study
 

@@ -7,8 +7,8 @@ from collections.abc import Callable
 
 import numpy as np
 
+from app.infra.storage import Store
 from app.live.runtime import Runtime
-from app.storage import Store
 from app.study.bot import OperatorBot, Population
 from app.study.course import Course
 from app.study.protocols import Protocol, protocol_shapers, study_config
@@ -52,10 +52,10 @@ def run_study(
             if spec.payload_mass not in shaper_cache:
                 shaper_cache[spec.payload_mass] = protocol_shapers(protocol, cfg)
             rt = Runtime(cfg, rate_hz=HEADLESS_RATE_HZ)
-            for axis, (seq, label) in shaper_cache[spec.payload_mass].items():
-                rt.set_shaper(axis, seq, label, spec.shaped)
-            rt.pendant.set_mode(protocol.pendant_mode, source="study")
-            rt.pendant.set_steps(step_x=spec.distance, step_y=course.leg_y or None)
+            # the trial is set up as every surface sets one up: through the owner
+            rt.load_trial(cfg, shaper_cache[spec.payload_mass], spec.shaped,
+                          protocol.pendant_mode, spec.distance,
+                          step_y=course.leg_y or None)  # fmt: skip
             if not spec.practice:
                 number += 1
             mon = TrialMonitor(rt, course, spec, number=number if not spec.practice else 0,

@@ -13,8 +13,8 @@ import threading
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from app.infra.storage import Store
 from app.live.runtime import ConflictError, Runtime
-from app.storage import Store
 from app.study.course import Course
 from app.study.protocols import Protocol, load_protocol, protocol_shapers, study_config
 from app.study.trials import TrialMonitor, TrialSpec

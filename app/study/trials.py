@@ -16,8 +16,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from app.infra.storage import Store
 from app.live.runtime import Runtime
-from app.storage import Store
 from app.study.collision import crane_hits_box
 from app.study.course import Course, inside
 from plant.body import plate_outline
@@ -140,7 +140,7 @@ class TrialMonitor:
             "status": status,
             "started": time.time(),
             "setting": self.spec.setting,
-            "pendant_mode": self.rt.pendant.mode,
+            "pendant_mode": self.rt.pendant_state().mode,
             "distance_m": self.spec.distance,
             "payload_mass": self.rt.config.payload_mass,
         }

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from app.design.modes import design_target
 from app.sysid.estimators import fft_peaks
 from app.sysid.modal_fit import AMPLITUDE_FLOOR, ModalFit, basis, confirm_at, fit_modes, theta_of
 from shapers import ImpulseSequence, TargetMode, design_shaper, to_spec, ummv_shaper
@@ -67,10 +68,7 @@ class ModeSearch:
     def targets(self) -> list[TargetMode]:
         """The modes found, with their damping (a ZV for an undamped mode leaves V =
         pi zeta / 2 at a damped one: 3 % at zeta 0.02)."""
-        return [
-            TargetMode(m.frequency_hz, round(max(getattr(m, "damping_ratio", 0) or 0, 0), 3))
-            for m in sorted(self.found, key=_freq)
-        ]
+        return [design_target(m, digits=3) for m in sorted(self.found, key=_freq)]
 
     def shaper(self) -> ImpulseSequence | None:
         """A low-robustness ZV per mode found so far: the next run shows what is left."""

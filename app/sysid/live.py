@@ -25,7 +25,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from app.design_jobs import DesignBudgetError, DesignBusyError, DesignRunner
+from app.design.jobs import DesignBudgetError, DesignBusyError, DesignRunner
 from app.live.runtime import ConflictError, Runtime
 from app.sysid.camera import Camera
 from app.sysid.issi import ESTIMATORS, Issi, fit_channels
@@ -176,7 +176,7 @@ class LiveIdentification:
     # -- the procedure --------------------------------------------------------------
     def _check_ready(self) -> None:
         rt = self.rt
-        if rt.fault or rt.pendant.estop:
+        if rt.fault or rt.pendant_state().estop:
             raise ConflictError("the crane is faulted or e-stopped: reset it first")
         if not rt.at_rest():
             raise ConflictError("identification needs the crane at rest")
@@ -221,7 +221,7 @@ class LiveIdentification:
             self.state, self.message = "failed", f"{type(exc).__name__}: {exc}"
         finally:
             self._recording = False
-            rt.pendant.release(source=SOURCE)
+            rt.release(source=SOURCE)
             rt.remove_observer(self._observe)
             unlisten()
             rt.set_time_scale(saved_scale)  # first: an operator who took over drives at 1x
@@ -272,10 +272,10 @@ class LiveIdentification:
         distance), release, and wait for rest."""
         rt, s = self.rt, self.s
         t_release = rt.sim_time + distance / rt.drive(self._channels()[0]).max_velocity
-        if not rt.pendant.press(s.axis, direction, "both", source=SOURCE):
+        if not rt.press(s.axis, direction, "both", source=SOURCE):
             raise IdentificationAbortedError("the pendant refused the move (e-stop latched)")
         self._wait(lambda: rt.sim_time >= t_release)
-        rt.pendant.release(s.axis, "both", source=SOURCE)
+        rt.release(s.axis, "both", source=SOURCE)
         self._wait(rt.at_rest)
 
     def _amplitudes(self, direction: int, runs: int) -> None:
@@ -375,7 +375,7 @@ class LiveIdentification:
         rt = self.rt
         start = time.monotonic()
         while not until():
-            rt.pendant.renew(SOURCE)  # a hung identification lets its hold lapse
+            rt.renew(SOURCE)  # a hung identification lets its hold lapse
             if may_abort and self._abort:
                 raise IdentificationAbortedError(self._abort)
             if may_abort and rt.fault:

@@ -10,10 +10,10 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import viser
 
-from app.access import AccessPolicy
-from app.design_jobs import DesignRunner
+from app.design.jobs import DesignRunner
+from app.infra.access import AccessPolicy
+from app.infra.storage import Store
 from app.live.runtime import Runtime
-from app.storage import Store
 from app.study.session import StudySlot
 from app.sysid.live import LiveRuns
 from app.viser import camera
@@ -61,6 +61,8 @@ class ViserApp:
         with tabs.add_tab("Identify", viser.Icon.RADAR):
             self.identify = IdentifyPanel(self.server, rt, self.sysid)
         self._config = rt.config
+        self._config_changed = threading.Event()  # set by the owner's ConfigChanged event
+        self._unsubscribe = rt.subscribe(self._on_event)
         self._running = True
         self.frames = 0
         self.errors = 0  # frames that raised (the loop goes on; the first of a kind is told)
@@ -82,9 +84,13 @@ class ViserApp:
             for client in self.server.get_clients().values():
                 camera.apply(client, cam)
 
+    def _on_event(self, ev) -> None:
+        if ev.kind == "config":  # the scene redraws on its own thread, not the publisher's
+            self._config_changed.set()
+
     def _com(self) -> np.ndarray | None:
         snap = self.rt.snapshot()
-        return None if snap is None else np.asarray(snap["payload"]["com"], float)
+        return None if snap is None else np.asarray(snap.payload.com, float)
 
     @property
     def port(self) -> int:
@@ -96,7 +102,8 @@ class ViserApp:
         while self._running:
             t0 = time.monotonic()
             try:
-                if self.rt.config is not self._config:
+                if self._config_changed.is_set():
+                    self._config_changed.clear()
                     self._config = self.rt.config
                     self.scene.set_config(self._config)
                     self.panel.refresh_text()
@@ -123,6 +130,7 @@ class ViserApp:
 
     def stop(self) -> None:
         self._running = False
+        self._unsubscribe()
         self._thread.join(timeout=2)
         self.design.close()
         self.panel.close()

@@ -16,7 +16,8 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import viser
 
-from app.design import (
+from app.design.jobs import DesignBudgetError, DesignBusyError, DesignRunner
+from app.design.service import (
     DESIGN_TYPES,
     DesignRequest,
     ModeSpec,
@@ -27,9 +28,8 @@ from app.design import (
     robustness_map,
     try_move,
 )
-from app.design_jobs import DesignBudgetError, DesignBusyError, DesignRunner
+from app.infra.storage import Store
 from app.live.runtime import Runtime
-from app.storage import Store
 from app.sysid.live import LiveRuns
 from app.viser import sensitivity_plot as sens
 from app.viser.drive_panel import line_plot
@@ -246,7 +246,7 @@ class DesignPanel:
         for i, row in enumerate(self.rows):
             shown = i < max(n_axis, 1) or bool(row["use"].value)
             row["use"].visible = row["f"].visible = row["zeta"].visible = shown
-            row["role"].visible = shown and t == "sma"
+            row["role"].visible = shown and SHAPER_TYPES[t].roles
         takes = {p.name for p in SHAPER_TYPES[t].params}
         for name, h in self.params.items():
             h.visible = name in takes
@@ -524,7 +524,7 @@ class DesignPanel:
     def _robustness_map(self, lo: float, hi: float) -> None:
         """The worst V over the axis' modes on a grid of two parameters, for the design and
         for the axis' active shaper, side by side as heat maps (the sweep engine)."""
-        from app.viser.robustness_image import map_image
+        from app.figures.robustness import map_image
 
         axis = self.axis.value
         first = (self.rob_param.value, list(np.linspace(lo, hi, MAP_N)))

@@ -13,7 +13,9 @@ from collections import deque
 import numpy as np
 import viser
 
-from app.live.runtime import CHANNELS, Runtime
+from app.live.limits import STEP_MAX_M, STEP_MIN_M
+from app.live.runtime import CHANNELS, COLUMN, Runtime
+from app.live.snapshot import Snapshot
 from app.viser.camera import VIEWS
 from app.viser.text import short_spec
 
@@ -41,6 +43,7 @@ SWAY_S = 10.0  # the readout's residual sway: peak-to-peak over this much
 STEP_S = 0.1  # one press of *Step* while paused
 SPEEDS = ("0.1x", "0.25x", "0.5x", "1x", "2x", "4x", "8x", "16x")
 EXPORT_S = 60.0  # Export CSV writes this much
+ANGLE_COLUMNS = ("phi_1_deg", "phi_2_deg", "theta_1_deg", "theta_2_deg")
 CSV_HEADER = ("t_s", "phi_1_deg", "phi_2_deg", "theta_1_deg", "theta_2_deg", "bridge_m_s",
               "trolley_1_m_s", "trolley_2_m_s", "hoist_1_up_m_s", "hoist_2_up_m_s")  # fmt: skip
 
@@ -63,22 +66,18 @@ def event_marks(t: np.ndarray, events: list[tuple[float, str]], top: float) -> l
     return [out[kind] for kind, _ in MARKS]
 
 
-def live_rows(history, seconds: float) -> np.ndarray:
-    """The runtime's snapshot record (t, phi_1, phi_2, theta_1, theta_2, then channel
-    velocities) over its last `seconds` of simulated time, the hoists' velocity as "up"
-    (their drive position is the cable length, so up is a negative rate)."""
-    hist = np.array(history, dtype=float)
-    if hist.size == 0:
-        return np.zeros((0, len(CSV_HEADER)))
-    hist = hist[hist[:, 0] >= hist[-1, 0] - seconds].copy()
-    for k, name in enumerate(CHANNELS):
-        if name.startswith("hoist"):
-            hist[:, 5 + k] = -hist[:, 5 + k]
+def live_rows(history: np.ndarray) -> np.ndarray:
+    """The runtime's live record (app.live.snapshot.HISTORY_COLUMNS) as the plots and the
+    CSV show it: the hoists' velocity as "up" (their drive position is the cable length,
+    so up is a negative rate)."""
+    hist = np.array(history, dtype=float).reshape(-1, len(CSV_HEADER))
+    for name in ("hoist_1_v", "hoist_2_v"):
+        hist[:, COLUMN[name]] = -hist[:, COLUMN[name]]
     return hist
 
 
-def live_csv(history) -> bytes:
-    rows = live_rows(history, EXPORT_S)
+def live_csv(history: np.ndarray) -> bytes:
+    rows = live_rows(history)
     lines = [",".join(CSV_HEADER)] + [",".join(f"{x:.6g}" for x in r) for r in rows]
     return ("\n".join(lines) + "\n").encode()
 
@@ -129,12 +128,11 @@ class ControlPanel:
             self.mode = gui.add_dropdown(
                 "Mode", ("hold-to-run", "fixed-step"), initial_value="hold-to-run"
             )
-            self.step_x = gui.add_number(
-                "Step L_x (m)", rt.pendant.step_x, min=0.05, max=10, step=0.05
-            )
-            self.step_y = gui.add_number(
-                "Step L_y (m)", rt.pendant.step_y, min=0.05, max=8, step=0.05
-            )
+            p = rt.pendant_state()
+            self.step_x = gui.add_number("Step L_x (m)", p.step_x, min=STEP_MIN_M,
+                                         max=STEP_MAX_M["step_x"], step=0.05)  # fmt: skip
+            self.step_y = gui.add_number("Step L_y (m)", p.step_y, min=STEP_MIN_M,
+                                         max=STEP_MAX_M["step_y"], step=0.05)  # fmt: skip
             self.bridge_buttons = gui.add_markdown("**Bridge (x)**")
             self._button("Bridge -x", "bridge", -1, None, icon=viser.Icon.ARROW_LEFT)
             self._button("Bridge +x", "bridge", +1, None, icon=viser.Icon.ARROW_RIGHT)
@@ -177,7 +175,7 @@ class ControlPanel:
             # (sim time, kind) of the marks, read from the pendant log as it grows (the
             # log keeps 10 000 entries: read whole at 5 Hz it cost the GIL the physics needs)
             self._marks: deque = deque(maxlen=256)
-            self._log_read = rt.pendant.events.total
+            self._log_read = rt.pendant_log_length()
             self.export = gui.add_button("Export CSV (last 60 s)", icon=viser.Icon.DOWNLOAD)
         with gui.add_folder("Crane", expand_by_default=False):
             self.pause = gui.add_button("Pause / resume")
@@ -195,7 +193,7 @@ class ControlPanel:
         self._rate: deque = deque(maxlen=64)  # (wall, sim) at each readout: the real-time factor
         self._wire()
         self.refresh_text()
-        self.show_estop(rt.pendant.estop)
+        self.show_estop(rt.pendant_state().estop)
         self._unsubscribe = rt.subscribe(self.on_event)
 
     # -- every change, whoever made it, arrives here ------------------------------------
@@ -240,12 +238,12 @@ class ControlPanel:
         def _(event: viser.GuiEvent) -> None:
             # a bad unit from a stale dropdown is ignored: never crash the callback
             with contextlib.suppress(ValueError):
-                rt.pendant.tick(axis, direction, unit(), f"viser:{event.client_id}")
+                rt.tick(axis, direction, unit(), f"viser:{event.client_id}")
 
         @btn.on_click
         def _(event: viser.GuiEvent) -> None:
-            if rt.pendant.mode == "step":
-                rt.pendant.step(axis, direction, unit(), f"viser:{event.client_id}")
+            with contextlib.suppress(ValueError):
+                rt.click(axis, direction, unit(), f"viser:{event.client_id}")
 
     def _wire(self) -> None:
         rt = self.rt
@@ -254,7 +252,7 @@ class ControlPanel:
         def _(event: viser.GuiEvent) -> None:
             if event.client is None:  # our own echo of an event
                 return
-            rt.pendant.set_mode(
+            rt.set_pendant_mode(
                 "step" if self.mode.value == "fixed-step" else "hold", f"viser:{event.client_id}"
             )
 
@@ -264,19 +262,19 @@ class ControlPanel:
                 if event.client is None:
                     return
                 try:
-                    rt.pendant.set_steps(**{name: float(box.value)})
+                    rt.set_steps(**{name: float(box.value)}, source=f"viser:{event.client_id}")
                 except ValueError:
-                    box.value = getattr(rt.pendant, name)
+                    box.value = getattr(rt.pendant_state(), name)
 
             box.on_update(set_step)
 
         @self.estop.on_click
         def _(event: viser.GuiEvent) -> None:
-            rt.pendant.emergency_stop(f"viser:{event.client_id}")
+            rt.emergency_stop(f"viser:{event.client_id}")
 
         @self.reset.on_click
         def _(event: viser.GuiEvent) -> None:
-            rt.pendant.reset(f"viser:{event.client_id}")
+            rt.reset_estop(f"viser:{event.client_id}")
 
         for axis, box in self.shape_boxes.items():
 
@@ -302,11 +300,11 @@ class ControlPanel:
 
         @self.server.on_client_disconnect
         def _(client: viser.ClientHandle) -> None:
-            rt.pendant.disconnect(f"viser:{client.client_id}")
+            rt.disconnect(f"viser:{client.client_id}")
 
     def refresh_text(self) -> None:
         rt = self.rt
-        blind = rt.trial is not None and rt.trial.blind
+        blind = rt.blind
         for box in self.shape_boxes.values():
             box.visible = not blind
         if blind:  # the operator must not learn the condition from any surface
@@ -325,48 +323,50 @@ class ControlPanel:
             lines.append(f"- {axis}: {state}: {what}{kind}")
         self.shaper_text.content = "\n".join(lines)
 
-    def update_readout(self, snap: dict) -> None:
-        modes = ", ".join(f"{f:.3f}" for f in snap["modes_hz"])
-        t = snap["tensions_n"]
-        a = snap["angles_deg"]
-        p = snap["pendant"]
-        status = snap["status"]
-        flag = " **E-STOP LATCHED**" if snap["estop"] else ""
+    def update_readout(self, snap: Snapshot) -> None:
+        modes = ", ".join(f"{f:.3f}" for f in snap.modes_hz)
+        t = snap.tensions_n
+        a = snap.angles_deg
+        p = snap.pendant
+        status = snap.status
+        flag = " **E-STOP LATCHED**" if snap.estop else ""
         if status != "ok":
             flag += f" **FAULT: {status} (Crane > Reset crane)**"
         now = time.monotonic()
-        self._rate.append((now, snap["time"]))
+        self._rate.append((now, snap.time))
         old = next((r for r in reversed(self._rate) if now - r[0] >= 1.0), None)  # 1 s back
-        rtf = "-" if old is None else f"{(snap['time'] - old[1]) / (now - old[0]):.2f}x real time"
-        if snap["paused"]:
+        rtf = "-" if old is None else f"{(snap.time - old[1]) / (now - old[0]):.2f}x real time"
+        if snap.paused:
             rtf = "paused"
-        sway = live_rows(list(self.rt.history), SWAY_S)
-        pp = np.ptp(sway[:, 1:5], axis=0) if sway.shape[0] > 1 else np.zeros(4)
+        sway = live_rows(self.rt.history(SWAY_S))
+        ang = sway[:, [COLUMN[k] for k in ANGLE_COLUMNS]]
+        pp = np.ptp(ang, axis=0) if sway.shape[0] > 1 else np.zeros(4)
         self.readout.content = (
-            f"t = {snap['time']:.1f} s ({rtf}), status `{status}`{flag}\n\n"
+            f"t = {snap.time:.1f} s ({rtf}), status `{status}`{flag}\n\n"
             f"sway p-p, last {SWAY_S:g} s: phi {pp[0]:.2f} / {pp[1]:.2f} deg, "
             f"theta {pp[2]:.2f} / {pp[3]:.2f} deg (hook 1 / 2)\n\n"
             f"modes (Hz): {modes}\n\n"
             f"tensions: {t[0]:.1f} N, {t[1]:.1f} N\n\n"
             f"phi {a['phi_1']:+.2f} / {a['phi_2']:+.2f} deg, theta {a['theta_1']:+.2f} / "
             f"{a['theta_2']:+.2f} deg, twist {a['gamma']:+.2f} deg\n\n"
-            f"mode `{p['mode']}`, pushes {p['button_pushes']}, held {', '.join(p['held']) or '-'}"
+            f"mode `{p.mode}`, pushes {p.button_pushes}, held {', '.join(p.held) or '-'}"
         )
 
     def update_plots(self) -> None:
-        hist = live_rows(list(self.rt.history), PLOT_S)
+        hist = live_rows(self.rt.history(PLOT_S))
         if hist.shape[0] < 2:
             return
-        t = hist[:, 0]
-        half = angle_range(float(np.max(np.abs(hist[:, 1:5]))))
+        t = hist[:, COLUMN["t"]]
+        ang = hist[:, [COLUMN[k] for k in ANGLE_COLUMNS]]
+        half = angle_range(float(np.max(np.abs(ang))))
         if half != self._angle_half:  # the scale follows the swing, never below +/- 5 deg
             self._angle_half = half
             self.angle_plot.scales = y_scales((-half, half))
-        self.angle_plot.data = (t, hist[:, 1], hist[:, 2], hist[:, 3], hist[:, 4])
-        self._log_read, new = self.rt.pendant.events.since(self._log_read)
+        self.angle_plot.data = (t, *ang.T)
+        self._log_read, new = self.rt.pendant_events(self._log_read)
         self._log_read += len(new)
         self._marks.extend((e.sim_time, MARK_OF[e.action]) for e in new if e.action in MARK_OF)
-        self.vel_plot.data = (t, *[hist[:, 5 + i] for i in range(len(CHANNELS))],
+        self.vel_plot.data = (t, *[hist[:, COLUMN[f"{ch}_v"]] for ch in CHANNELS],
                               *event_marks(t, list(self._marks), self._v_top))  # fmt: skip
 
     def step_paused(self) -> None:
@@ -379,5 +379,5 @@ class ControlPanel:
 
     def export_csv(self, event: viser.GuiEvent) -> None:
         if event.client is not None:
-            rows = live_csv(list(self.rt.history))  # a copy: the physics thread appends
+            rows = live_csv(self.rt.history(EXPORT_S))
             event.client.send_file_download("dualhoist-live.csv", rows, save_immediately=True)

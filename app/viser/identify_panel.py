@@ -62,7 +62,7 @@ class RecordsSection:
 
     def add(self, name: str, text: str) -> None:
         """Add one record and analyse them all (the answer comes by the listener)."""
-        from app.design_jobs import DesignBusyError
+        from app.design.jobs import DesignBusyError
         from app.sysid.records import parse_columns
 
         self.files.append((name, text))

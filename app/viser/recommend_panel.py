@@ -7,9 +7,9 @@ from concurrent.futures import ThreadPoolExecutor
 
 import viser
 
-from app.design_jobs import DesignBudgetError, DesignBusyError, DesignRunner
+from app.design.jobs import DesignBudgetError, DesignBusyError, DesignRunner
+from app.design.recommend import recommend_payload
 from app.live.runtime import Runtime
-from app.recommend import recommend_payload
 from plant import select_axis_modes
 from shapers import ImpulseSequence
 
@@ -31,7 +31,7 @@ class RecommendSection:
     def recommend(self) -> None:
         axis = self.axis.value if self.axis.value in ("bridge", "trolley") else "bridge"
         modes = select_axis_modes(self.rt.modes, axis)
-        p = self.rt.pendant
+        p = self.rt.pendant_state()
         payload = {"config": self.rt.current_config().to_dict(), "axis": axis,
                    "modes": [[m.frequency_hz, m.damping_ratio] for m in modes],
                    "uncertainty": float(self.uncertainty.value) / 100,

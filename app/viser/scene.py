@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 import viser
 
+from app.live.snapshot import AxisState, Snapshot
 from plant import CraneConfig, Simulator
 from plant.body import plate_outline, rigid_body
 from plant.geometry import quat_to_matrix
@@ -178,11 +179,11 @@ class CraneScene:
         ring = rest.com + plate_outline(c) @ rest.R.T - origin
         self._rest_outline = np.stack([ring, np.roll(ring, -1, axis=0)], axis=1)
 
-    def update(self, snap: dict) -> None:
-        t1 = np.array(snap["trolleys"]["trolley1"])
-        t2 = np.array(snap["trolleys"]["trolley2"])
-        h1 = np.array(snap["hooks"]["hook1"])
-        h2 = np.array(snap["hooks"]["hook2"])
+    def update(self, snap: Snapshot) -> None:
+        t1 = np.array(snap.trolleys.trolley1)
+        t2 = np.array(snap.trolleys.trolley2)
+        h1 = np.array(snap.hooks.hook1)
+        h2 = np.array(snap.hooks.hook2)
         with self.server.atomic():
             self.bridge.position = (0.5 * (t1[0] + t2[0]), self.bridge.position[1], self.H + 0.3)
             self.trolleys[0].position = (t1[0], t1[1], self.H + 0.1)
@@ -190,20 +191,20 @@ class CraneScene:
             self.cables.points = np.array([[t1, h1], [t2, h2]], dtype=np.float32)
             self.hooks[0].position = tuple(h1)
             self.hooks[1].position = tuple(h2)
-            self.payload.position = tuple(snap["payload"]["com"])
-            self.payload.wxyz = tuple(snap["payload"]["quat"])
-            R = quat_to_matrix(np.array(snap["payload"]["quat"]))
-            com = np.array(snap["payload"]["com"])
+            self.payload.position = tuple(snap.payload.com)
+            self.payload.wxyz = tuple(snap.payload.quat)
+            R = quat_to_matrix(np.array(snap.payload.quat))
+            com = np.array(snap.payload.com)
             beams = []
-            for i, (end, mark) in enumerate(zip(self._ends, snap["laser"])):
+            for i, (end, mark) in enumerate(zip(self._ends, snap.laser)):
                 self.lasers[i].position = (mark[0], mark[1], 0.01)
                 beams.append([com + R @ end, [mark[0], mark[1], 0.0]])
             self.beams.points = np.array(beams, dtype=np.float32)
             if self.tension_arrows.visible:
                 self.tension_arrows.points = self.tension_points(
-                    (t1, t2), (h1, h2), snap["tensions_n"]
+                    (t1, t2), (h1, h2), snap.tensions_n
                 ).astype(np.float32)
-            self._ghost(snap["axes"])
+            self._ghost(snap.axes)
 
     def show_tensions(self, on: bool) -> None:
         self.tension_arrows.visible = on
@@ -218,14 +219,14 @@ class CraneScene:
             out[i, 1] += TENSION_M * max(float(tn), 0.0) / self._weight * d / np.linalg.norm(d)
         return out
 
-    def _ghost(self, axes: dict) -> None:
+    def _ghost(self, axes: dict[str, AxisState]) -> None:
         """Show the predicted stop while the bridge or trolleys still move (or coast)."""
 
         def xy(key: str) -> np.ndarray:
-            mid = 0.5 * (axes["trolley_1"][key] + axes["trolley_2"][key])
-            return np.array([axes["bridge"][key], mid])
+            mid = 0.5 * (getattr(axes["trolley_1"], key) + getattr(axes["trolley_2"], key))
+            return np.array([getattr(axes["bridge"], key), mid])
 
-        known = all(axes[k]["stop_at"] is not None for k in ("bridge", "trolley_1", "trolley_2"))
+        known = all(axes[k].stop_at is not None for k in ("bridge", "trolley_1", "trolley_2"))
         show = known and bool(np.max(np.abs(xy("stop_at") - xy("position"))) > 0.01)
         stop = xy("stop_at") if show else None
         if show:

@@ -14,8 +14,8 @@ from concurrent.futures import Future, ThreadPoolExecutor
 import numpy as np
 import viser
 
+from app.infra.storage import Store
 from app.live.runtime import ConflictError, Runtime
-from app.storage import Store
 from app.study.session import StudySession, StudySlot
 
 
@@ -155,7 +155,7 @@ class StudyPanel:
             )
 
     def _show_results(self, s: StudySession) -> None:
-        from app.study.figures import study_image
+        from app.figures.study import study_image
 
         st = s.results()
         c = st["conditions"]

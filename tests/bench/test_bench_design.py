@@ -5,8 +5,8 @@ import time
 import viser
 from conftest import readme_row, table
 
+from app.infra.storage import Store
 from app.live.runtime import Runtime
-from app.storage import Store
 from app.viser.design_panel import LABELS, DesignPanel
 
 

@@ -3,7 +3,7 @@ ZV fixed at the start lengths, and with the length-scheduled follow shaper."""
 
 from conftest import readme_row, table
 
-from app.follow import follow_design, schedule
+from app.design.follow import follow_design, schedule
 from plant import CraneConfig, simulate_move
 
 MOVES = {"bridge": 1.2, "trolley": 1.0}

@@ -43,7 +43,7 @@ def press_latency(conn: http.client.HTTPConnection, rt: Runtime) -> float:
     t0 = time.perf_counter()
     conn.request("POST", "/api/pendant/press", body=body, headers=headers)
     conn.getresponse().read()
-    while rt.sim.dv[0] == 0.0:
+    while rt.drive("bridge").velocity == 0.0:
         time.sleep(0.0001)
     dt = time.perf_counter() - t0
     conn.request("POST", "/api/pendant/release", body="{}", headers=headers)
@@ -62,10 +62,10 @@ def test_bench_live():
         async def two_clients():
             return await asyncio.gather(count_snapshots(port, secs), count_snapshots(port, secs))
 
-        rt.pendant.press("bridge", 1, source="bench", hold_s=60)  # measure while moving
+        rt.press("bridge", 1, source="bench", hold_s=60)  # measure while moving
         counts = asyncio.run(two_clients())
         cpu = rt.cpu_share
-        rt.pendant.release()
+        rt.release()
         time.sleep(5.0)  # let it stop
         lat = []
         conn = http.client.HTTPConnection("127.0.0.1", port, timeout=10)

@@ -14,7 +14,7 @@ import websockets.sync.client as ws_client
 from serving import start_serve, stop_serve
 from websockets.exceptions import InvalidStatus
 
-from app.live.pendant import REST_LEASE_S, WS_LEASE_S
+from app.live.limits import REST_LEASE_S, WS_LEASE_S
 
 VISER = f"viser-v{viser.__version__}"  # the subprotocol viser's own page asks for
 

@@ -6,19 +6,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from app.report_common import sweep, write_csv  # noqa: E402
-from app.report_tasks import move_rows  # noqa: E402
+from app.design.modes import design_targets
+from app.figures import plt
+from app.report.common import sweep, write_csv  # noqa: E402
+from app.report.tasks import move_rows  # noqa: E402
 from app.sweep.engine import Engine  # noqa: E402
 from plant import CraneConfig, axis_modes, nominal  # noqa: E402
 from shapers import (  # noqa: E402
     ImpulseSequence,
-    TargetMode,
     convolve_all,
     shaper_type,
     zv_shaper,  # noqa: E402
@@ -37,7 +34,7 @@ SI_PARAMS = {"vtol": 0.02, "insensitivity": 0.05}  # V <= 2 % within +/- 5 % of 
 
 def bridge_si(c: CraneConfig) -> ImpulseSequence:
     """The thesis' L-shaped bridge shaper: SI over the three bridge modes."""
-    targets = [TargetMode(m.frequency_hz, m.damping_ratio) for m in axis_modes(c, "bridge")]
+    targets = design_targets(axis_modes(c, "bridge"))
     return shaper_type("si").design(targets, SI_PARAMS)
 
 

@@ -27,6 +27,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from app.design.modes import design_targets
 from plant import CraneConfig, axis_modes, cable_length_at
 from plant.moves import hoist_commands
 from shapers import ImpulseSequence, TargetMode, shaper_type
@@ -56,14 +57,13 @@ def at_lengths(c: CraneConfig, lengths: tuple[float, float]) -> CraneConfig:
 def axis_targets(c: CraneConfig, axis: str, lengths: tuple[float, float]) -> list[TargetMode]:
     """The axis' modes at these cable lengths, as design targets."""
     at = at_lengths(c, lengths)
-    return [TargetMode(m.frequency_hz, m.damping_ratio) for m in axis_modes(at, axis)]
+    return design_targets(axis_modes(at, axis))
 
 
 def per_mode(kind: str) -> bool:
     """A type designed mode by mode (a product of per-mode factors): it can follow each
     mode's phase. SI, SMA and UM-MV are one design over all the modes."""
-    st = shaper_type(kind)
-    return not (st.roles or st.bands or kind == "ummv")
+    return shaper_type(kind).per_mode
 
 
 def follow_design(

@@ -5,13 +5,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from app.report_moves import convolved_zv  # noqa: E402
+from app.figures import plt
+from app.report.moves import convolved_zv  # noqa: E402
 from app.sysid.procedure import amplifier  # noqa: E402
 from plant import axis_modes, nominal, simulate_move  # noqa: E402
 from shapers import half_bcb_shaper, residual_vibration, zv_shaper  # noqa: E402

@@ -15,6 +15,7 @@ from typing import Annotated
 import numpy as np
 from pydantic import BaseModel, Field, create_model
 
+from app.design.modes import ModeBody, design_target, mode_body
 from plant import CraneConfig
 from plant import axis_modes as plant_axis_modes
 from shapers import (
@@ -34,11 +35,9 @@ from shapers.sma import sma_initial_guess
 DESIGN_TYPES = list(SHAPER_TYPES)
 
 
-class ModeSpec(BaseModel):
-    """A design target at the edge (REST, panel): shapers.TargetMode plus an include flag."""
+class ModeSpec(ModeBody):
+    """A design target at the edge (REST, panel): a mode plus an include flag and role."""
 
-    frequency_hz: float = Field(ge=0.01, le=50)
-    damping_ratio: float = Field(0.0, ge=0, lt=1)
     include: bool = True
     role: str = Field("suppress", pattern="^(suppress|amplify)$")
 
@@ -158,11 +157,7 @@ def request_targets(req: BaseModel) -> list[TargetMode]:
             TargetMode(0.5 * (lo + hi), z, "suppress", None, (lo, hi)) for lo, hi, z in req.ranges
         ]
     roles = SHAPER_TYPES[req.type].roles  # other types ignore a role set for SMA
-    return [
-        TargetMode(m.frequency_hz, m.damping_ratio, m.role if roles else "suppress")
-        for m in req.modes
-        if m.include
-    ]
+    return [design_target(m, m.role if roles else "suppress") for m in req.modes if m.include]
 
 
 def request_params(req: BaseModel) -> dict:
@@ -199,7 +194,7 @@ def design(req: BaseModel) -> DesignResult:
 def design_modes(c: CraneConfig, axis: str) -> list[ModeSpec]:
     """The plant's modes an axis excites (plant.axis_modes), as design-request modes."""
     ms = plant_axis_modes(c, axis)
-    return [ModeSpec(frequency_hz=m.frequency_hz, damping_ratio=m.damping_ratio) for m in ms]
+    return [ModeSpec(**mode_body(m).model_dump()) for m in ms]
 
 
 def robustness(

@@ -7,14 +7,11 @@ import csv
 from collections.abc import Callable
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from app.follow import axis_targets, follow_design, schedule  # noqa: E402
-from app.report_tasks import move_rows  # noqa: E402
+from app.design.follow import axis_targets, follow_design, schedule  # noqa: E402
+from app.figures import plt
+from app.report.tasks import move_rows  # noqa: E402
 from plant import cable_length_at, nominal  # noqa: E402
 
 START_M = 1.5

@@ -8,11 +8,19 @@ from __future__ import annotations
 
 import numpy as np
 
-from app.follow import at_lengths
+from app.design.follow import at_lengths
+from app.design.modes import design_targets
 from plant import CraneConfig, axis_modes, simulate_move
-from shapers import ImpulseSequence, TargetMode, residual_vibration, shaper_type, to_spec
+from shapers import (
+    SHAPER_TYPES,
+    ImpulseSequence,
+    TargetMode,
+    residual_vibration,
+    shaper_type,
+    to_spec,
+)
 
-CANDIDATES = ("zv", "zvd", "ei", "ei2", "ei3", "si")
+CANDIDATES = tuple(name for name, st in SHAPER_TYPES.items() if st.recommend)
 BAND_POINTS = 201  # frequencies per mode band at which V is evaluated
 LENGTH_POINTS = 9  # cable lengths sampled over a cable-length range
 
@@ -53,9 +61,9 @@ def worst_v(seq: ImpulseSequence, modes: list[TargetMode]) -> float:
 
 def _design(kind: str, modes: list[TargetMode], vtol: float) -> ImpulseSequence:
     st = shaper_type(kind)
-    if kind == "si":  # SI holds V_tol over the bands themselves
+    if st.bands:  # SI holds V_tol over the bands themselves
         return st.design(modes, {"vtol": vtol})
-    plain = [TargetMode(m.frequency_hz, m.damping_ratio) for m in modes]
+    plain = design_targets(modes)  # the bands dropped
     params = {"vtol": vtol} if any(p.name == "vtol" for p in st.params) else {}
     return st.design(plain, params)
 
@@ -79,9 +87,8 @@ def recommend(
         row = {"type": kind, **seq.to_dict(), "duration_s": seq.duration, "n_impulses": seq.n,
                "worst_v": worst_v(seq, modes)}  # fmt: skip
         row["holds"] = row["worst_v"] <= vtol * (1 + 1e-6)
-        if kind != "si":
-            row["spec"] = to_spec(kind, [TargetMode(m.frequency_hz, m.damping_ratio)
-                                         for m in modes])  # fmt: skip
+        if not shaper_type(kind).bands:  # an SI design's bands are no spec of its own
+            row["spec"] = to_spec(kind, design_targets(modes))
         if c is not None and step:
             move = {axis: step, f"{axis}_shaper": (seq.times, seq.amplitudes)}
             r = simulate_move(c, duration=30.0, **move)

@@ -16,7 +16,7 @@ from collections.abc import Callable
 
 from pydantic import BaseModel
 
-from app.design import DesignRequest, DesignResult, design
+from app.design.service import DesignRequest, DesignResult, design
 from shapers import ImpulseSequence
 
 DESIGN_BUDGET_S = 10.0
@@ -56,7 +56,7 @@ def _ctx():
     with _context_lock:
         if _context is None:
             _context = mp.get_context("forkserver")
-            _context.set_forkserver_preload(["app.design"])
+            _context.set_forkserver_preload(["app.design.service"])
         return _context
 
 

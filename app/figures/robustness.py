@@ -2,11 +2,9 @@
 
 from __future__ import annotations
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+from app.figures import plt
 
 UNITS = {"payload_mass": "payload mass (kg)", "cable_length": "cable length (m)"}
 

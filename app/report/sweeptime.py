@@ -13,13 +13,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from app.report_common import write_csv  # noqa: E402
+from app.figures import plt
+from app.report.common import write_csv  # noqa: E402
 
 ISO_LINEAR = 54.0  # Hz/min per (f_r eta)^2
 ISO_LOG = 77.6  # octaves/min per (f_r eta^2), f_r in Hz

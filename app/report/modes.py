@@ -7,14 +7,11 @@ from __future__ import annotations
 from itertools import permutations
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from app.report_common import sweep, write_csv  # noqa: E402
-from app.report_tasks import mode_rows  # noqa: E402
+from app.figures import plt
+from app.report.common import sweep, write_csv  # noqa: E402
+from app.report.tasks import mode_rows  # noqa: E402
 from app.sweep.engine import Engine  # noqa: E402
 from plant import nominal  # noqa: E402
 

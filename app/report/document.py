@@ -13,20 +13,17 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from app.report_common import sweep, write_csv  # noqa: E402
-from app.report_figures import shaper_factors, time_responses  # noqa: E402
-from app.report_hoisting import residual_while_hoisting, schedule_figure  # noqa: E402
-from app.report_html import thesis_table, write_html  # noqa: E402
-from app.report_modes import modes_vs_parameters  # noqa: E402
-from app.report_moves import l_shaped, residual_vs_distance  # noqa: E402
-from app.report_sweeptime import sweep_time  # noqa: E402
-from app.report_tasks import coupling_rows  # noqa: E402
+from app.figures import plt
+from app.figures.report import shaper_factors, time_responses  # noqa: E402
+from app.report.common import sweep, write_csv  # noqa: E402
+from app.report.hoisting import residual_while_hoisting, schedule_figure  # noqa: E402
+from app.report.html import thesis_table, write_html  # noqa: E402
+from app.report.modes import modes_vs_parameters  # noqa: E402
+from app.report.moves import l_shaped, residual_vs_distance  # noqa: E402
+from app.report.sweeptime import sweep_time  # noqa: E402
+from app.report.tasks import coupling_rows  # noqa: E402
 from app.sweep.engine import Engine  # noqa: E402
 from plant import modes, nominal  # noqa: E402
 from plant.modal import modal_basis  # noqa: E402

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from app.follow import schedule
+from app.design.follow import schedule
 from app.sysid.procedure import identify_amplitudes, identify_frequencies
 from plant import CraneConfig, axis_modes, modes, run_segments, simulate_move, step_amplitudes
 from plant.body import rigid_body

@@ -1,0 +1,1 @@
+"""Infrastructure: who may drive (access), SQLite storage, JSON-safe values."""

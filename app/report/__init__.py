@@ -1,0 +1,1 @@
+"""The report a researcher reproduces the thesis from: `dualhoist report` (document.py)."""
