@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: serve test bench lint format clean
+.PHONY: serve test check bench lint format clean
 
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -15,10 +15,15 @@ $(STAMP): pyproject.toml
 serve: $(STAMP)
 	$(BIN)/dualhoist serve
 
+# `make test`: ruff, then every test but the long fidelity re-runs; pytest prints its
+# wall time on the last line. `make check`: those re-runs (CI runs both).
 test: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
-	$(BIN)/python -m pytest -q tests --ignore=tests/bench
+	$(BIN)/python -m pytest -q tests --ignore=tests/bench -m "not slow"
+
+check: $(STAMP)
+	$(BIN)/python -m pytest -q tests --ignore=tests/bench -m slow
 
 bench: $(STAMP)
 	$(BIN)/python -m pip install -q -e '.[test,bench]'

@@ -14,6 +14,16 @@ from serving import start_serve, stop_serve
 ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts"
 
 
+def pytest_collection_modifyitems(config, items) -> None:
+    """DUALHOIST_E2E_ORDER=reversed (CI) runs the browser tests last-first: none may
+    lean on what an earlier one left behind."""
+    if os.environ.get("DUALHOIST_E2E_ORDER") != "reversed":
+        return
+    e2e = [i for i in items if "tests/e2e/" in i.nodeid]
+    rest = [i for i in items if "tests/e2e/" not in i.nodeid]
+    items[:] = rest + e2e[::-1]
+
+
 def _chromium() -> str | None:
     return shutil.which("chromium") or shutil.which("chromium-browser")
 
