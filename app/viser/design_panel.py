@@ -34,6 +34,7 @@ from app.sysid.live import LiveRuns
 from app.viser import sensitivity_plot as sens
 from app.viser.drive_panel import line_plot
 from app.viser.recommend_panel import RecommendSection
+from app.viser.text import user_code, user_text
 from plant import axis_modes
 from shapers import SHAPER_TYPES, ImpulseSequence
 
@@ -352,7 +353,7 @@ class DesignPanel:
                     self.error = str(exc)
                     self.result, self.seq = None, None
                     self._blank()
-                    self.summary.content = f"**Cannot design this:** {exc}"
+                    self.summary.content = f"**Cannot design this:** {user_text(exc)}"
             with self._drawn:
                 self.curve_generation = gen
                 self._drawn.notify_all()
@@ -427,7 +428,7 @@ class DesignPanel:
     # -- actions ---------------------------------------------------------------------------
     def _apply(self) -> None:
         if self.seq is None:
-            self.io_text.content = "Nothing to apply: " + (self.error or "no design yet")
+            self.io_text.content = "Nothing to apply: " + user_text(self.error or "no design yet")
             return
         try:
             self.rt.set_shaper(
@@ -435,7 +436,7 @@ class DesignPanel:
             )
             self.io_text.content = f"Applied to the {self.apply_axis.value} axis."
         except Exception as exc:
-            self.io_text.content = f"**Not applied:** {exc}"
+            self.io_text.content = f"**Not applied:** {user_text(exc)}"
 
     def _saved_names(self) -> tuple[str, ...]:
         names = tuple(d["name"] for d in self.store.designs())
@@ -443,7 +444,7 @@ class DesignPanel:
 
     def _save(self) -> None:
         if self.seq is None:
-            self.io_text.content = "Nothing to save: " + (self.error or "no design yet")
+            self.io_text.content = "Nothing to save: " + user_text(self.error or "no design yet")
             return
         name = self.name.value.strip()
         try:
@@ -455,11 +456,11 @@ class DesignPanel:
                 self.result.get("spec"),
             )
         except ValueError as exc:
-            self.io_text.content = f"**Not saved:** {exc}"
+            self.io_text.content = f"**Not saved:** {user_text(exc)}"
             return
         self.load_name.options = self._saved_names()
         self.load_name.value = name
-        self.io_text.content = f"Saved as `{name}`."
+        self.io_text.content = f"Saved as {user_code(name)}."
 
     def _load(self) -> None:
         d = self.store.design(self.load_name.value)
@@ -481,7 +482,7 @@ class DesignPanel:
             h.value = (0.0 if v is None else v) * (100 if PARAMS[name].percent else 1)
         self._building = False
         self.changed()
-        self.io_text.content = f"Loaded `{d['name']}`."
+        self.io_text.content = f"Loaded {user_code(d['name'])}."
 
     def _export(self, event: viser.GuiEvent) -> None:
         if self.result is None or event.client is None:
@@ -509,7 +510,7 @@ class DesignPanel:
                 list(np.linspace(lo, hi, 15)),
             )
         except ValueError as exc:
-            self.io_text.content = f"**Robustness:** {exc}"
+            self.io_text.content = f"**Robustness:** {user_text(exc)}"
             return
         x = np.array([row["value"] for row in r["rows"]])
         ys = [
@@ -540,7 +541,7 @@ class DesignPanel:
                                   ("active", self.rt.shaper_sequence(axis)))
             }  # fmt: skip
         except (ValueError, DesignBudgetError, DesignBusyError) as exc:
-            self.io_text.content = f"**Robustness:** {exc}"
+            self.io_text.content = f"**Robustness:** {user_text(exc)}"
             self.rob_map.visible, self.rob_maps = False, None  # no stale map beside the error
             return
         self.rob_maps = maps
@@ -556,7 +557,7 @@ class DesignPanel:
         try:
             r = try_move(self.rt.config, self.axis.value, self.seq, d)
         except ValueError as exc:
-            self.try_text.content = f"**Cannot simulate:** {exc}"
+            self.try_text.content = f"**Cannot simulate:** {user_text(exc)}"
             return
         res = r["residual_pp_m"]
         rows = "\n".join(

@@ -17,7 +17,7 @@ from app.live.limits import STEP_MAX_M, STEP_MIN_M
 from app.live.runtime import CHANNELS, COLUMN, Runtime
 from app.live.snapshot import Snapshot
 from app.viser.camera import VIEWS
-from app.viser.text import short_spec
+from app.viser.text import short_spec, user_code
 
 HOLD_HZ = 20.0
 # Space anywhere on the viser page (not while typing into a field) presses the E-STOP
@@ -314,7 +314,7 @@ class ControlPanel:
         for axis in ("bridge", "trolley", "hoist"):
             sh = rt.shaper(axis)
             if len(sh["times"]) > 1:
-                what = f"`{short_spec(sh['spec'])}`, {sh['duration_s']:.2f} s"
+                what = f"{user_code(short_spec(sh['spec']))}, {sh['duration_s']:.2f} s"
             else:
                 what = "no shaper"
             state = "on" if sh["enabled"] else "**off**"

@@ -16,7 +16,7 @@ from app.sysid.camera import Camera
 from app.sysid.estimators import amplitude_spectrum
 from app.sysid.live import LiveIdentification, LiveRuns, LiveSettings, cancelled_hz
 from app.viser.sensitivity_plot import CLEAR, PADDING
-from app.viser.text import short_spec
+from app.viser.text import short_spec, user_code, user_text
 from plant import step_amplitudes
 
 SPEEDS = ("1x", "2x", "4x", "8x", "16x")
@@ -51,7 +51,7 @@ class RecordsSection:
             try:
                 text = f.content.decode("utf-8-sig")
             except UnicodeDecodeError:
-                self.text.content = f"**{f.name}:** not a text file"
+                self.text.content = f"**{user_text(f.name)}:** not a text file"
                 return
             self.add(f.name, text)
 
@@ -74,7 +74,7 @@ class RecordsSection:
             )  # fmt: skip
         except (ValueError, DesignBusyError) as exc:
             self.files.pop()  # a bad file is not kept: fix it and upload again
-            self.text.content = f"**Not added:** {exc}"
+            self.text.content = f"**Not added:** {user_text(exc)}"
 
     def _show(self, out: dict) -> None:
         self.text.content = records_markdown(out)
@@ -84,7 +84,7 @@ def records_markdown(out: dict) -> str:
     """The answer for a lab: modes, runs, and the shaper of the next run."""
     cols = out["columns"]
     rows = [f"**{len(out['modes'])} modes** in {len(out['records'])} records "
-            f"({', '.join(r['name'] for r in out['records'])})", "",
+            f"({', '.join(user_text(r['name']) for r in out['records'])})", "",
             f"| f (Hz) | +/- sd | zeta | amplitude {' / '.join(cols)} (deg) |",
             "|---|---|---|---|"]  # fmt: skip
     for m in out["modes"]:
@@ -93,9 +93,11 @@ def records_markdown(out: dict) -> str:
         rows.append(f"| {m['frequency_hz']:.4f} | {'-' if sd is None else f'{sd:.1e}'} | "
                     f"{m['damping_ratio'] or 0:.4f} | {amps} |")  # fmt: skip
     rows += ["", *runs_rows(out["iterations"]), ""]
-    rows.append(f"**Next run's shaper** (suppresses the modes found): `{out['next_shaper']}`")
+    rows.append(
+        f"**Next run's shaper** (suppresses the modes found): {user_code(out['next_shaper'])}"
+    )
     if out.get("confirm_shaper"):
-        rows.append(f"\nTo settle the open candidate, run: `{out['confirm_shaper']}`")
+        rows.append(f"\nTo settle the open candidate, run: {user_code(out['confirm_shaper'])}")
     return "\n".join(rows)
 
 
@@ -223,16 +225,18 @@ class IdentifyPanel:
         try:
             self.runs.start(self.settings())
         except (ValueError, ConflictError) as exc:
-            self.status.content = f"**Cannot start:** {exc}"
+            self.status.content = f"**Cannot start:** {user_text(exc)}"
 
     def apply_shaper(self) -> None:
         """Convolved ZV at the identified frequencies (with their damping) on the axis."""
         try:
             sh = self.runs.apply_identified()
         except (ValueError, ConflictError) as exc:
-            self.status.content = f"**Not applied:** {exc}"
+            self.status.content = f"**Not applied:** {user_text(exc)}"
             return
-        self.status.content = f"{sh['axis']} shaper is now `{short_spec(sh['spec'])}` (identified)"
+        self.status.content = (
+            f"{sh['axis']} shaper is now {user_code(short_spec(sh['spec']))} (identified)"
+        )
 
     # -- display (called from the identification thread) -------------------------------
     def _show(self, run: LiveIdentification) -> None:

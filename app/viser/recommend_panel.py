@@ -10,6 +10,7 @@ import viser
 from app.design.jobs import DesignBudgetError, DesignBusyError, DesignRunner
 from app.design.recommend import recommend_payload
 from app.live.runtime import Runtime
+from app.viser.text import user_text
 from plant import select_axis_modes
 from shapers import ImpulseSequence
 
@@ -43,7 +44,7 @@ class RecommendSection:
             out = self.designs.call(recommend_payload, payload, wait=True)
         except (ValueError, DesignBudgetError, DesignBusyError) as exc:
             self.result = None
-            self.table.content = f"**Cannot recommend:** {exc}"
+            self.table.content = f"**Cannot recommend:** {user_text(exc)}"
             return
         self.result = {**out, "axis": axis}
         self.table.content = self.markdown(out, payload["step"])
@@ -57,7 +58,7 @@ class RecommendSection:
         lines += ["| type | impulses | s | worst V | residual |", "|---|---|---|---|---|"]
         for r in out["candidates"]:
             if "error" in r:
-                lines.append(f"| {r['type']} | - | - | cannot: {r['error'][:40]} | - |")
+                lines.append(f"| {r['type']} | - | - | cannot: {user_text(r['error'], 40)} | - |")
                 continue
             marked = best is not None and r["type"] == best["type"]
             name = f"**{r['type']} (recommended)**" if marked else r["type"]
@@ -78,4 +79,4 @@ class RecommendSection:
             self.rt.set_shaper(axis, seq, f"recommended {best['type']}", True)
             self.table.content += f"\n\nApplied **{best['type']}** to the {axis} axis."
         except Exception as exc:  # moving, e-stop: say so, change nothing
-            self.table.content += f"\n\n**Not applied:** {exc}"
+            self.table.content += f"\n\n**Not applied:** {user_text(exc)}"

@@ -17,6 +17,7 @@ import viser
 from app.infra.storage import Store
 from app.live.runtime import ConflictError, Runtime
 from app.study.session import StudySession, StudySlot
+from app.viser.text import user_text
 
 
 class StudyPanel:
@@ -73,7 +74,7 @@ class StudyPanel:
                 bool(self.blind.value),
             )
         except (ValueError, ConflictError) as exc:
-            self.status.content = f"**{exc}**"
+            self.status.content = f"**{user_text(exc)}**"
 
     def _start_trial(self) -> None:
         if self.session is None:
@@ -82,7 +83,7 @@ class StudyPanel:
             # the posts come with the session's event, as for a trial started over REST
             self.session.start_next()
         except (ConflictError, ValueError) as exc:
-            self.status.content = f"**Cannot start the trial:** {exc}"
+            self.status.content = f"**Cannot start the trial:** {user_text(exc)}"
 
     def _abort(self) -> None:
         if self.session is not None:
@@ -93,7 +94,7 @@ class StudyPanel:
             try:
                 self.session.set_notes(self.notes.value)
             except ValueError as exc:
-                self.status.content = f"**{exc}**"
+                self.status.content = f"**{user_text(exc)}**"
 
     # -- redraws -------------------------------------------------------------------------
     def _show_contacts(self, rt: Runtime) -> None:
