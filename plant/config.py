@@ -45,6 +45,38 @@ LIMIT_BOUNDS = {
     "workspace_y": 100.0,
     "min_trolley_separation": 10.0,
 }
+# ... and how far lowered. A drive slower than 1 cm/s (or 5 mm/s hoisting), or
+# accelerating below 1 cm/s^2, takes over 15 minutes for a 10 m move: no crane's, and
+# its move profile (samples at the physics rate) would grow without bound. A cable
+# shorter than 10 cm puts the hook in the trolley; a workspace under 1 m holds no crane.
+LIMIT_FLOORS = {
+    "max_accel": 0.01,
+    "max_velocity": 0.01,
+    "hoist_speed": 0.005,
+    "hoist_accel": 0.01,
+    "cable_min": 0.1,
+    "cable_max": 0.2,
+    "workspace_x": 1.0,
+    "workspace_y": 1.0,
+    "min_trolley_separation": 0.1,
+}
+# Physical ranges of the crane and payload fields (low, high). Masses from a 100 g
+# test weight to 100 t (the thesis sweeps 5-100 kg; its crane carries 2 t); plate
+# sizes from 1 cm to 20 m; damping up to 1000 N*s/rad or N*s/m, 140 times Table 4.1's
+# largest (beyond that the 1 kHz explicit step would stiffen); a drum 0.5-50 m up.
+FIELD_RANGES = {
+    "payload_mass": (0.1, 1e5),
+    "hook_mass_1": (0.1, 1e4),
+    "hook_mass_2": (0.1, 1e4),
+    "payload_length": (0.1, 20.0),
+    "payload_width": (0.01, 10.0),
+    "payload_width_1": (0.0, 10.0),
+    "cable_damping_1": (0.0, 1000.0),
+    "cable_damping_2": (0.0, 1000.0),
+    "payload_drag": (0.0, 1000.0),
+    "suspension_height": (0.5, 50.0),
+    "trolley_separation": (0.1, 100.0),
+}
 
 
 @dataclass(frozen=True)
@@ -154,6 +186,13 @@ def validate(c: CraneConfig) -> None:
         top = LIMIT_BOUNDS.get(f.name)
         if top is not None and v > top:
             raise _field_error(f.name, f"{v:g} is above the physically sound bound {top:g}")
+        floor = LIMIT_FLOORS.get(f.name)
+        if floor is not None and v < floor:
+            raise _field_error(f.name, f"{v:g} is below the physically sound bound {floor:g}")
+    for name, (lo, hi) in FIELD_RANGES.items():
+        v = getattr(c, name)
+        if not lo <= v <= hi:
+            raise _field_error(name, f"must be within {lo:g}-{hi:g}, got {_show(v)}")
     for name in ("payload_mass", "hook_mass_1", "hook_mass_2", "payload_length", "payload_width"):
         if getattr(c, name) <= 0:
             raise _field_error(name, f"must be positive, got {getattr(c, name)!r}")

@@ -23,6 +23,7 @@ same type, modes and parameters back.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
@@ -282,7 +283,14 @@ def design_shaper(
 MAX_SPEC_MODES = 8
 
 
+_ASCII_NUMBER = re.compile(r"[+-]?([0-9]+\.?[0-9]*|\.[0-9]+)([eE][+-]?[0-9]+)?")
+
+
 def _num(text: str, what: str) -> float:
+    # plain ASCII decimals only: float() also reads '٠.٤' (Arabic-Indic digits), '1_0'
+    # and 'infinity', none of which a user means in a spec
+    if not _ASCII_NUMBER.fullmatch(text.strip()):
+        raise ValueError(f"{what} must be a number, got {text!r}")
     try:
         value = float(text)
     except ValueError:

@@ -9,6 +9,10 @@ import numpy as np
 from .vibration import check_mode
 
 ROLES = ("suppress", "amplify")
+# A mode to design for: 1 mHz to 500 Hz. Crane modes are 0.05-5 Hz; beyond 500 Hz (the
+# Nyquist rate of a 1 kHz controller) no sampled shaper can act, and a frequency near
+# float's limits designs impulses that collapse onto t = 0.
+TARGET_HZ = (1e-3, 500.0)
 
 
 @dataclass(frozen=True)
@@ -29,6 +33,11 @@ class TargetMode:
 
     def __post_init__(self) -> None:
         check_mode(self.frequency_hz, self.damping_ratio)
+        lo, hi = TARGET_HZ
+        if not lo <= self.frequency_hz <= hi:
+            raise ValueError(
+                f"frequency must be within {lo:g}-{hi:g} Hz, got {self.frequency_hz!r}"
+            )
         if self.role not in ROLES:
             raise ValueError(f"role must be one of {ROLES}, got {self.role!r}")
         if self.bound is not None and (not np.isfinite(self.bound) or self.bound < 0):

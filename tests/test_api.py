@@ -86,8 +86,11 @@ def test_press_release_step_estop_reset(client):
     a = client.get("/api/state").json()["axes"]
     assert a["trolley_2"]["velocity"] < 0 and a["trolley_1"]["velocity"] == 0
     client.post("/api/pendant/release")
-    # fixed step through the API
+    # fixed step through the API: refused in hold mode, with the reason; taken in step mode
     x0 = client.get("/api/state").json()["axes"]["bridge"]["position"]
+    held = client.post("/api/pendant/step", json={"axis": "bridge", "direction": -1}).json()
+    assert not held["accepted"] and "fixed-step mode" in held["reason"]
+    client.put("/api/pendant", json={"mode": "step"})
     assert client.post("/api/pendant/step", json={"axis": "bridge", "direction": -1}).json()[
         "accepted"
     ]

@@ -310,11 +310,14 @@ def test_a_live_fixed_step_while_hoisting_travels_the_commanded_distance(directi
     rt = Runtime(build_mode_map=lambda c: ModeMap.build(c, 10))
     assert rt.wait_for_mode_map(60)
     x0 = rt.drive("bridge").position
-    rt.set_steps(step_x=1.2)
-    rt.press("hoist", direction, source="test", hold_s=60)
+    # fixed steps on both: the hoists 0.6 m up (6.2 s) or 0.44 m down to the lowest the
+    # plate clears the floor (4.6 s), started 0.3 s before the bridge's
+    rt.set_pendant_mode("step")
+    rt.set_steps(step_x=1.2, step_z=0.6 if direction > 0 else 0.44)
+    assert rt.step("hoist", direction, source="test")
     for _ in range(10):
         rt.advance(0.03)
-    rt.step("bridge", 1, source="test")
+    assert rt.step("bridge", 1, source="test")
     for _ in range(170):  # 5 s: the move and its shaper, hoisting all along
         rt.advance(0.03)
     rt.release(source="test")

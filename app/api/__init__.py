@@ -46,6 +46,7 @@ def create_app(
     # network has no internet, and FastAPI's default pages load them from a CDN
     app = FastAPIOffline(
         favicon_url="/favicon.ico",
+        redoc_url=None,  # ReDoc fetches its own logo from its CDN: /docs is the one page
         title="dualhoist",
         version=__version__,
         description="Live dual-hoist bridge crane: pendant, state, configuration, shapers, moves.",
@@ -63,7 +64,9 @@ def create_app(
     async def invalid(request: Request, exc: RequestValidationError) -> JSONResponse:
         # FastAPI quotes the bad input back; NaN, Infinity or a 400-digit number would
         # make that reply itself unserializable (a 500): quote them as null / text
-        detail = json_safe(jsonable_encoder(exc.errors(), custom_encoder={int: _short_int}))
+        # (a body that is not UTF-8 comes back as bytes: quote it as text, not raw)
+        encoders = {int: _short_int, bytes: lambda b: b.decode("utf-8", "replace")[:200]}
+        detail = json_safe(jsonable_encoder(exc.errors(), custom_encoder=encoders))
         return JSONResponse({"detail": detail}, status_code=422)
 
     @app.get("/api/health", tags=["crane"])

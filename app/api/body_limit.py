@@ -11,6 +11,8 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 
+from app.infra.json_depth import MAX_DEPTH, too_deep
+
 MAX_BODY_BYTES = 1_000_000
 
 
@@ -41,12 +43,25 @@ class BodyLimit:
         if chunks is None:
             pending = [first]
         else:
-            pending = [{"type": "http.request", "body": b"".join(chunks), "more_body": False}]
+            body = b"".join(chunks)
+            where = too_deep(body)
+            if where is not None:  # parsing it would overflow the recursion limit: a 422
+                return await self._too_deep(send, where)
+            pending = [{"type": "http.request", "body": body, "more_body": False}]
 
         async def replay():
             return pending.pop(0) if pending else await receive()
 
         return await self.app(scope, replay, send)
+
+    async def _too_deep(self, send, field: str) -> None:
+        msg = f"nested deeper than {MAX_DEPTH} levels: no dualhoist body does"
+        loc = ["body", field] if field else ["body"]
+        body = json.dumps({"detail": [{"loc": loc, "msg": msg, "type": "value_error"}]}).encode()
+        await send({"type": "http.response.start", "status": 422,
+                    "headers": [(b"content-type", b"application/json"),
+                                (b"content-length", str(len(body)).encode())]})  # fmt: skip
+        await send({"type": "http.response.body", "body": body})
 
     async def _refuse(self, send) -> None:
         body = json.dumps(

@@ -12,6 +12,16 @@ from app.live.runtime import ConflictError
 from plant import CraneConfig
 
 router = APIRouter(prefix="/api", tags=["crane"])
+LIVE_FIXED = ("start_x", "start_y")  # the live crane's start is where it stands
+
+
+def merged(base: dict, changes: dict) -> dict:
+    """base with changes laid over it at every depth (a dict merges, anything else
+    replaces)."""
+    out = dict(base)
+    for k, v in changes.items():
+        out[k] = merged(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
 
 
 @router.get("/state")
@@ -31,9 +41,19 @@ def put_config(
     changes: Annotated[dict, Body(examples=[{"payload_mass": 20.0, "damping": True}])],
     rt: RuntimeDep,
 ) -> dict:
-    """Change fields of the configuration (validated); needs the crane at rest."""
+    """Change fields of the configuration (validated); needs the crane at rest. A
+    partial change merges at every depth: {"limits": {"max_accel": 0.5}} keeps the other
+    limits as they are. The start position is where the crane stands: not a field here."""
+    now = rt.config.to_dict()
+    for key, value in changes.items():
+        if isinstance(now.get(key), dict) and not isinstance(value, dict):
+            raise field_error(key, f'{key} is an object of fields, e.g. {{"max_accel": 0.5}}')
+    for fixed in LIVE_FIXED:
+        if fixed in changes and changes[fixed] != now[fixed]:
+            raise field_error(fixed, f"{fixed} cannot change on the live crane: it hangs where "
+                              "it stands (drive it there, or POST /api/runtime/reset)")  # fmt: skip
     try:
-        cfg = CraneConfig.from_dict({**rt.config.to_dict(), **changes})
+        cfg = CraneConfig.from_dict(merged(now, changes))
     except ValueError as exc:
         raise config_error(exc) from None
     except TypeError as exc:

@@ -6,10 +6,11 @@ from typing import Annotated, Literal
 
 from fastapi import APIRouter, HTTPException, Request
 from fastapi.concurrency import run_in_threadpool
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from app.api.deps import budget_error, field_error
 from app.design.jobs import DesignBusyError
+from app.infra.strict import StrictBody
 from app.live.runtime import ConflictError
 from app.sysid.camera import Camera
 from app.sysid.live import LiveRuns, LiveSettings
@@ -18,7 +19,7 @@ from app.sysid.records import DEFAULT_COLUMNS, MAX_FILES, RecordError, parse_col
 router = APIRouter(tags=["sysid"])
 
 
-class SysidRequest(BaseModel):
+class SysidRequest(StrictBody):
     axis: str = Field("bridge", pattern="^(bridge|trolley)$")
     estimator: str = Field("parametric", pattern="^(fft|parametric)$")
     distance_m: float = Field(2.0, ge=0.3, le=8.0, description="reference move, m")
@@ -38,7 +39,7 @@ class SysidRequest(BaseModel):
 Frequency = Annotated[float, Field(ge=0.05, le=3.0)]
 
 
-class RecordsRequest(BaseModel):
+class RecordsRequest(StrictBody):
     records: list[Annotated[str, Field(max_length=1_000_000)]] = Field(
         ..., min_length=1, max_length=MAX_FILES,
         description="CSV texts, one per run, in run order: a header row, t in s (uniform "

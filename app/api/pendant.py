@@ -26,7 +26,7 @@ def pendant_state(rt: RuntimeDep) -> dict:
 def pendant_settings(body: PendantSettings, rt: RuntimeDep) -> dict:
     if body.mode is not None:
         rt.set_pendant_mode(body.mode, source="rest")
-    rt.set_steps(body.step_x, body.step_y, source="rest")
+    rt.set_steps(body.step_x, body.step_y, source="rest", step_z=body.step_z)
     return _state(rt)
 
 
@@ -46,8 +46,11 @@ def release(rt: RuntimeDep, body: ReleaseRequest | None = None) -> dict:
 
 @router.post("/step")
 def step(body: StepRequest, rt: RuntimeDep) -> dict:
+    """Queue one fixed step (fixed-step mode). Refused, with the reason, in hold mode,
+    while a step already waits on the axis, or when it would end outside the travel."""
+    reason = rt.step_refusal(body.axis, body.direction, body.unit)
     accepted = rt.step(body.axis, body.direction, body.unit, source="rest")
-    return {"accepted": accepted, **_state(rt)}
+    return {"accepted": accepted, "reason": None if accepted else reason, **_state(rt)}
 
 
 @router.post("/estop")

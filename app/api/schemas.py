@@ -4,15 +4,16 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
 from app.design.modes import ModeBody
+from app.infra.strict import StrictBody
 from app.live.limits import MAX_HOLD_S, REST_LEASE_S, STEP_MAX_M, STEP_MIN_M, TIME_SCALE_RANGE
 from shapers import MAX_DURATION_S, MAX_SPEC_IMPULSES
 from shapers.registry import MAX_SPEC_CHARS
 
 
-class PressRequest(BaseModel):
+class PressRequest(StrictBody):
     axis: Literal["bridge", "trolley", "hoist"]
     direction: Literal[1, -1]
     unit: Literal[1, 2, "both"] = "both"
@@ -25,19 +26,18 @@ class PressRequest(BaseModel):
     )
 
 
-class StepRequest(BaseModel):
+class StepRequest(StrictBody):
     axis: Literal["bridge", "trolley", "hoist"]
     direction: Literal[1, -1]
     unit: Literal[1, 2, "both"] = "both"
 
 
-class ReleaseRequest(BaseModel):
+class ReleaseRequest(StrictBody):
     axis: Literal["bridge", "trolley", "hoist"] | None = None
     unit: Literal[1, 2, "both"] = "both"
 
 
-class RuntimeSettings(BaseModel):
-    model_config = ConfigDict(extra="forbid", strict=True)
+class RuntimeSettings(StrictBody):
     time_scale: float | None = Field(
         None, ge=TIME_SCALE_RANGE[0], le=TIME_SCALE_RANGE[1],
         description="simulated seconds per wall second",
@@ -45,13 +45,16 @@ class RuntimeSettings(BaseModel):
     paused: bool | None = None
 
 
-class PendantSettings(BaseModel):
+class PendantSettings(StrictBody):
     mode: Literal["hold", "step"] | None = None
     step_x: float | None = Field(
         None, ge=STEP_MIN_M, le=STEP_MAX_M["step_x"], description="fixed-step bridge distance, m"
     )
     step_y: float | None = Field(
         None, ge=STEP_MIN_M, le=STEP_MAX_M["step_y"], description="fixed-step trolley distance, m"
+    )
+    step_z: float | None = Field(
+        None, ge=STEP_MIN_M, le=STEP_MAX_M["step_z"], description="fixed-step hoist distance, m"
     )
 
 
@@ -62,7 +65,7 @@ SPEC = Field(
 )
 
 
-class ShaperUpdate(BaseModel):
+class ShaperUpdate(StrictBody):
     spec: str | None = SPEC
     times: list[float] | None = Field(
         None,
@@ -74,7 +77,7 @@ class ShaperUpdate(BaseModel):
     enabled: bool | None = None
 
 
-class MoveRequest(BaseModel):
+class MoveRequest(StrictBody):
     trolley: float = Field(0.0, ge=-100, le=100, description="trolley move (both trolleys), m")
     bridge: float = Field(0.0, ge=-100, le=100, description="bridge move, m")
     pause: float = Field(0.5, ge=0, le=60)
@@ -91,7 +94,7 @@ class MoveRequest(BaseModel):
     config: dict | None = Field(None, description="configuration fields to change for this move")
 
 
-class SequenceBody(BaseModel):
+class SequenceBody(StrictBody):
     times: list[float] = Field(min_length=1, max_length=MAX_SPEC_IMPULSES)
     amplitudes: list[float] = Field(min_length=1, max_length=MAX_SPEC_IMPULSES)
 
@@ -117,7 +120,7 @@ class RobustnessRequest(SequenceBody):
     n_2: int = Field(11, ge=2, le=41)
 
 
-class RecommendRequest(BaseModel):
+class RecommendRequest(StrictBody):
     """The candidates over an uncertainty: +/- a fraction of each mode, or the modes over
     a cable-length range (both cables)."""
 
@@ -127,7 +130,7 @@ class RecommendRequest(BaseModel):
     )
     uncertainty: float = Field(0.1, ge=0, le=0.5, description="each mode within +/- this")
     cable_range: tuple[float, float] | None = Field(
-        None, description="[low, high] m: the modes over these cable lengths instead"
+        None, strict=False, description="[low, high] m: the modes over these cable lengths instead"
     )
     vtol: float = Field(0.05, gt=0, lt=1)
     step: float | None = Field(
@@ -140,10 +143,10 @@ class TryRequest(SequenceBody):
     distance: float = Field(gt=0, le=8.0, description="move distance, m")
 
 
-class SaveDesignRequest(BaseModel):
+class SaveDesignRequest(StrictBody):
     name: str = Field(min_length=1, max_length=100)
     request: dict = Field(description="a design request (as for POST /api/design)")
 
 
-class ApplyRequest(BaseModel):
+class ApplyRequest(StrictBody):
     axis: Literal["trolley", "bridge", "hoist"]

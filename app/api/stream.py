@@ -18,6 +18,7 @@ import json
 
 from fastapi import APIRouter, WebSocket, WebSocketDisconnect
 
+from app.infra.json_depth import MAX_DEPTH, too_deep
 from app.live.limits import SNAPSHOT_HZ, WS_LEASE_S
 
 router = APIRouter(tags=["stream"])
@@ -36,9 +37,11 @@ async def _receive(ws: WebSocket) -> dict | str:
         return "messages are JSON text, not binary frames"
     if len(raw) > MAX_MESSAGE_CHARS:
         return f"message too long ({len(raw)} > {MAX_MESSAGE_CHARS} characters)"
+    if too_deep(raw) is not None:
+        return f"nested deeper than {MAX_DEPTH} levels: no pendant message does"
     try:
         data = json.loads(raw)
-    except ValueError as exc:
+    except (ValueError, RecursionError) as exc:
         return f"not JSON: {exc}"
     return data if isinstance(data, dict) else "messages are JSON objects"
 

@@ -4,24 +4,25 @@ can run a whole study: create a session, start each trial, abort, notes, results
 from __future__ import annotations
 
 from fastapi import APIRouter, HTTPException, Request
-from pydantic import BaseModel, Field
+from pydantic import Field
 
 from app.api.deps import field_error
 from app.infra.jsonsafe import json_safe
+from app.infra.strict import StrictBody
 from app.live.runtime import ConflictError
 from app.study.session import StudySession, StudySlot
 
 router = APIRouter(prefix="/api/study", tags=["study"])
 
 
-class SessionRequest(BaseModel):
+class SessionRequest(StrictBody):
     protocol: str = Field("cbo", pattern="^(cbo|mbo|pmbt)$")
     participant: str = Field(min_length=1, max_length=100)
     seed: int = Field(1, ge=0, le=2**31 - 1)
     blind: bool = True
 
 
-class NotesRequest(BaseModel):
+class NotesRequest(StrictBody):
     notes: str = Field(max_length=10000)
 
 

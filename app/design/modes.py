@@ -12,8 +12,9 @@ from __future__ import annotations
 from collections.abc import Iterable
 from typing import Protocol
 
-from pydantic import BaseModel, Field
+from pydantic import Field
 
+from app.infra.strict import StrictBody
 from shapers import TargetMode
 
 
@@ -35,7 +36,7 @@ class IdentifiedMode(HasMode, Protocol):
     def amplitude(self) -> float: ...
 
 
-class ModeBody(BaseModel):
+class ModeBody(StrictBody):
     """A mode at the REST edge."""
 
     frequency_hz: float = Field(ge=0.01, le=50)

@@ -16,6 +16,7 @@ import numpy as np
 from pydantic import BaseModel, Field, create_model
 
 from app.design.modes import ModeBody, design_target, mode_body
+from app.infra.strict import StrictBody
 from plant import CraneConfig
 from plant import axis_modes as plant_axis_modes
 from shapers import (
@@ -42,7 +43,7 @@ class ModeSpec(ModeBody):
     role: str = Field("suppress", pattern="^(suppress|amplify)$")
 
 
-class MoveSpec(BaseModel):
+class MoveSpec(StrictBody):
     distance: float = Field(gt=0, le=10)
     accel: float = Field(1.0, ge=0.01, le=10)
     v_max: float = Field(0.33, ge=0.01, le=5)
@@ -66,12 +67,13 @@ def _param_fields() -> dict:
     return fields
 
 
-class _DesignBase(BaseModel):
+class _DesignBase(StrictBody):
     type: str = Field(pattern="^(" + "|".join(DESIGN_TYPES) + ")$")
     modes: list[ModeSpec] = Field(min_length=1, max_length=8)
     ranges: list[tuple[Hz, Hz, Damping]] | None = Field(
         None,
         max_length=8,
+        strict=False,  # JSON gives lists
         description="SI: explicit (f_low, f_high, damping_ratio) bands instead of the modes",
     )
     f_max: float = Field(3.0, gt=0, le=50)

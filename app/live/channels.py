@@ -62,6 +62,7 @@ class AxisChannel:
         self.s[chain.DRIVE] = drive
         self.s[chain.SHAPING] = 1
         self._profile = np.zeros(0)  # pending fixed-step velocity samples from PPOS on
+        self._starts: list[int] = []  # where each queued step begins in _profile
         self.shaper = ImpulseSequence.impulse()
         self._filter = StreamingShaper(self.shaper, self.h, _history_s(self.shaper))
 
@@ -123,9 +124,17 @@ class AxisChannel:
             self._filter.reset()
         self.s[chain.SHAPING] = int(enabled)
 
+    @property
+    def steps_waiting(self) -> int:
+        """Queued fixed steps that have not begun yet."""
+        return sum(1 for k in self._starts if k > self.s[chain.PPOS])
+
     def queue_move(self, distance: float) -> None:
         more = bcb_velocity(distance, self.servo.max_accel, self.servo.max_velocity, self.h)
-        self._profile = np.concatenate([self.profile, more])
+        done = int(self.s[chain.PPOS])
+        rest = self.profile
+        self._starts = [k - done for k in self._starts if k > done] + [rest.size]
+        self._profile = np.concatenate([rest, more])
         self.s[chain.PPOS], self.s[chain.PLEN] = 0, self._profile.size
 
     def predicted_stop(self, compiled: bool = False) -> float:
@@ -160,6 +169,7 @@ class AxisChannel:
         (the separation guard's brake does the same inside app.live.chain)."""
         self.s[chain.STOPPING] = 1
         self.s[chain.PPOS] = self.s[chain.PLEN]
+        self._starts = []
         self.f[chain.LIMITED] = 0.0
         self.f[chain.SHAPED] = 0.0
         self._filter.reset()

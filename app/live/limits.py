@@ -12,7 +12,9 @@ MAX_HOLD_S = 60.0  # the longest lease a press may ask for
 # fixed-step distances, m: at least a few cm (a step below is lost in the sway), at most
 # the nominal crane's travel (Table 1.1 workspace: 10 m bridge, 8.5 m trolley)
 STEP_MIN_M = 0.05
-STEP_MAX_M = {"step_x": 10.0, "step_y": 8.5}
+STEP_MAX_M = {"step_x": 10.0, "step_y": 8.5, "step_z": 2.6}  # step_z: hoisting, Table 1.1
+
+MAX_STEP_S = 1200.0  # a fixed step the drives would take longer for is refused (20 min)
 
 TIME_SCALE_RANGE = (0.1, 16.0)  # simulated seconds per wall second
 RATE_HZ_RANGE = (100.0, 10000.0)  # physics steps per wall second

@@ -26,6 +26,7 @@ from app.live.snapshot import PendantState
 
 AXES = ("bridge", "trolley", "hoist")
 MODES = ("hold", "step")
+ESTOP_REFUSAL = "e-stop latched"
 LOG_KEEP = 10_000  # pendant log entries kept in memory
 
 
@@ -172,7 +173,7 @@ class Pendant:
         if key not in self._refused:  # a held button asks 20 times a second: say it once
             self._refused.add(key)
             self.log(source, "refused", axis=axis, direction=direction, unit=str(unit),
-                     detail="e-stop latched")  # fmt: skip
+                     detail=ESTOP_REFUSAL)  # fmt: skip
         return False
 
     def _changed(self, what: str) -> None:
@@ -311,14 +312,22 @@ class Pendant:
             self.log(source, "mode", detail=mode)
         self._changed("mode")
 
-    def set_steps(self, step_x: float | None = None, step_y: float | None = None) -> None:
-        """Fixed-step distances, m (app.live.limits); both checked before either changes."""
-        new = {n: check_step(n, v) for n, v in (("step_x", step_x), ("step_y", step_y))
-               if v is not None}  # fmt: skip
+    def set_steps(
+        self, step_x: float | None = None, step_y: float | None = None,
+        step_z: float | None = None,
+    ) -> None:  # fmt: skip
+        """Fixed-step distances, m (app.live.limits); all checked before any changes."""
+        given = (("step_x", step_x), ("step_y", step_y), ("step_z", step_z))
+        new = {n: check_step(n, v) for n, v in given if v is not None}
         with self._lock:
             for name, v in new.items():
                 setattr(self, name, v)
         self._changed("steps")
+
+    def waiting(self, channel: str) -> int:
+        """Step requests for this channel not yet taken by the physics loop."""
+        with self._lock:
+            return sum(channel in req.channels for req in self._steps)
 
     # -- read by the runtime ------------------------------------------------------------
     def commands(self) -> tuple[dict[str, int], list[StepRequest]]:
@@ -348,6 +357,7 @@ class Pendant:
                 held=tuple(sorted({f"{ch}{h.direction:+d}" for (ch, _), h in self.holds.items()})),
                 step_x=self.step_x,
                 step_y=self.step_y,
+                step_z=self.step_z,
                 button_pushes=self.button_pushes,
                 counts=dict(self.counts),
                 events=self.events.total,

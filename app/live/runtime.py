@@ -24,7 +24,7 @@ import numpy as np
 
 from app.design.follow import at_lengths
 from app.design.modes import design_targets
-from app.live.channels import AxisChannel, run_ticks
+from app.live.channels import AxisChannel, bcb_velocity, run_ticks
 from app.live.events import (
     ConfigChanged,
     EStopChanged,
@@ -37,10 +37,25 @@ from app.live.events import (
     TrialChanged,
 )
 from app.live.follow_live import LiveFollow
-from app.live.limits import MAX_BATCH, OBSERVE_S, RATE_HZ_RANGE, SNAPSHOT_HZ, check_step
+from app.live.limits import (
+    MAX_BATCH,
+    MAX_STEP_S,
+    OBSERVE_S,
+    RATE_HZ_RANGE,
+    SNAPSHOT_HZ,
+    STEP_MAX_M,
+    check_step,
+)
 from app.live.mode_follow import ModeFollower
+from app.live.pendant import (
+    ESTOP_REFUSAL,
+    Pendant,
+    PendantEvent,
+    check_direction,
+    check_lease,
+    drive_axes,
+)
 from app.live.pendant import MODES as PENDANT_MODES
-from app.live.pendant import Pendant, PendantEvent
 from app.live.physics import PhysicsLoop
 from app.live.snapshot import (
     COLUMN,
@@ -344,6 +359,9 @@ class Runtime(PhysicsLoop, LiveFollow):
     ) -> bool:
         """Hold an axis for a lease of hold_s wall-clock seconds (REST_LEASE_S by
         default; a step in fixed-step mode). False if refused (e-stop latched)."""
+        if self._pendant.mode == "step":
+            check_lease(hold_s)  # the same input refused the same way in either mode
+            return self.step(axis, direction, unit, source)
         return self._pendant.press(axis, direction, unit, source, hold_s=hold_s)
 
     def tick(self, axis: str, direction: int, unit: int | str, source: str) -> None:
@@ -354,13 +372,44 @@ class Runtime(PhysicsLoop, LiveFollow):
         """A button click: a fixed step in fixed-step mode; in hold mode its ticks hold."""
         if self._pendant.mode != "step":
             return False
-        return self._pendant.step(axis, direction, unit, source)
+        return self.step(axis, direction, unit, source)
 
     def step(
         self, axis: str, direction: int, unit: int | str = "both", source: str = "rest"
     ) -> bool:
-        """Queue a fixed-step BCB move of the set distance. False if refused."""
-        return self._pendant.step(axis, direction, unit, source)
+        """Queue a fixed-step BCB move of the set distance. False if refused: e-stop
+        latched, hold-to-run mode, a step already waiting on the axis, or a step that
+        would end outside the travel (step_refusal says which, and the log has it)."""
+        with self._lock:
+            why = self.step_refusal(axis, direction, unit)
+            if why is not None and why != ESTOP_REFUSAL:  # the pendant logs that one
+                self._pendant.log(source, "refused", axis=axis, direction=int(direction),
+                                  unit=str(unit), detail=why)  # fmt: skip
+                return False
+            return self._pendant.step(axis, direction, unit, source)
+
+    def step_refusal(self, axis: str, direction: int, unit: int | str = "both") -> str | None:
+        """Why a fixed step would be refused now (None: it would be taken). Bounded:
+        at most one step waits per axis behind the one that runs."""
+        channels = drive_axes(axis, unit)
+        direction = check_direction(direction)
+        with self._lock:
+            p = self._pendant
+            if p.estop:
+                return ESTOP_REFUSAL
+            if p.mode != "step":
+                return "fixed steps are taken in fixed-step mode only (the pendant holds)"
+            for name in channels:
+                ch = self._channels[name]
+                if ch.steps_waiting + p.waiting(name) >= 1:
+                    return f"a step already waits on {name}: at most one behind the running one"
+                dist = {"bridge": p.step_x, "trolley": p.step_y}.get(axis, -p.step_z)
+                end = ch.predicted_stop() + direction * dist
+                lo, hi = ch.servo.lower, ch.servo.upper
+                if not lo - 1e-9 <= end <= hi + 1e-9:
+                    return (f"{name} would end at {end:.3f} m, outside its travel "
+                            f"{lo:g}-{hi:g} m")  # fmt: skip
+        return None
 
     def release(
         self, axis: str | None = None, unit: int | str = "both", source: str | None = None
@@ -389,10 +438,12 @@ class Runtime(PhysicsLoop, LiveFollow):
         self._pendant.set_mode(mode, source)
 
     def set_steps(
-        self, step_x: float | None = None, step_y: float | None = None, source: str = "rest"
-    ) -> None:
-        """The fixed-step distances, m (app.live.limits); both checked before either."""
-        self._pendant.set_steps(step_x=step_x, step_y=step_y)
+        self, step_x: float | None = None, step_y: float | None = None, source: str = "rest",
+        step_z: float | None = None,
+    ) -> None:  # fmt: skip
+        """The fixed-step distances, m (app.live.limits: bridge, trolleys, hoists); all
+        checked before any changes."""
+        self._pendant.set_steps(step_x=step_x, step_y=step_y, step_z=step_z)
 
     def pendant_state(self) -> PendantState:
         return self._pendant.state()
@@ -415,9 +466,26 @@ class Runtime(PhysicsLoop, LiveFollow):
         if trial.step(np.zeros(6), self._h) != "ok" or not np.all(np.isfinite(trial.y)):
             raise ValueError("config: the simulation of this crane faults at rest")
         servos = crane_servos(c, sim.dp)
+        self._dry_run(servos)
         channels = {n: AxisChannel(n, servos[n], self._h, self._drive_state(i), i)
                     for n, i in DRIVE_INDEX.items()}  # fmt: skip
         return _Crane(c, sim, ms, servos, channels, default_shapers(c))
+
+    def _dry_run(self, servos: dict) -> None:
+        """The longest fixed step each drive may be asked for, planned before the
+        configuration is accepted: its profile must be finite and of bounded length."""
+        p = self._pendant
+        for name, servo in servos.items():
+            longest = STEP_MAX_M["step_x" if name == "bridge" else "step_y"]
+            dist = p.step_z if name.startswith("hoist") else longest
+            field = "hoist_speed" if name.startswith("hoist") else "max_velocity"
+            seconds = dist / servo.max_velocity + servo.max_velocity / servo.max_accel
+            if not np.isfinite(seconds) or seconds > MAX_STEP_S:
+                raise ValueError(f"{field}: a {dist:g} m step would take {seconds:.3g} s "
+                                 f"(at most {MAX_STEP_S:g} s)")  # fmt: skip
+            v = bcb_velocity(dist, servo.max_accel, servo.max_velocity, self._h)
+            if not (v.size and np.all(np.isfinite(v))):
+                raise ValueError(f"{field}: the drive cannot plan a {dist:g} m step")
 
     def _install(self, crane: _Crane, keep_shapers: bool) -> None:
         self._config, self._sim = crane.config, crane.sim

@@ -43,6 +43,7 @@ class PendantState:
     held: tuple[str, ...]  # "bridge+1", ...
     step_x: float  # m
     step_y: float  # m
+    step_z: float  # m, hoists
     button_pushes: int
     counts: dict  # "press:bridge+1" -> n, ..., "total"
     events: int  # log entries ever written

@@ -52,7 +52,10 @@ def fresh_crane(server, first_config):
     api(server, "/api/pendant/reset", {})
     settle(server)
     api(server, "/api/pendant", {"mode": "hold"}, method="PUT")
-    api(server, "/api/config", first_config, method="PUT")  # rebuilds the default shapers
+    # rebuilds the default shapers (the start is where the crane stands: not sent)
+    keep = {k: v for k, v in first_config.items() if k not in ("start_x", "start_y")}
+    api(server, "/api/config", keep, method="PUT")
+    api(server, "/api/runtime", {"paused": False, "time_scale": 1.0}, method="PUT")
     for axis in ("bridge", "trolley", "hoist"):
         api(server, f"/api/shapers/{axis}", {"enabled": True}, method="PUT")
     api(server, "/api/runtime/reset", {})

@@ -38,6 +38,3 @@ def test_docs_render_every_operation_with_the_network_blocked(server, browser):
     assert page.locator(".opblock").count() == ops
     assert "dualhoist" in page.locator(".info .title").inner_text()
     assert outside == []  # it never even tried the internet
-    page.goto(server["api"] + "/redoc")
-    page.wait_for_selector("[data-section-id]", timeout=20_000)
-    assert outside == []

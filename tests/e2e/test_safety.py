@@ -33,8 +33,15 @@ class Api:
         if self.token:
             h.setdefault("authorization", f"Bearer {self.token}")
         data = None if body is None else (body if isinstance(body, bytes) else json.dumps(body))
-        self.conn.request(method, path, body=data, headers=h)
-        r = self.conn.getresponse()
+        try:
+            self.conn.request(method, path, body=data, headers=h)
+            r = self.conn.getresponse()
+        except (BrokenPipeError, ConnectionResetError, http.client.RemoteDisconnected):
+            # uvicorn closes a connection idle for 5 s (a test that waited on a design)
+            self.conn.close()
+            self.conn = http.client.HTTPConnection(self.host, self.port, timeout=30)
+            self.conn.request(method, path, body=data, headers=h)
+            r = self.conn.getresponse()
         raw = r.read()
         try:
             return r.status, json.loads(raw)
