@@ -84,6 +84,21 @@ def test_the_walk_catches_a_press_that_bypasses_the_owner():
     assert violations(ast.parse("x = request.app.state.runtime.follower"), private, "x")
 
 
+def test_no_module_outside_app_live_reads_another_objects_private_fields():
+    """`x._y` only on self or cls (argparse._SubParsersAction is the library's own name)."""
+    bad = []
+    for path in app_files_outside("live"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if not isinstance(node, ast.Attribute) or not node.attr.startswith("_"):
+                continue
+            if node.attr.startswith("__"):
+                continue
+            owner = node.value.id if isinstance(node.value, ast.Name) else None
+            if owner not in ("self", "cls", "argparse"):
+                bad.append(f"{path.relative_to(ROOT)}:{node.lineno} {ast.unparse(node)}")
+    assert bad == []
+
+
 def test_plant_and_shapers_import_neither_each_other_nor_app():
     for pkg, banned in (("plant", ("shapers", "app")), ("shapers", ("plant", "app"))):
         for path in (ROOT / pkg).rglob("*.py"):

@@ -1,7 +1,6 @@
 """The live crane as one service: refused changes change nothing, every change is an
 event, the Drive tab follows events, and nothing outside app/live reads its internals."""
 
-import ast
 import json
 import threading
 import time
@@ -186,35 +185,6 @@ def test_viser_and_runtime_threads_end_with_the_server(tmp_path):
     assert [t.name for t in left if t.is_alive()] == []
 
 
-SERVICE_INTERNALS = {"sim", "servos", "channels", "observers", "accel_log", "_lock"}
-
-
-def test_nothing_outside_the_service_reads_its_internals():
-    """An AST walk of app/ outside app/live: no private attribute of another object (`x._y`
-    with x not self/cls), and no runtime internal (`.sim`, `.servos`, ...) anywhere."""
-    bad = []
-    for path in APP.rglob("*.py"):
-        if path.parent.name == "live":
-            continue
-        for node in ast.walk(ast.parse(path.read_text())):
-            if not isinstance(node, ast.Attribute):
-                continue
-            owner = node.value.id if isinstance(node.value, ast.Name) else None
-            private = node.attr.startswith("_") and not node.attr.startswith("__")
-            # argparse._SubParsersAction is the library's own type name for subparsers
-            if (private and owner not in ("self", "cls", "argparse")) or (
-                node.attr in SERVICE_INTERNALS and owner in ("rt", "runtime", "self.rt")
-            ):
-                bad.append(f"{path.relative_to(APP)}:{node.lineno} .{node.attr}")
-            if (
-                node.attr in SERVICE_INTERNALS
-                and isinstance(node.value, ast.Attribute)
-                and node.value.attr in ("rt", "runtime")
-            ):
-                bad.append(f"{path.relative_to(APP)}:{node.lineno} .rt.{node.attr}")
-    assert bad == []
-
-
 def test_snapshot_is_one_immutable_value_serialized_once(client):
     import dataclasses
 
@@ -227,14 +197,6 @@ def test_snapshot_is_one_immutable_value_serialized_once(client):
     for i in (1, 2):
         d = np.subtract(getattr(snap.hooks, f"hook{i}"), getattr(snap.trolleys, f"trolley{i}"))
         assert np.linalg.norm(d) == pytest.approx(client.rt.config.cable_length_1)
-
-
-def test_rest_imports_no_command_line_module():
-    """Routers call services; argument parsing and printing stay in app/cli."""
-    for path in (APP / "api").glob("*.py"):
-        for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.ImportFrom) and node.module:
-                assert not node.module.startswith("app.cli"), f"{path.name}: {node.module}"
 
 
 def test_drive_tab_pause_step_speed_and_sway_readout(drive):

@@ -1,8 +1,6 @@
 """`dualhoist report --quick` writes every figure and CSV."""
 
 import csv
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -13,18 +11,10 @@ FILES = ["residual_vs_distance", "l_shaped", "modal_coupling", "modes_vs_paramet
          "residual_while_hoisting", "sweep_time"]  # fmt: skip
 
 
-@pytest.fixture(scope="module")
-def quick(tmp_path_factory):
-    """One `dualhoist report --quick`, read by every test here."""
-    out = tmp_path_factory.mktemp("report")
-    p = subprocess.run(
-        [sys.executable, "-m", "app.cli", "report", "--quick", "--out", str(out)],
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert p.returncode == 0, p.stderr
-    return out, p
+@pytest.fixture
+def quick(report_quick):
+    """The run's one `dualhoist report --quick` (tests/conftest.py)."""
+    return report_quick
 
 
 def test_report_quick_writes_everything(quick):

@@ -1,10 +1,8 @@
 """The live runtime stepped by hand (no thread): pendant -> shaper -> drives -> plant."""
 
-import time
-
 import numpy as np
 import pytest
-from wall_clock import HandClock
+from wall_clock import HandClock, clock_pairs
 
 from app.live.runtime import ConflictError, Runtime
 
@@ -208,9 +206,8 @@ def test_thread_keeps_wall_clock():
     rt = Runtime()
     rt.start()
     try:
-        t0, s0 = time.monotonic(), rt.sim_time
-        time.sleep(1.0)
-        elapsed, sim = time.monotonic() - t0, rt.sim_time - s0
+        clock_pairs(rt, 0.1)  # past start-up
+        sim, elapsed = clock_pairs(rt, 1.0)
     finally:
         rt.stop()
     assert sim == pytest.approx(elapsed, abs=0.05)

@@ -2,7 +2,7 @@
 shapers (headless here: the run advances the runtime itself), and over REST."""
 
 import math
-import time
+import threading
 import warnings
 
 import numpy as np
@@ -11,6 +11,8 @@ import pytest
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")
     from fastapi.testclient import TestClient
+
+from wall_clock import clock_pairs
 
 from app.api import create_app
 from app.infra.storage import Store
@@ -217,10 +219,9 @@ def test_time_scale_runs_the_clock_faster():
     rt.set_time_scale(4.0)
     rt.start()
     try:
-        time.sleep(0.3)
-        t0, w0 = rt.sim_time, time.monotonic()
-        time.sleep(1.5)
-        ratio = (rt.sim_time - t0) / (time.monotonic() - w0)
+        clock_pairs(rt, 1.0)  # past start-up
+        sim, wall = clock_pairs(rt, 6.0)
+        ratio = sim / wall
     finally:
         rt.stop()
     assert 2.5 < ratio < 4.5  # 4 simulated s per wall s (loose: a shared CI machine)
@@ -251,10 +252,11 @@ def test_rest_run_reports_modes_and_rejects_bad_fields(client):
     r = client.post("/api/sysid/run", json={"record_s": 20, "max_iterations": 1})
     assert r.status_code == 202
     assert client.post("/api/sysid/run", json={}).status_code == 409  # one run at a time
-    deadline = time.time() + 60
-    while client.get("/api/sysid/run").json()["state"] not in ("done", "aborted", "failed"):
-        assert time.time() < deadline
-        time.sleep(0.1)
+    finished = threading.Event()  # the run says when it ends (IdentificationChanged)
+    ended = ("done", "aborted", "failed")
+    client.rt.subscribe(lambda ev: ev.kind == "sysid" and ev.state in ended and finished.set())
+    if client.get("/api/sysid/run").json()["state"] not in ended:
+        assert finished.wait(60), "the identification run did not end within 60 s"
     st = client.get("/api/sysid/run").json()
     assert st["state"] == "done", st["message"]
     assert len(st["iterations"]) == 1

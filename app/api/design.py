@@ -166,16 +166,15 @@ async def post_robustness(body: RobustnessRequest, rt: RuntimeDep, designs: Desi
         except (DesignBudgetError, DesignBusyError) as exc:
             raise budget_error(exc, "n_2") from None
         return json_safe(out)
-    try:
-        return robustness(
-            seq,
-            rt.config,
-            body.axis,
-            body.parameter,
-            list(np.linspace(body.low, body.high, body.n)),
-        )
+    try:  # modal analyses at every point: seconds, in a child (never on the event loop)
+        out = await run_in_threadpool(designs.call, robustness, seq, rt.config, body.axis,
+                                      body.parameter,
+                                      list(np.linspace(body.low, body.high, body.n)))  # fmt: skip
     except ValueError as exc:
         raise config_error(exc) from None
+    except (DesignBudgetError, DesignBusyError) as exc:
+        raise budget_error(exc, "n") from None
+    return json_safe(out)
 
 
 @router.post("/api/design/try")

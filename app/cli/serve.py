@@ -98,8 +98,8 @@ def run(args: argparse.Namespace) -> int:
         access = policy_for(args.host, args.token or os.environ.get(TOKEN_ENV), args.allow_origin)
     except ValueError as exc:
         raise ValueError(f"--allow-origin: {exc}") from None
-    # viser cannot check a token: when one is required its port stays on loopback
-    viser_host = "127.0.0.1" if access.token else args.host
+    # the same access policy gates viser's port (app.viser.origin_gate): host, origin, token
+    viser_host = args.host
     sock = listen_socket(args.host, args.api_port)  # a bad host or busy port fails first
     Path(args.data_dir).mkdir(parents=True, exist_ok=True)
     from app.infra.storage import Store
@@ -126,10 +126,10 @@ def run(args: argparse.Namespace) -> int:
         port=args.viser_port,
         sysid=sysid,
         study=study,
-        handshake=access.handshake_ok,
+        access=access,
         designs=designs,
     )
-    viser_url = f"http://{viser_host}:{vis.port}"
+    viser_url = f"http://{_shown_host(viser_host)}:{vis.port}"
     api = create_app(rt, viser_url, store, sysid, study, access=access, designs=designs)
     api.state.design_panel = vis.design  # GET /api/design/panel reads it
     config = uvicorn.Config(api, host=args.host, port=args.api_port, log_level="warning")
@@ -137,13 +137,13 @@ def run(args: argparse.Namespace) -> int:
 
     api_url = f"http://{_shown_host(args.host)}:{sock.getsockname()[1]}"
     q = f"?token={access.token}" if access.token else ""
-    print(f"dualhoist 3D scene + pendant: {viser_url}", flush=True)
+    print(f"dualhoist 3D scene + pendant: {viser_url}{q}", flush=True)
     print(f"dualhoist REST API:           {api_url}/docs{q}", flush=True)
     print(f"dualhoist stand-alone pendant: {api_url}/static/pendant.html{q}", flush=True)
     if access.token:
         print(
-            f"dualhoist: a token is required (Authorization: Bearer TOKEN or ?token=TOKEN);"
-            f" the 3D scene listens on 127.0.0.1 only: ssh -L {vis.port}:127.0.0.1:{vis.port}",
+            "dualhoist: a token is required on both ports (Authorization: Bearer TOKEN, "
+            "?token=TOKEN, or the cookie a ?token= page load sets)",
             flush=True,
         )
     try:

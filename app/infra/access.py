@@ -78,6 +78,28 @@ class AccessPolicy:
         """For a websocket server without its own checks (viser's): host and origin."""
         return self.host_ok(host) and self.origin_ok(origin, host, fetch_site)
 
+    def request_refusal(
+        self, headers: dict[str, str], path: str, websocket: bool
+    ) -> tuple[int, str] | None:
+        """For a server without its own checks (viser's): (status, reason) to refuse
+        with, or None. headers have lower-case names; path carries the query."""
+        host = headers.get("host", "")
+        if not self.host_ok(host):
+            return 403, f"host {host!r} is not loopback: the server is bound to loopback"
+        if websocket and not self.origin_ok(
+            headers.get("origin"), host, headers.get("sec-fetch-site")
+        ):
+            return 403, f"origin {headers.get('origin', 'cross-site')!r} may not drive this crane"
+        if not self.token_ok(_presented_tokens(headers, parse_qs(urlsplit(path).query))):
+            return 401, "a token is required: open the page with ?token=TOKEN"
+        return None
+
+    def cookie_for(self, path: str) -> str | None:
+        """The Set-Cookie value for a page load that presented the token as ?token=."""
+        if self.token is None or not parse_qs(urlsplit(path).query).get("token"):
+            return None
+        return _cookie(self.token)
+
     def token_ok(self, presented: list[str]) -> bool:
         if self.token is None:
             return True
@@ -152,9 +174,13 @@ async def _reply(send, status: int, message: str) -> None:
     await send({"type": "http.response.body", "body": body})
 
 
+def _cookie(token: str) -> str:
+    return f"{COOKIE}={token}; Path=/; HttpOnly; SameSite=Strict"
+
+
 def _setting_cookie(send, token: str):
     """A page opened with ?token= keeps it as a same-site cookie for what it loads next."""
-    cookie = f"{COOKIE}={token}; Path=/; HttpOnly; SameSite=Strict".encode()
+    cookie = _cookie(token).encode()
 
     async def wrapped(message) -> None:
         if message["type"] == "http.response.start":

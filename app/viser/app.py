@@ -20,7 +20,7 @@ from app.viser import camera
 from app.viser.design_panel import DesignPanel
 from app.viser.drive_panel import ControlPanel
 from app.viser.identify_panel import IdentifyPanel
-from app.viser.origin_gate import HandshakeCheck, origin_checked
+from app.viser.origin_gate import access_checked
 from app.viser.scene import CraneScene
 from app.viser.study_panel import StudyPanel
 
@@ -37,14 +37,14 @@ class ViserApp:
         port: int = 8080,
         sysid: LiveRuns | None = None,
         study: StudySlot | None = None,
-        handshake: HandshakeCheck | None = None,
+        access: AccessPolicy | None = None,
         designs: DesignRunner | None = None,
     ) -> None:
         """designs: the child-process runner the REST API uses (shared, so the panel's
         maps and REST designs take turns on the same workers)."""
         self.rt = rt
         # a foreign page must not reach the pendant buttons through viser's websocket
-        with origin_checked(handshake or AccessPolicy().handshake_ok):
+        with access_checked(access or AccessPolicy()):
             self.server = viser.ViserServer(host=host, port=port, label="dualhoist")
         self.scene = CraneScene(self.server, rt.config)
         self.server.gui.configure_theme(control_width="large")

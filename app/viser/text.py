@@ -13,7 +13,9 @@ def short_spec(spec: str) -> str:
     return _NUMBER.sub(lambda m: f"{float(m.group()):.4f}", spec)
 
 
-_MD_PUNCT = re.compile(r"([\\`*_{}\[\]()#+\-.!|~])")
+# markdown's inline punctuation (user text never starts a line here, so the block
+# markers . - + that count only there are left as they are)
+_MD_PUNCT = re.compile(r"([\\`*_{}\[\]()#!|~])")
 _CONTROL = re.compile(r"[\x00-\x1f\x7f]+")
 
 

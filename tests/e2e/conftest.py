@@ -45,6 +45,21 @@ def server(tmp_path_factory):
     stop_serve(proc)
 
 
+def until(pred, timeout: float, what: str, every: float = 0.05):
+    """Poll pred() (the server's state, or the page's) until it returns something
+    truthy; that value. Fails the test, loudly, at the deadline."""
+    import time
+
+    deadline = time.monotonic() + timeout
+    while True:
+        got = pred()
+        if got:
+            return got
+        if time.monotonic() > deadline:
+            pytest.fail(f"timed out after {timeout:g} s waiting for {what}")
+        time.sleep(every)
+
+
 def api(server: dict, path: str, body: dict | None = None, method: str | None = None) -> dict:
     req = urllib.request.Request(
         server["api"] + path,

@@ -10,7 +10,7 @@ import urllib.request
 import numpy as np
 import page_plots as plots
 import pytest
-from conftest import ARTIFACTS, api
+from conftest import ARTIFACTS, api, until
 
 pytestmark = pytest.mark.e2e
 
@@ -96,8 +96,8 @@ def test_standalone_pendant_key_moves_bridge(server, browser):
     page = open_pendant(server, browser)
     x0 = bridge_x(server)
     page.keyboard.down("ArrowLeft")
-    time.sleep(2.0)
-    moving = api(server, "/api/state")
+    moving = until(lambda: (s := api(server, "/api/state"))["axes"]["bridge"]["velocity"]
+                   < -0.3 and s, 10, "the bridge at speed toward -x")  # fmt: skip
     page.screenshot(path=str(ARTIFACTS / "standalone_pendant_key.png"))
     page.keyboard.up("ArrowLeft")
     assert moving["axes"]["bridge"]["velocity"] < -0.05
@@ -112,8 +112,8 @@ def test_standalone_pendant_lost_connection_stops(server, browser):
     page.locator("#link.ok").wait_for(timeout=20000)
     settle(server)
     page.keyboard.down("ArrowRight")
-    time.sleep(1.0)
-    assert api(server, "/api/state")["axes"]["bridge"]["velocity"] > 0.05
+    until(lambda: api(server, "/api/state")["axes"]["bridge"]["velocity"] > 0.05, 10,
+          "the bridge moving toward +x")  # fmt: skip
     # the link drops with the key still down (the page gets no chance to release)
     page.evaluate("ws.onclose = null; ws.close()")
     settle(server)
@@ -163,17 +163,16 @@ def test_identify_panel_runs_on_the_live_crane(server, browser):
     page.get_by_role("option", name="16x").click()
     page.get_by_label("Amplitudes").check()
     x0 = api(server, "/api/state")["axes"]["bridge"]["position"]
-    time.sleep(0.5)  # let the panel's values reach the server
+    # the panel's values travel on the same websocket ahead of the click: in order
     page.get_by_role("button", name="Identify").click()
-    deadline = time.time() + 150
     seen = set()
-    st = api(server, "/api/sysid/run")
-    while time.time() < deadline:
+
+    def ended():
         st = api(server, "/api/sysid/run")
         seen.add(st["state"])
-        if st["state"] in ("done", "aborted", "failed"):
-            break
-        time.sleep(0.2)
+        return st if st["state"] in ("done", "aborted", "failed") else None
+
+    st = until(ended, 150, "the identification run to end", every=0.2)
     page.get_by_text("Done.").wait_for(timeout=10000)
     page.get_by_text("per impulse (deg)").wait_for(timeout=10000)  # the amplitude column
     page.get_by_text("spectrum of the last run").scroll_into_view_if_needed()
@@ -222,7 +221,9 @@ def test_viser_page_follows_changes_made_over_rest(server, browser):
     # the freshly loaded page stalls for seconds once (scene, software WebGL): toggle the
     # hoist's shaping until the page has shown three changes in a row within 0.5 s each
     deadline, on, quick = time.time() + 60, True, 0
-    while quick < 3 and time.time() < deadline:
+    while quick < 3:
+        if time.time() > deadline:
+            pytest.fail("the page never showed three changes in a row within 0.5 s each")
         on = not on
         api(server, "/api/shapers/hoist", {"enabled": on}, method="PUT")
         t0 = time.time()

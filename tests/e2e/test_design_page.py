@@ -109,13 +109,22 @@ def test_an_infeasible_design_blanks_the_curve(server, design_page):
     page = design_page
     pick(page, "Shaper", "SI")
     wait_chart(page, "c.data[1].some(v => v > 0)")
-    for label, value in (("vtol (%)", "0.1"), ("insensitivity (%)", "60")):
-        box = page.get_by_label(label)
-        box.fill(value)
-        box.press("Enter")
-    page.get_by_text("Cannot design this").wait_for(timeout=60000)
-    wait_chart(page, "c.data.slice(1).every(s => Array.from(s).every(v => v === 0))")
-    assert api(server, "/api/design/panel")["result"] is None
+    labels = ("vtol (%)", "insensitivity (%)")
+    before = {label: page.get_by_label(label).input_value() for label in labels}
+    try:
+        for label, value in zip(labels, ("0.1", "60")):
+            box = page.get_by_label(label)
+            box.fill(value)
+            box.press("Enter")
+        page.get_by_text("Cannot design this").wait_for(timeout=60000)
+        wait_chart(page, "c.data.slice(1).every(s => Array.from(s).every(v => v === 0))")
+        assert api(server, "/api/design/panel")["result"] is None
+    finally:  # the panel is shared by every page: leave it designable for the next test
+        for label, value in before.items():
+            box = page.get_by_label(label)
+            box.fill(value)
+            box.press("Enter")
+        wait_chart(page, "c.data[1].some(v => v > 0)")
 
 
 def test_a_frequency_typed_with_four_decimals_is_designed_as_typed(server, design_page):

@@ -89,4 +89,24 @@ def test_no_user_string_runs_as_script_and_each_shows_as_typed(server, browser):
         )
         == 0
     )
+    leave_as_found(server, page)
+
+
+def leave_as_found(server, page) -> None:
+    """The shared panels as a fresh server has them: the next test, in any order, must
+    not meet these strings (the name field, the records, the study form)."""
+    from urllib.parse import quote
+
+    name = field(page, "name")
+    name.fill("my-design")
+    name.press("Enter")
+    api(server, f"/api/designs/{quote(DESIGN, safe='')}", method="DELETE")
+    page.get_by_role("tab", name="Identify").click()
+    page.get_by_role("button", name="Clear records").click()
+    page.get_by_text("No records yet.").wait_for(timeout=10_000)
+    page.get_by_role("tab", name="Study").click()
+    for label, value in (("Participant", "P01"), ("Notes", "")):
+        box = field(page, label)
+        box.fill(value)
+        box.press("Enter")
     page.close()

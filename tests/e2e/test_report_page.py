@@ -1,13 +1,8 @@
 """Issue 19: report.html, the report in one file, opens in chromium with every figure."""
 
-import subprocess
-import sys
 
-
-def test_report_html_opens_with_every_figure_loaded(tmp_path, browser):
-    p = subprocess.run([sys.executable, "-m", "app.cli", "report", "--quick", "--out",
-                        str(tmp_path)], capture_output=True, text=True, timeout=300)  # fmt: skip
-    assert p.returncode == 0, p.stderr[-2000:]
+def test_report_html_opens_with_every_figure_loaded(report_quick, browser):
+    tmp_path, _ = report_quick  # the run's one `report --quick` (tests/conftest.py)
     pngs = sorted(x.stem for x in tmp_path.glob("*.png"))
     assert len(pngs) >= 10
     page = browser.new_page()

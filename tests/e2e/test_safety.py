@@ -217,10 +217,11 @@ OVERSIZED = [
 BATCH_S = 1 / 30  # the physics runs in batches of at most this much simulated time
 
 
-def sim_and_wall(api: Api, seconds: float) -> tuple[float, float]:
-    """Simulated and wall seconds over a window of `seconds`."""
+def sim_and_wall(api: Api, window) -> tuple[float, float]:
+    """Simulated and wall seconds over a window: the call `window()` (it returns when
+    what is measured is over)."""
     t0, s0 = time.monotonic(), api.call("GET", "/api/health")[1]["sim_time"]
-    time.sleep(seconds)  # the window itself: what is measured is how far the clock ran
+    window()
     return api.call("GET", "/api/health")[1]["sim_time"] - s0, time.monotonic() - t0
 
 
@@ -255,8 +256,8 @@ def test_the_physics_keeps_real_time_while_a_design_runs(api):
     other = Api(f"http://{api.host}:{api.port}")
     th = threading.Thread(target=lambda: out.update(r=other.call("POST", "/api/design", body)))
     th.start()
-    d_sim, d_wall = sim_and_wall(api, 1.5)
-    th.join(30)
+    d_sim, d_wall = sim_and_wall(api, lambda: th.join(30))  # the window: the whole design
+    assert not th.is_alive() and d_wall > 0.3
     assert out["r"][0] in (200, 422)
     assert kept_real_time(d_sim, d_wall), (d_sim, d_wall)
 
@@ -289,10 +290,30 @@ def test_off_loopback_no_client_without_the_token_drives_through_any_port(tmp_pa
             ws_open(ws_url(urls))
         assert refused.value.response.status_code == 403
         assert authed.bridge()["velocity"] == 0.0  # nothing moved
-        # the REST API listens on every interface, the 3D scene (no auth) on loopback only
+        # both ports listen on every interface, behind the one access policy
         api_port, viser_port = urlsplit(urls["api"]).port, urlsplit(urls["viser"]).port
         assert listening_addresses(api_port) == {"0.0.0.0"}
-        assert listening_addresses(viser_port) == {"127.0.0.1"}
+        assert listening_addresses(viser_port) == {"0.0.0.0"}
+        scene = f"127.0.0.1:{viser_port}"
+        # the 3D scene: its page, an asset and its websocket refuse a client without it
+        for path in ("/", "/index.html", f"/?token={token}x"):
+            status, _ = Api(f"http://{scene}").call("GET", path)
+            assert status == 401, path
+        with pytest.raises(InvalidStatus) as refused:
+            ws_open(f"ws://{scene}/")
+        assert refused.value.response.status_code == 401
+        # ... and take one with it: the page load sets the cookie its websocket carries
+        page = http.client.HTTPConnection("127.0.0.1", viser_port, timeout=10)
+        page.request("GET", f"/?token={token}")
+        r = page.getresponse()
+        r.read()
+        assert r.status == 200
+        cookie = r.getheader("Set-Cookie").split(";")[0]
+        assert cookie.endswith(token)
+        with ws_open(f"ws://{scene}/", additional_headers={"Cookie": cookie},
+                     subprotocols=[f"viser-v{viser.__version__}"]) as scene_ws:  # fmt: skip
+            assert scene_ws.protocol.state.name == "OPEN"
+        assert Api(f"http://{scene}").call("GET", "/", headers={"Cookie": cookie})[0] == 200
         # with the token: header, query or the cookie a ?token= page load sets
         assert authed.call("POST", "/api/pendant/press", press)[0] == 200
         wait_for(lambda: authed.bridge()["velocity"] > 0.1, 2, "the bridge to move")
