@@ -20,7 +20,7 @@ serve: $(STAMP)
 test: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
-	$(BIN)/python -m pytest -q tests --ignore=tests/bench -m "not slow"
+	$(BIN)/python -m pytest -q -n 2 --dist loadgroup tests --ignore=tests/bench -m "not slow"
 
 check: $(STAMP)
 	$(BIN)/python -m pytest -q tests --ignore=tests/bench -m slow

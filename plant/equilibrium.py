@@ -55,6 +55,29 @@ def _close_loop(a: float, c: CraneConfig, y1: float, y2: float) -> tuple | None:
     return h1, h2
 
 
+def _grid_heights(
+    a: np.ndarray, c: CraneConfig, y1: float, y2: float, cu: float, cw: float
+) -> np.ndarray:
+    """com_of's height at every angle of a at once (1e6 where the loop cannot close):
+    _close_loop and com_of vectorized, the same arithmetic, for the coarse scan."""
+    H, L1 = c.suspension_height, c.cable_length_1
+    L, L2 = c.payload_length, c.cable_length_2
+    h1 = np.stack([y1 + L1 * np.sin(a), H - L1 * np.cos(a)], axis=-1)
+    dvec = np.array([y2, H]) - h1
+    d = np.hypot(dvec[:, 0], dvec[:, 1])
+    ok = ~((d > L + L2) | (d < abs(L - L2)) | (d == 0))
+    d = np.where(ok, d, 1.0)
+    x = (d**2 + L**2 - L2**2) / (2 * d)
+    yy = np.sqrt(np.maximum(L**2 - x**2, 0.0))
+    e = dvec / d[:, None]
+    nrm = np.stack([-e[:, 1], e[:, 0]], axis=-1)
+    p1 = h1 + x[:, None] * e + yy[:, None] * nrm
+    p2 = h1 + x[:, None] * e - yy[:, None] * nrm
+    h2 = np.where((p1[:, 1] <= p2[:, 1])[:, None], p1, p2)  # the lower branch, as min() does
+    u = (h2 - h1) / L
+    return np.where(ok, h1[:, 1] + cu * u[:, 1] - cw * u[:, 0], 1e6)
+
+
 @lru_cache(maxsize=256)
 def equilibrium(
     c: CraneConfig, bridge_x: float | None = None, mid_y: float | None = None
@@ -84,7 +107,7 @@ def equilibrium(
         return 1e6 if r is None else float(r[0][1])
 
     grid = np.linspace(-1.4, 1.4, 561)
-    hs = np.array([height(a) for a in grid])
+    hs = _grid_heights(grid, c, y1, y2, cu, cw)  # the coarse scan, all at once
     i = int(np.argmin(hs))
     if hs[i] >= 1e6:
         raise ValueError("trolley_separation: the payload cannot hang from these trolleys")

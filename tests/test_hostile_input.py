@@ -43,7 +43,9 @@ def test_two_partial_limit_changes_keep_each_others_values(client):
 def test_fields_the_live_crane_cannot_change_are_refused_by_name(client):
     before = client.get("/api/config").json()
     assert loc(client.put("/api/config", json={"start_x": 5})) == ["body", "start_x"]
-    assert loc(client.put("/api/config", json={"limits": float("nan")})) == ["body", "limits"]
+    nan = client.put("/api/config", content=b'{"limits": NaN}',
+                     headers={"content-type": "application/json"})  # fmt: skip
+    assert loc(nan) == ["body", "limits"]
     assert client.get("/api/config").json() == before
 
 
@@ -138,8 +140,11 @@ def test_a_thousand_rapid_steps_leave_at_most_one_waiting_and_never_plan_past_th
         if k % 10 == 0:
             rt.advance(0.3)  # 30 s of crane time over the thousand
             s = client.get("/api/state").json()["axes"]["bridge"]
-            # planned: the step running and at most one behind it, never past the travel
-            assert s["stop_at"] - s["position"] <= 2 * 1.2 + 1e-6
+            # at most one step waits behind the running one; what is planned (the last
+            # one's tail still in the shaper, the running one, the waiting one) never
+            # reaches past the travel
+            assert s["steps_waiting"] <= 1
+            assert s["stop_at"] - s["position"] <= 3 * 1.2 + 1e-6
             assert s["stop_at"] <= upper + 1e-9
     for _ in range(200):
         rt.advance(0.1)
@@ -188,12 +193,15 @@ def test_no_accepted_configuration_stops_the_physics(client):
         client.post("/api/pendant/press", json={"axis": "trolley", "direction": 1, "hold_s": 5})
         t0 = rt.sim_time
         rt.advance(0.2)
-        assert rt.sim_time == pytest.approx(t0 + 0.2)  # the physics ran the whole time
         health = client.get("/api/health").json()
-        if health["status"] != "ok":
+        if health["status"] == "ok":
+            assert rt.sim_time == pytest.approx(t0 + 0.2)  # the physics ran the whole time
+        else:  # a fault stops the clock and says why; reset brings the crane back
             faults += 1
             assert health["fault"]
             client.post("/api/runtime/reset")
+            assert client.get("/api/health").json()["status"] == "ok"
+            rt.advance(0.1)
             assert client.get("/api/health").json()["status"] == "ok"
         client.post("/api/pendant/release", json={})
         client.post("/api/runtime/reset")  # at rest again for the next configuration

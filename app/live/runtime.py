@@ -14,6 +14,7 @@ the stepping), app.live.follow_live (shapers that follow the modes).
 from __future__ import annotations
 
 import contextlib
+import copy
 import threading
 import time
 from collections import deque
@@ -24,7 +25,7 @@ import numpy as np
 
 from app.design.follow import at_lengths
 from app.design.modes import design_targets
-from app.live.channels import AxisChannel, bcb_velocity, run_ticks
+from app.live.channels import AxisChannel, run_ticks
 from app.live.events import (
     ConfigChanged,
     EStopChanged,
@@ -69,7 +70,16 @@ from app.live.snapshot import (
     Trolleys,
     history_row,
 )
-from plant import CraneConfig, Mode, ModeMap, Simulator, axis_modes, modes, nominal
+from plant import (
+    CraneConfig,
+    Mode,
+    ModeMap,
+    Simulator,
+    bcb_steps,
+    modes,
+    nominal,
+    select_axis_modes,
+)
 from plant.drives import crane_servos
 from shapers import (
     MAX_DURATION_S,
@@ -119,11 +129,15 @@ class ConflictError(RuntimeError):
     """The request needs the crane at rest (or not faulted) and it is not."""
 
 
-def default_shapers(c: CraneConfig) -> dict[str, tuple[ImpulseSequence, str]]:
-    """ZV at the trolley mode; convolved ZV over the bridge modes (modal analysis)."""
+def default_shapers(
+    c: CraneConfig, ms: list[Mode] | None = None
+) -> dict[str, tuple[ImpulseSequence, str]]:
+    """ZV at the trolley mode; convolved ZV over the bridge modes (c's modal analysis,
+    or the modes ms already found for it)."""
+    ms = modes(c) if ms is None else ms
     out = {"hoist": (ImpulseSequence.impulse(), "none")}
     for axis in ("trolley", "bridge"):
-        targets = design_targets(axis_modes(c, axis))
+        targets = design_targets(select_axis_modes(ms, axis))
         out[axis] = (
             (design_shaper("zv", targets), to_spec("zv", targets))
             if targets
@@ -462,14 +476,14 @@ class Runtime(PhysicsLoop, LiveFollow):
             raise ValueError("config: the modal analysis of this crane is not finite")
         if not (np.all(np.isfinite(sim.tensions)) and np.all(sim.tensions > 0)):
             raise ValueError("config: a cable would be slack at rest")
-        trial = Simulator(c)  # one step at rest must stay at rest (no overflow or fault)
+        trial = copy.deepcopy(sim)  # one step at rest must stay at rest (no overflow or fault)
         if trial.step(np.zeros(6), self._h) != "ok" or not np.all(np.isfinite(trial.y)):
             raise ValueError("config: the simulation of this crane faults at rest")
         servos = crane_servos(c, sim.dp)
         self._dry_run(servos)
         channels = {n: AxisChannel(n, servos[n], self._h, self._drive_state(i), i)
                     for n, i in DRIVE_INDEX.items()}  # fmt: skip
-        return _Crane(c, sim, ms, servos, channels, default_shapers(c))
+        return _Crane(c, sim, ms, servos, channels, default_shapers(c, ms))
 
     def _dry_run(self, servos: dict) -> None:
         """The longest fixed step each drive may be asked for, planned before the
@@ -483,8 +497,8 @@ class Runtime(PhysicsLoop, LiveFollow):
             if not np.isfinite(seconds) or seconds > MAX_STEP_S:
                 raise ValueError(f"{field}: a {dist:g} m step would take {seconds:.3g} s "
                                  f"(at most {MAX_STEP_S:g} s)")  # fmt: skip
-            v = bcb_velocity(dist, servo.max_accel, servo.max_velocity, self._h)
-            if not (v.size and np.all(np.isfinite(v))):
+            times, jumps = bcb_steps(dist, servo.max_accel, servo.max_velocity)  # the plan
+            if not (times.size and np.all(np.isfinite(times)) and np.all(np.isfinite(jumps))):
                 raise ValueError(f"{field}: the drive cannot plan a {dist:g} m step")
 
     def _install(self, crane: _Crane, keep_shapers: bool) -> None:
@@ -828,6 +842,7 @@ class Runtime(PhysicsLoop, LiveFollow):
                 # not during study trials: the thesis' operators had no such aid, and a
                 # long coast would tell a blind operator that shaping is on
                 stop_at=None if self._trial is not None else ch.predicted_stop(),
+                steps_waiting=ch.steps_waiting + self._pendant.waiting(name),
             )
         m1, m2 = pose.marks
         return Snapshot(

@@ -23,6 +23,7 @@ class AxisState:
     velocity: float  # m/s
     shaping: bool | None  # None while a blind trial hides it
     stop_at: float | None  # where it stops if let go now; None during trials
+    steps_waiting: int  # fixed steps queued behind the one running (at most 1)
 
 
 @dataclass(frozen=True)

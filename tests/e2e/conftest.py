@@ -15,11 +15,14 @@ ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts"
 
 
 def pytest_collection_modifyitems(config, items) -> None:
-    """DUALHOIST_E2E_ORDER=reversed (CI) runs the browser tests last-first: none may
-    lean on what an earlier one left behind."""
+    """The browser tests share one server and one chromium: under xdist they run in one
+    worker, in order (`--dist loadgroup`). DUALHOIST_E2E_ORDER=reversed (CI) runs them
+    last-first: none may lean on what an earlier one left behind."""
+    e2e = [i for i in items if "tests/e2e/" in i.nodeid]
+    for item in e2e:
+        item.add_marker(pytest.mark.xdist_group("e2e"))
     if os.environ.get("DUALHOIST_E2E_ORDER") != "reversed":
         return
-    e2e = [i for i in items if "tests/e2e/" in i.nodeid]
     rest = [i for i in items if "tests/e2e/" not in i.nodeid]
     items[:] = rest + e2e[::-1]
 
