@@ -23,7 +23,8 @@ def panel(tmp_path):
 
 def redraw(p: DesignPanel) -> None:
     p.changed()
-    p.wait_drawn(timeout=30)  # raises on timeout: never a silent pass
+    p.wait_drawn(timeout=120)  # raises on timeout: never a silent pass (an SI takes long
+    # on a loaded machine: this waits, it times nothing)
 
 
 def test_prefill_and_curve_data(panel):

@@ -19,8 +19,13 @@ def pytest_collection_modifyitems(config, items) -> None:
     worker, in order (`--dist loadgroup`). DUALHOIST_E2E_ORDER=reversed (CI) runs them
     last-first: none may lean on what an earlier one left behind."""
     e2e = [i for i in items if "tests/e2e/" in i.nodeid]
-    for item in e2e:
-        item.add_marker(pytest.mark.xdist_group("e2e"))
+    for item in items:
+        # the report's tests and report.html in chromium read one `report --quick`
+        # (tests/conftest.py): one worker for them, the shared server's tests in another
+        if "test_report" in item.nodeid:
+            item.add_marker(pytest.mark.xdist_group("report"))
+        elif item in e2e:
+            item.add_marker(pytest.mark.xdist_group("e2e"))
     if os.environ.get("DUALHOIST_E2E_ORDER") != "reversed":
         return
     rest = [i for i in items if "tests/e2e/" not in i.nodeid]
@@ -74,22 +79,39 @@ def api(server: dict, path: str, body: dict | None = None, method: str | None = 
         return json.loads(r.read())
 
 
-@pytest.fixture
-def browser(chromium_path):
+def _launch(chromium_path: str):
+    """Debian's chromium through Playwright: (playwright, browser), both to stop."""
     from playwright.sync_api import sync_playwright
 
     ARTIFACTS.mkdir(exist_ok=True)
-    with sync_playwright() as p:
-        b = p.chromium.launch(
-            executable_path=chromium_path,
-            args=[
-                "--no-sandbox",
-                "--disable-gpu",
-                "--disable-background-networking",
-                "--disable-component-update",
-                "--no-first-run",
-                "--disable-sync",
-            ],
-        )
-        yield b
-        b.close()
+    p = sync_playwright().start()
+    b = p.chromium.launch(
+        executable_path=chromium_path,
+        args=[
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--no-first-run",
+            "--disable-sync",
+        ],
+    )
+    return p, b
+
+
+@pytest.fixture
+def browser(chromium_path):
+    p, b = _launch(chromium_path)
+    yield b
+    b.close()
+    p.stop()
+
+
+@pytest.fixture(scope="module")
+def module_browser(chromium_path):
+    """One chromium for a module whose tests all look at the same page (a viser page
+    takes 10-15 s to load under software WebGL); each test still sets it up itself."""
+    p, b = _launch(chromium_path)
+    yield b
+    b.close()
+    p.stop()

@@ -19,15 +19,26 @@ pytestmark = pytest.mark.e2e
 TITLE = "residual vibration (%) vs frequency"
 
 
-@pytest.fixture
-def design_page(server, browser):
-    """The viser page on its Design tab, the panel back at a ZV over the plant's modes."""
-    page = browser.new_page(viewport={"width": 1280, "height": 900})
+@pytest.fixture(scope="module")
+def loaded_page(server, module_browser):
+    """The viser page, loaded once for the module."""
+    page = module_browser.new_page(viewport={"width": 1280, "height": 900})
     page.goto(server["viser"])
-    page.get_by_role("tab", name="Design").click()
-    pick(page, "Shaper", "ZV")
     yield page
     page.close()
+
+
+@pytest.fixture
+def design_page(loaded_page):
+    """The viser page on its Design tab, the panel back at a ZV over the plant's modes
+    (set by each test: the page is shared, the state is the server's)."""
+    page = loaded_page
+    page.keyboard.press("Escape")  # no select left open by the test before
+    page.get_by_role("tab", name="Design").click()
+    pick(page, "Shaper", "ZV")
+    if page.get_by_label("log frequency axis").is_checked():
+        page.get_by_label("log frequency axis").uncheck()
+    return page
 
 
 def pick(page, label: str, option: str) -> None:
