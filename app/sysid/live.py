@@ -445,6 +445,10 @@ class LiveRuns:
             fn(out)
         return out
 
+    def clear_records(self) -> None:
+        """Start the records over: no analysis to show (GET /api/sysid/records: 404)."""
+        self.records_result = None
+
     def start(self, settings: LiveSettings) -> LiveIdentification:
         with self._lock:
             if self.current is not None and self.current.busy:

@@ -58,6 +58,7 @@ class RecordsSection:
         @self.clear.on_click
         def _(_: viser.GuiEvent) -> None:
             self.files = []
+            self.runs.clear_records()
             self.text.content = "No records yet."
 
     def add(self, name: str, text: str) -> None:

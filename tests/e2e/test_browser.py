@@ -338,6 +338,7 @@ def test_identify_tab_reads_an_uploaded_lab_record(server, browser):
         files=[{"name": "lab1.csv", "mimeType": "text/csv", "buffer": GOOD.encode()}]
     )
     page.get_by_text("Next run's shaper").wait_for(timeout=30000)
+    page.get_by_text("(lab1.csv)").wait_for(timeout=30000)  # this upload's answer
     out = api(server, "/api/sysid/records")
     page.get_by_text(out["next_shaper"]).wait_for(timeout=5000)
     page.screenshot(path=str(ARTIFACTS / "identify_records.png"))

@@ -19,26 +19,16 @@ pytestmark = pytest.mark.e2e
 TITLE = "residual vibration (%) vs frequency"
 
 
-@pytest.fixture(scope="module")
-def loaded_page(server, module_browser):
-    """The viser page, loaded once for the module."""
+@pytest.fixture
+def design_page(server, module_browser):
+    """A fresh viser page on its Design tab, the panel back at a ZV over the plant's
+    modes (one chromium for the module; a page per test, so no test sees another's)."""
     page = module_browser.new_page(viewport={"width": 1280, "height": 900})
     page.goto(server["viser"])
-    yield page
-    page.close()
-
-
-@pytest.fixture
-def design_page(loaded_page):
-    """The viser page on its Design tab, the panel back at a ZV over the plant's modes
-    (set by each test: the page is shared, the state is the server's)."""
-    page = loaded_page
-    page.keyboard.press("Escape")  # no select left open by the test before
     page.get_by_role("tab", name="Design").click()
     pick(page, "Shaper", "ZV")
-    if page.get_by_label("log frequency axis").is_checked():
-        page.get_by_label("log frequency axis").uncheck()
-    return page
+    yield page
+    page.close()
 
 
 def pick(page, label: str, option: str) -> None:
@@ -168,7 +158,9 @@ def test_the_log_frequency_option_redraws_on_a_log_axis(design_page):
     page = design_page
     wait_chart(page, "c.data[1].some(v => v > 0)")
     page.get_by_label("log frequency axis").check()
-    wait_chart(page, "c.scales.x.distr === 3 && c.data[0][0] > 0")
+    # ... and drawn on it (the scale's range comes with the next draw)
+    wait_chart(page, "c.scales.x.distr === 3 && c.data[0][0] > 0"
+                     " && Number.isFinite(c.valToPos(1, 'x'))")  # fmt: skip
     f = series(page, "f (Hz)")
     # decades equally spaced on screen: the pixel position of 0.1, 1 and 10 Hz would be
     # linear in log10(f); here 0.1 -> 1 Hz and 1 -> f_max span pixels in log ratio
