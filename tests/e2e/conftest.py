@@ -24,6 +24,10 @@ def pytest_collection_modifyitems(config, items) -> None:
         # (tests/conftest.py): one worker for them, the shared server's tests in another
         if "test_report" in item.nodeid:
             item.add_marker(pytest.mark.xdist_group("report"))
+        elif "test_safety" in item.nodeid or "test_api_fuzz" in item.nodeid:
+            # their own servers (or a second copy of the shared one): free to run beside
+            # the browser tests, each module in order in one worker
+            item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::")[0]))
         elif item in e2e:
             item.add_marker(pytest.mark.xdist_group("e2e"))
     if os.environ.get("DUALHOIST_E2E_ORDER") != "reversed":

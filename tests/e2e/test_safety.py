@@ -8,6 +8,7 @@ import json
 import time
 from urllib.parse import urlsplit
 
+import numpy as np
 import pytest
 import viser
 import websockets.sync.client as ws_client
@@ -349,3 +350,38 @@ def test_nan_infinity_and_huge_numbers_get_a_422_naming_the_field(api, method, p
     assert status == 422, (status, body)
     assert field in [str(x) for x in body["detail"][0]["loc"]], body
     json.dumps(body, allow_nan=False)  # the reply is strict JSON
+
+
+def test_a_robustness_run_starves_neither_the_stream_nor_a_held_button(live, api):
+    """Issue 27: POST /api/design/robustness ran its modal analyses on the event loop
+    (a 2.4 s snapshot gap; a heartbeating websocket hold lost to the dead man). Now it
+    runs in a child: while it works the stream keeps its 30 Hz (no gap of 100 ms) and
+    the hold stays."""
+    import threading
+
+    body = {"times": [0.0, 1.3], "amplitudes": [0.5, 0.5], "axis": "bridge",
+            "parameter": "payload_mass", "low": 5.0, "high": 100.0, "n": 101}  # fmt: skip
+    out = {}
+    other = Api(f"http://{api.host}:{api.port}")
+    with ws_open(ws_url(live)) as ws:
+        ws.send(json.dumps({"type": "press", "axis": "bridge", "direction": 1}))
+        th = threading.Thread(
+            target=lambda: out.update(r=other.call("POST", "/api/design/robustness", body))
+        )
+        stamps = []
+        th.start()
+        last_beat = time.monotonic()
+        while th.is_alive() or len(stamps) < 30:
+            msg = json.loads(ws.recv(timeout=5))
+            if msg["type"] == "snapshot":
+                stamps.append(time.monotonic())
+            if time.monotonic() - last_beat >= 0.1:  # the page's heartbeat
+                ws.send(json.dumps({"type": "heartbeat"}))
+                last_beat = time.monotonic()
+        th.join()
+        assert out["r"][0] == 200, out["r"]
+        assert max(np.diff(stamps)) < 0.1, max(np.diff(stamps))
+        assert api.bridge()["velocity"] > 0.3  # still held, at full speed
+        ws.send(json.dumps({"type": "release", "axis": "bridge"}))
+    events = api.call("GET", "/api/pendant/events")[1]["events"]
+    assert not any(e["action"] == "deadman" and e["source"].startswith("ws") for e in events[-50:])
