@@ -170,7 +170,7 @@ def test_the_curve_shows_vtol_bands_and_modes_and_blanks_when_infeasible(panel):
     assert spikes.max() >= v.max() and np.count_nonzero(spikes) == len(panel.rt.modes)
     # now one the optimizer cannot meet: V_tol 0.1 % over wide bands
     panel.params["vtol"].value = 0.1
-    panel.params["insensitivity"].value = 60.0
+    panel.params["insensitivity"].value = 30.0
     redraw(panel)
     assert panel.seq is None and "Cannot design" in panel.summary.content
     assert all(np.all(np.asarray(d) == 0) for d in panel.plot.data[1:])

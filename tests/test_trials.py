@@ -413,6 +413,7 @@ def test_trolley_zv_sits_at_the_trolley_mode():
 def test_killed_process_loses_no_finished_trial(tmp_path):
     import os
     import signal
+    import sqlite3
     import time
 
     proc = subprocess.Popen(
@@ -427,7 +428,12 @@ def test_killed_process_loses_no_finished_trial(tmp_path):
     while time.time() < deadline:
         if (tmp_path / "dualhoist.sqlite3").exists():
             os.kill(proc.pid, signal.SIGSTOP)
-            rows = Store(tmp_path).trials()
+            try:
+                rows = Store(tmp_path).trials()
+            except sqlite3.OperationalError:  # stopped inside a commit: look again later
+                os.kill(proc.pid, signal.SIGCONT)
+                time.sleep(0.05)
+                continue
             done = [t for t in rows if t["status"] == "done"]
             if len(done) >= 2 and any(t["status"] == "running" for t in rows):
                 break

@@ -12,9 +12,9 @@ Ports 0 pick free ports.
 Who may drive: requests that change state and websockets are taken from the page's
 own origin, from origins given with --allow-origin, and from clients that send no
 Origin (curl, scripts). Off loopback (--host 0.0.0.0) a token is required: --token,
-$DUALHOIST_TOKEN, or one generated and printed in the URLs. The 3D scene (viser) has
-no authentication of its own, so with a token it stays on 127.0.0.1: reach it through
-a tunnel, e.g. ssh -L 8080:127.0.0.1:8080 you@crane-host."""
+$DUALHOIST_TOKEN, or one generated and printed in the URLs. The 3D scene's port sits
+behind the same checks (its page, assets and websocket need the token too): open the
+printed scene URL, which carries it."""
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:

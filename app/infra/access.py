@@ -74,10 +74,6 @@ class AccessPolicy:
     def host_ok(self, host: str) -> bool:
         return not self.loopback or is_loopback(_host_name(host))
 
-    def handshake_ok(self, origin: str | None, host: str, fetch_site: str | None) -> bool:
-        """For a websocket server without its own checks (viser's): host and origin."""
-        return self.host_ok(host) and self.origin_ok(origin, host, fetch_site)
-
     def request_refusal(
         self, headers: dict[str, str], path: str, websocket: bool
     ) -> tuple[int, str] | None:

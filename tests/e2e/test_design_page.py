@@ -113,7 +113,7 @@ def test_an_infeasible_design_blanks_the_curve(server, design_page):
     labels = ("vtol (%)", "insensitivity (%)")
     before = {label: page.get_by_label(label).input_value() for label in labels}
     try:
-        for label, value in zip(labels, ("0.1", "60")):
+        for label, value in zip(labels, ("0.1", "30")):
             box = page.get_by_label(label)
             box.fill(value)
             box.press("Enter")
