@@ -15,17 +15,21 @@ ARTIFACTS = Path(__file__).resolve().parents[2] / "test-artifacts"
 
 
 def pytest_collection_modifyitems(config, items) -> None:
-    """Under xdist (`--dist loadgroup`) each browser-test module runs whole, in order, in
-    one worker, with that worker's own `dualhoist serve` (the session's `server`); the
-    report's tests and report.html share one worker so `report --quick` runs once.
-    DUALHOIST_E2E_ORDER=reversed (CI) runs the browser tests last-first: none may lean on
-    what an earlier one left behind."""
+    """The browser tests share one server and one chromium: under xdist they run in one
+    worker, in order (`--dist loadgroup`). DUALHOIST_E2E_ORDER=reversed (CI) runs them
+    last-first: none may lean on what an earlier one left behind."""
     e2e = [i for i in items if "tests/e2e/" in i.nodeid]
     for item in items:
+        # the report's tests and report.html in chromium read one `report --quick`
+        # (tests/conftest.py): one worker for them, the shared server's tests in another
         if "test_report" in item.nodeid:
             item.add_marker(pytest.mark.xdist_group("report"))
-        elif item in e2e:
+        elif "test_safety" in item.nodeid or "test_api_fuzz" in item.nodeid:
+            # their own servers (or a second copy of the shared one): free to run beside
+            # the browser tests, each module in order in one worker
             item.add_marker(pytest.mark.xdist_group(item.nodeid.split("::")[0]))
+        elif item in e2e:
+            item.add_marker(pytest.mark.xdist_group("e2e"))
     if os.environ.get("DUALHOIST_E2E_ORDER") != "reversed":
         return
     rest = [i for i in items if "tests/e2e/" not in i.nodeid]
