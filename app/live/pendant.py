@@ -324,6 +324,11 @@ class Pendant:
                 setattr(self, name, v)
         self._changed("steps")
 
+    def step_distance(self, channel: str) -> float:
+        """The signed drive travel of one +1 step on a channel, m (hoist up = shorter)."""
+        base = channel.split("_")[0]
+        return {"bridge": self.step_x, "trolley": self.step_y}.get(base, -self.step_z)
+
     def waiting(self, channel: str) -> int:
         """Step requests for this channel not yet taken by the physics loop."""
         with self._lock:

@@ -41,11 +41,8 @@ class PhysicsLoop:
         return out
 
     def _queue_step(self, req: StepRequest) -> None:
-        p = self._pendant
         for name in req.channels:
-            base = name.split("_")[0]
-            dist = {"bridge": p.step_x, "trolley": p.step_y}.get(base, -p.step_z)
-            self._channels[name].queue_move(req.direction * dist)  # hoist up: shorter
+            self._channels[name].queue_move(req.direction * self._pendant.step_distance(name))
 
     def _run(self, n: int) -> None:
         """n physics ticks; an exception latches a fault instead of escaping."""

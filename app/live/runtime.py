@@ -417,8 +417,7 @@ class Runtime(PhysicsLoop, LiveFollow):
                 ch = self._channels[name]
                 if ch.steps_waiting + p.waiting(name) >= 1:
                     return f"a step already waits on {name}: at most one behind the running one"
-                dist = {"bridge": p.step_x, "trolley": p.step_y}.get(axis, -p.step_z)
-                end = ch.predicted_stop() + direction * dist
+                end = ch.predicted_stop() + direction * p.step_distance(name)
                 lo, hi = ch.servo.lower, ch.servo.upper
                 if not lo - 1e-9 <= end <= hi + 1e-9:
                     return (f"{name} would end at {end:.3f} m, outside its travel "
