@@ -25,6 +25,7 @@ from .registry import (
     parse_spec,
     shaper_type,
     si_ranges,
+    spec_design,
     to_spec,
 )
 from .sequence import ImpulseSequence
@@ -55,6 +56,7 @@ __all__ = [
     "bcb_timing",
     "convolve_all",
     "describe",
+    "spec_design",
     "design_shaper",
     "ei2_shaper",
     "ei3_shaper",

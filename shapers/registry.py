@@ -97,6 +97,9 @@ class ShaperType:
     # can follow each mode's phase while the cables change length
     per_mode: bool = False
     recommend: bool = False  # a candidate of the recommender (robust single-purpose types)
+    # designed by a numerical search (LPs, SLSQP): a tenth of a second to seconds, where
+    # the closed forms take a millisecond; servers run these in a design child
+    searched: bool = False
 
     def checked_params(self, params: Mapping[str, object] | None) -> dict[str, float | None]:
         """The row's parameters with defaults filled in; ValueError names a bad one."""
@@ -250,8 +253,17 @@ SHAPER_TYPES: dict[str, ShaperType] = {
             _si,
             bands=True,
             recommend=True,
+            searched=True,
         ),  # fmt: skip
-        ShaperType("sma", "SMA", "suppress modes, amplify one", (VA, VJ, KA), _sma, roles=True),
+        ShaperType(
+            "sma",
+            "SMA",
+            "suppress modes, amplify one",
+            (VA, VJ, KA),
+            _sma,
+            roles=True,
+            searched=True,
+        ),  # fmt: skip
     ]
 }
 
@@ -419,6 +431,38 @@ def parse_spec(spec: str) -> ImpulseSequence:
         if out.n * part.n > MAX_SPEC_IMPULSES**2:
             raise ValueError(f"a spec makes at most {MAX_SPEC_IMPULSES} impulses")
         out = check_size(out.convolve(part), "a spec")
+    return out
+
+
+def spec_design(spec: str | None) -> list[dict] | None:
+    """What a spec designs, factor by factor, without designing it: [{type, label, modes,
+    params}] ('trapezoid' factors give their move as params; 'none' gives []), or None
+    when `spec` is not a spec (a label such as 'custom')."""
+    if not isinstance(spec, str) or not spec.strip() or len(spec) > MAX_SPEC_CHARS:
+        return None
+    if spec.strip().lower() in ("none", "off", "impulse"):
+        return []
+    out = []
+    try:
+        for factor in spec.split("*"):
+            name, _, rest = factor.strip().partition(":")
+            if name.strip().lower() == "trapezoid":
+                _parse_move(rest)  # checked, not designed
+                vals = dict(part.split("=", 1) for part in rest.split(":"))
+                params = {k.strip().lower(): float(v) for k, v in vals.items()}
+                out.append({"type": "trapezoid", "label": "trapezoid", "modes": [],
+                            "params": params})  # fmt: skip
+                continue
+            st, modes, params = parse_design(factor)
+            out.append({
+                "type": st.name, "label": st.label,
+                "modes": [{"frequency_hz": m.frequency_hz, "damping_ratio": m.damping_ratio,
+                           "role": m.role, "band_hz": list(m.band_hz) if m.band_hz else None}
+                          for m in modes],
+                "params": {k: v for k, v in params.items() if v is not None},
+            })  # fmt: skip
+    except ValueError:
+        return None
     return out
 
 

@@ -153,7 +153,9 @@ def test_shapers_get_put(client):
     r = client.put("/api/shapers/bridge", json={"spec": "zvd:0.38"})
     assert r.status_code == 200 and len(r.json()["times"]) == 3
     r = client.put("/api/shapers/bridge", json={"times": [0, 1.0], "amplitudes": [0.5, 0.5]})
-    assert r.json()["spec"] == "custom" and r.json()["times"] == [0, 1.0]
+    assert (
+        r.json()["label"] == "custom" and r.json()["spec"] is None and r.json()["times"] == [0, 1.0]
+    )
     assert client.put("/api/shapers/bridge", json={"enabled": False}).json()["enabled"] is False
     assert field_of(client.put("/api/shapers/bridge", json={"spec": "zv:-1"})) == "spec"
     assert (

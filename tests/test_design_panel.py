@@ -142,8 +142,50 @@ def test_recommend_lists_the_candidates_and_applies_the_marked_one(panel):
     assert best["duration_s"] == min(c["duration_s"] for c in holding)
     rec.apply_best()
     sh = panel.rt.shaper("bridge")
-    assert sh["spec"] == f"recommended {best['type']}" and not sh["follow"]
-    assert sh["times"] == pytest.approx(best["times"])
+    assert sh["times"] == pytest.approx(best["times"]) and not sh["follow"]
+    assert put_back_installs_the_same(panel, "bridge")["design"][0]["type"] == best["type"]
+
+
+def put_back_installs_the_same(panel, axis: str) -> dict:
+    """GET the axis' shaper over REST, PUT its spec back, GET again: the same impulses,
+    bit for bit (the spec is designed again from scratch, in a design child)."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        from fastapi.testclient import TestClient
+    from app.api import create_app
+
+    panel.rt.steady()  # at rest: a shaper changes only there
+    with TestClient(create_app(panel.rt, store=panel.store)) as client:
+        before = client.get(f"/api/shapers/{axis}").json()
+        assert before["spec"] is not None and before["design"], before["label"]
+        client.put(f"/api/shapers/{axis}", json={"spec": "zv:1.7"}).raise_for_status()
+        r = client.put(f"/api/shapers/{axis}", json={"spec": before["spec"]})
+        assert r.status_code == 200, r.text
+        after = client.get(f"/api/shapers/{axis}").json()
+    assert after["times"] == before["times"] and after["amplitudes"] == before["amplitudes"]
+    assert after["spec"] == before["spec"] and after["design"] == before["design"]
+    return after
+
+
+@pytest.mark.parametrize("kind", ["si", "sma"])
+def test_a_panel_design_applied_reads_back_as_a_spec_that_installs_it(panel, kind):
+    """The optimized designs (an LP, a constrained search) too: what GET names is what
+    PUT installs. Impulses given as such have no spec, and GET says so."""
+    panel.type.value = LABELS[kind]
+    redraw(panel)
+    panel.apply_axis.value = "bridge"
+    panel._apply()
+    assert panel.rt.shaper("bridge")["times"] == pytest.approx(list(panel.seq.times))
+    design = put_back_installs_the_same(panel, "bridge")["design"]
+    assert [d["type"] for d in design] == [kind]
+    assert [m["frequency_hz"] for m in design[0]["modes"]] == [
+        m.frequency_hz for m in panel.request().modes if m.include
+    ]
+    panel.rt.set_shaper("bridge", ImpulseSequence([0, 1.0], [0.5, 0.5]), None, True)
+    sh = panel.rt.shaper("bridge")
+    assert sh["spec"] is None and sh["design"] is None and sh["label"] == "custom"
 
 
 def test_the_curve_shows_vtol_bands_and_modes_and_blanks_when_infeasible(panel):

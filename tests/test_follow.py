@@ -63,13 +63,13 @@ def test_a_custom_shaper_stays_fixed_through_hoisting():
     rt.set_shaper("bridge", custom, "mine", True)
     hoist(rt, 1.1)
     sh = rt.shaper("bridge")
-    assert sh["spec"] == "mine" and not sh["follow"]
+    assert sh["label"] == "mine" and not sh["follow"]
     assert sh["times"] == pytest.approx(custom.times) and sh["amplitudes"] == pytest.approx(
         custom.amplitudes
     )
     assert rt.shaper("trolley")["follow"]  # the other axis still follows
     rt.follow_shaper("bridge")  # until the user asks for follow again
-    assert rt.shaper("bridge")["follow"] and rt.shaper("bridge")["spec"] != "mine"
+    assert rt.shaper("bridge")["follow"] and rt.shaper("bridge")["label"] != "mine"
 
 
 def test_follow_of_another_per_mode_type_over_rest(tmp_path):

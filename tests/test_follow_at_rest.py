@@ -80,7 +80,7 @@ def check_reads(rt, client) -> dict:
     last = None
     for _ in range(10):
         sh = client.get("/api/shapers/bridge").json()
-        assert "scheduled" not in sh["spec"], sh["spec"]
+        assert "scheduled" not in sh["label"], sh["label"]
         for f, z in modes_now:
             assert residual(sh["times"], sh["amplitudes"], f, z) < 1e-9
         # the channel convolves what REST reports (the owner reads it from the channel)

@@ -181,7 +181,7 @@ def test_custom_shaper_survives_reset():
     rt.set_shaper("bridge", seq, None, True)  # no spec: labelled "custom"
     rt.reset()
     sh = rt.shaper("bridge")
-    assert sh["spec"] == "custom"
+    assert sh["label"] == "custom" and sh["spec"] is None
     assert sh["times"] == pytest.approx([0.0, 0.7, 1.9])
     assert sh["amplitudes"] == pytest.approx([0.25, 0.5, 0.25])
 

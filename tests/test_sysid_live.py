@@ -58,7 +58,7 @@ def test_bridge_run_recovers_modal_frequencies_and_puts_everything_back():
     assert len(run.records) == len(ident.iterations)
     assert rt.drive("bridge").position == pytest.approx(x0, abs=0.05)
     after = rt.shaper("bridge")
-    assert after["spec"] == before["spec"] and after["enabled"] is False
+    assert after["label"] == before["label"] and after["enabled"] is False
     assert after["times"] == pytest.approx(before["times"])
     assert "sysid" not in rt.pendant_state().sources
     # the axis was following the crane's modes, and follows them again: a hoist retunes it
@@ -93,7 +93,7 @@ def test_noisy_camera_with_dropouts_still_within_one_percent():
 
 def test_operator_press_aborts_releases_and_restores():
     rt = Runtime()
-    spec = rt.shaper("bridge")["spec"]
+    spec = rt.shaper("bridge")["label"]
     pressed = []
 
     def take_over(run):
@@ -104,14 +104,14 @@ def test_operator_press_aborts_releases_and_restores():
     with pytest.raises(IdentificationAbortedError, match="operator took over"):
         run.run()
     assert run.state == "aborted"
-    assert rt.shaper("bridge")["spec"] == spec
+    assert rt.shaper("bridge")["label"] == spec
     assert "sysid" not in rt.pendant_state().sources
     assert rt.axis_idle("bridge")
 
 
 def test_operator_driving_the_same_axis_gets_the_shaper_back_when_it_stops():
     rt = Runtime()
-    spec = rt.shaper("bridge")["spec"]
+    spec = rt.shaper("bridge")["label"]
     pressed = []
 
     def take_over(rt):  # physics thread: grab the bridge once it is under way
@@ -124,11 +124,11 @@ def test_operator_driving_the_same_axis_gets_the_shaper_back_when_it_stops():
         run.run()
     rt.advance(1.0)
     assert not rt.axis_idle("bridge")  # the operator still holds the bridge
-    assert rt.shaper("bridge")["spec"].startswith("sysid")  # cannot change while moving
+    assert rt.shaper("bridge")["label"].startswith("sysid")  # cannot change while moving
     rt.release(source="rest")
     rt.advance(6.0)
     assert rt.axis_idle("bridge")
-    assert rt.shaper("bridge")["spec"] == spec  # put back as soon as it stopped
+    assert rt.shaper("bridge")["label"] == spec  # put back as soon as it stopped
 
 
 @pytest.mark.parametrize("action", ["reset", "config"])
@@ -148,7 +148,7 @@ def test_reset_or_new_configuration_mid_run_aborts(action):
     with pytest.raises(IdentificationAbortedError, match="reset|configuration"):
         run.run()
     assert run.records == []  # nothing measured on a crane that changed under it
-    assert not rt.shaper("bridge")["spec"].startswith("sysid")  # its own shaper is back
+    assert not rt.shaper("bridge")["label"].startswith("sysid")  # its own shaper is back
 
 
 def test_refuses_a_moving_or_stopped_crane_and_bad_settings():

@@ -56,7 +56,11 @@ def _ctx():
     with _context_lock:
         if _context is None:
             _context = mp.get_context("forkserver")
-            _context.set_forkserver_preload(["app.design.child_blas", "app.design.service"])
+            # scipy.optimize too: shapers import it on first use (issue 34), and a child
+            # importing it again for every SI or SMA design paid 0.3 s each time
+            _context.set_forkserver_preload(
+                ["app.design.child_blas", "app.design.service", "scipy.optimize"]
+            )
         return _context
 
 
@@ -68,9 +72,9 @@ class DesignRunner:
         self.budget_s = budget_s
         self._slots = threading.BoundedSemaphore(workers)
 
-    def run(self, req: BaseModel) -> DesignResult:
-        """design(req), on the budget."""
-        times, amps, spec, extra = self.call(_design_parts, req.model_dump())
+    def run(self, req: BaseModel, wait: bool = False) -> DesignResult:
+        """design(req), on the budget; `wait` for a free worker, or refuse."""
+        times, amps, spec, extra = self.call(_design_parts, req.model_dump(), wait=wait)
         return DesignResult(req, ImpulseSequence(times, amps), spec, extra)
 
     def call(self, fn: Callable, *args: object, wait: bool = False) -> object:

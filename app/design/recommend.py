@@ -15,6 +15,7 @@ from shapers import (
     SHAPER_TYPES,
     ImpulseSequence,
     TargetMode,
+    parse_design,
     residual_vibration,
     shaper_type,
     to_spec,
@@ -59,13 +60,15 @@ def worst_v(seq: ImpulseSequence, modes: list[TargetMode]) -> float:
                for m in modes)  # fmt: skip
 
 
-def _design(kind: str, modes: list[TargetMode], vtol: float) -> ImpulseSequence:
+def _design(kind: str, modes: list[TargetMode], vtol: float) -> tuple[ImpulseSequence, str]:
+    """The candidate and its spec; designed from the spec itself, so that installing the
+    spec later gives these very impulses."""
     st = shaper_type(kind)
-    if st.bands:  # SI holds V_tol over the bands themselves
-        return st.design(modes, {"vtol": vtol})
-    plain = design_targets(modes)  # the bands dropped
     params = {"vtol": vtol} if any(p.name == "vtol" for p in st.params) else {}
-    return st.design(plain, params)
+    # SI holds V_tol over the bands themselves; the others take the bands' modes
+    spec = to_spec(kind, modes if st.bands else design_targets(modes), params)
+    st, parsed, checked = parse_design(spec)
+    return st.design(parsed, checked), spec
 
 
 def recommend(
@@ -80,15 +83,13 @@ def recommend(
     out = []
     for kind in CANDIDATES:
         try:
-            seq = _design(kind, modes, vtol)
+            seq, spec = _design(kind, modes, vtol)
         except ValueError as exc:  # e.g. an SI band too wide to meet
             out.append({"type": kind, "error": str(exc)})
             continue
-        row = {"type": kind, **seq.to_dict(), "duration_s": seq.duration, "n_impulses": seq.n,
-               "worst_v": worst_v(seq, modes)}  # fmt: skip
+        row = {"type": kind, "spec": spec, **seq.to_dict(), "duration_s": seq.duration,
+               "n_impulses": seq.n, "worst_v": worst_v(seq, modes)}  # fmt: skip
         row["holds"] = row["worst_v"] <= vtol * (1 + 1e-6)
-        if not shaper_type(kind).bands:  # an SI design's bands are no spec of its own
-            row["spec"] = to_spec(kind, design_targets(modes))
         if c is not None and step:
             move = {axis: step, f"{axis}_shaper": (seq.times, seq.amplitudes)}
             r = simulate_move(c, duration=30.0, **move)

@@ -90,6 +90,7 @@ from shapers import (
     ImpulseSequence,
     check_size,
     design_shaper,
+    spec_design,
     to_spec,
 )
 
@@ -696,14 +697,19 @@ class Runtime(PhysicsLoop, LiveFollow, TrialFace):
             raise KeyError(axis)
         with self._lock:
             running = self._channels[SHAPER_AXES[axis][0]].shaper  # what the chain applies
-            return {
+            out = {
                 "axis": axis,
                 "enabled": self._shaping[axis],
-                "spec": self._labels[axis],
+                "label": self._labels[axis],
                 "follow": self._follow[axis],  # retuned to the modes as the cables change
                 "follow_type": self._follow_kind.get(axis) if self._follow[axis] else None,
                 **running.to_dict(),
             }
+        # the design, concrete: a spec that PUT back installs these impulses, or None
+        # (impulses given as such, or a schedule between designs while hoisting)
+        out["design"] = spec_design(out["label"])
+        out["spec"] = out["label"] if out["design"] is not None else None
+        return out
 
     def shaper_sequence(self, axis: str) -> ImpulseSequence:
         """The impulses the axis' channels convolve now."""

@@ -230,7 +230,7 @@ class LiveIdentification:
             unlisten()
             rt.set_time_scale(saved_scale)  # first: an operator who took over drives at 1x
             if rt.config is self._config:  # (a new configuration brought its own shapers)
-                rt.set_shaper_when_idle(s.axis, saved_seq, saved["spec"], saved["enabled"],
+                rt.set_shaper_when_idle(s.axis, saved_seq, saved["label"], saved["enabled"],
                                         follow=saved.get("follow_type"))  # fmt: skip
             self._notify(force=True)
 

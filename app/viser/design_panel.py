@@ -342,7 +342,11 @@ class DesignPanel:
                 self.summary.content = (
                     "_designing..._" if SHAPER_TYPES[req.type].params else self.summary.content
                 )
-                res = design(req)
+                # a searched design (SI, SMA) in a design child: off the GIL the live
+                # loop and viser need, with the BLAS threads REST's designs have, so the
+                # impulses equal what PUTting its spec installs, bit for bit
+                searched = SHAPER_TYPES[req.type].searched
+                res = self.designs.run(req, wait=True) if searched else design(req)
                 if gen != self.generation:
                     continue  # a newer change is waiting; skip drawing stale work
                 plant = [
@@ -550,7 +554,7 @@ class DesignPanel:
             self.rob_map.visible, self.rob_maps = False, None  # no stale map beside the error
             return
         self.rob_maps = maps
-        self.rob_map.image = map_image(maps, f"{axis} shaper: {self.rt.shaper(axis)['spec']}")
+        self.rob_map.image = map_image(maps, f"{axis} shaper: {self.rt.shaper(axis)['label']}")
         self.rob_map.visible = True
 
     def _try(self) -> None:

@@ -334,7 +334,7 @@ class ControlPanel:
         for axis in ("bridge", "trolley", "hoist"):
             sh = rt.shaper(axis)
             if len(sh["times"]) > 1:
-                what = f"{user_code(short_spec(sh['spec']))}, {sh['duration_s']:.2f} s"
+                what = f"{user_code(short_spec(sh['label']))}, {sh['duration_s']:.2f} s"
             else:
                 what = "no shaper"
             state = "on" if sh["enabled"] else "**off**"

@@ -240,7 +240,7 @@ class IdentifyPanel:
             self.status.content = f"**Not applied:** {user_text(exc)}"
             return
         self.status.content = (
-            f"{sh['axis']} shaper is now {user_code(short_spec(sh['spec']))} (identified)"
+            f"{sh['axis']} shaper is now {user_code(short_spec(sh['label']))} (identified)"
         )
 
     # -- display (called from the identification thread) -------------------------------

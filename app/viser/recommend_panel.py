@@ -79,7 +79,7 @@ class RecommendSection:
         best, axis = self.result["recommended"], self.result["axis"]
         seq = ImpulseSequence(best["times"], best["amplitudes"])
         try:
-            self.rt.set_shaper(axis, seq, f"recommended {best['type']}", True)
+            self.rt.set_shaper(axis, seq, best["spec"], True)  # concrete: PUT gives it back
             self.table.content += f"\n\nApplied **{best['type']}** to the {axis} axis."
         except Exception as exc:  # moving, e-stop: say so, change nothing
             self.table.content += f"\n\n**Not applied:** {user_text(exc)}"
