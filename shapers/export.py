@@ -175,3 +175,30 @@ FOR J := 0 TO N_IMPULSES - 1 DO
 END_FOR;
 END_FUNCTION_BLOCK
 """
+
+
+def export_files(d: DigitalShaper, fmt: str, name: str) -> dict[str, str]:
+    """The files of one export, by file name: `name`.h and `name`.c for C, `name`.st,
+    `name`.json or `name`.csv (name: the function block or C prefix, made an identifier)."""
+    ident = _name(name)
+    if fmt == "c":
+        header, source = to_c(d, ident)
+        return {f"{ident}.h": header, f"{ident}.c": source}
+    if fmt == "st":
+        return {f"{ident}.st": to_st(d, ident)}
+    if fmt == "json":
+        return {f"{ident}.json": to_json(d)}
+    if fmt == "csv":
+        return {f"{ident}.csv": to_csv(d)}
+    raise ValueError(f"format: one of {', '.join(FORMATS)}, got {fmt!r}")
+
+
+def export_spec(spec: str, cycle_s: float, fmt: str, name: str, method: str = "split") -> dict:
+    """A spec digitized and exported: {files: {name: text}, residual, gain} (for a design
+    child: plain values in and out)."""
+    from .digital import digitize
+
+    d = digitize(spec, cycle_s, method)
+    summary = to_dict(d)
+    return {"files": export_files(d, fmt, name), "modes": summary["modes"],
+            "gain": summary["gain"]}  # fmt: skip

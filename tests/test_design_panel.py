@@ -140,6 +140,24 @@ def test_recommend_lists_the_candidates_and_applies_the_marked_one(panel):
 
     holding = [c for c in out["candidates"] if "error" not in c and worst(c) <= 0.0501]
     assert best["duration_s"] == min(c["duration_s"] for c in holding)
+    # the comparison plot: a line per candidate, its legend read from its own impulses
+    # and the residual sum, the recommended one bold; each curve the closed sum
+    data = [np.asarray(d) for d in rec.plot.data]
+    by_label = {s["label"].split(",")[0]: (k, s) for k, s in enumerate(rec.plot.series)}
+    for c in out["candidates"]:
+        if "error" in c:
+            continue
+        k, s = by_label[LABELS[c["type"]]]
+        n, dur = len(c["times"]), c["times"][-1]
+        assert f"{n} imp, {dur:.2f} s, worst V {100 * worst(c):.1f} %" in s["label"]
+        assert f"BCB residual {1e3 * c['residual_pp_m']:.1f} mm" in s["label"]
+        seq = ImpulseSequence(c["times"], c["amplitudes"])
+        np.testing.assert_allclose(data[k], 100 * residual_vibration(seq, data[0]), atol=1e-9)
+        assert ("dh-best" in s.get("class", "")) == (c["type"] == best["type"])
+    # one click on any candidate installs it
+    other = next(c for c in out["candidates"] if "error" not in c and c["type"] != best["type"])
+    rec.apply_candidate(LABELS[other["type"]])
+    assert panel.rt.shaper("bridge")["times"] == pytest.approx(other["times"])
     rec.apply_best()
     sh = panel.rt.shaper("bridge")
     assert sh["times"] == pytest.approx(best["times"]) and not sh["follow"]
@@ -189,27 +207,39 @@ def test_a_panel_design_applied_reads_back_as_a_spec_that_installs_it(panel, kin
 
 
 def test_the_curve_shows_vtol_bands_and_modes_and_blanks_when_infeasible(panel):
-    """An SI design: the V_tol line at the request's V_tol, the SI ranges shaded up to it
-    exactly where its ranges are, the 5 % band where V <= 5 % around the first mode, and
-    plant-mode spikes up to the curve's own top; an infeasible design leaves no curve."""
+    """An SI design: the V_tol line at the request's V_tol, the SI ranges shaded over the
+    whole height exactly where its ranges are, the 5 % band where V <= 5 % around the
+    first mode, and one spike per bridge mode (the trolley's not among them), named by
+    its shape, at its frequency; an infeasible design leaves no curve."""
     from shapers import residual_vibration
 
     panel.type.value = LABELS["si"]
     panel.params["vtol"].value = 5.0  # percent in the panel
     redraw(panel)
-    f, v, _cmp, _tot, spikes, vtol, si, five, spec = (np.asarray(d) for d in panel.plot.data)
+    f, v, _cmp, _tot, *spikes, vtol, si, five, spec = (np.asarray(d) for d in panel.plot.data)
+    assert len(spikes) == 4
+    top = max(100.0, v.max())
     assert np.all(spec == 0)  # no identification has run
     assert np.allclose(vtol, 5.0)
     for lo, hi, _ in panel.result["ranges"]:
         inside = (f >= lo) & (f <= hi)
-        assert inside.any() and np.all(si[inside] == 5.0)
+        assert inside.any() and np.all(si[inside] == top)
         assert np.all(v[inside] <= 5.0 + 1e-6)  # the SI holds there: V summed by the design
     assert np.all(si[~np.any([(f >= lo) & (f <= hi) for lo, hi, _ in panel.result["ranges"]],
                              axis=0)] == 0)  # fmt: skip
     band = five > 0
     v_here = 100 * residual_vibration(panel.seq, f[band])
     assert band.any() and np.all(v_here <= 5.0 + 1e-6)
-    assert spikes.max() >= v.max() and np.count_nonzero(spikes) == len(panel.rt.modes)
+    bridge = [m.frequency_hz for m in axis_modes(panel.rt.config, "bridge")]
+    assert len(bridge) == 3
+    for spike, hz in zip(spikes, bridge):
+        assert np.count_nonzero(spike) == 1 and spike.max() == top
+        assert abs(f[np.argmax(spike)] - hz) <= 0.5 * (f[1] - f[0]) + 1e-12
+    assert np.count_nonzero(spikes[3]) == 0  # the trolley's 0.407 Hz is not drawn here
+    labels = [s["label"] for s in panel.plot.series[4:7]]
+    assert [lab.split()[0] for lab in labels] == ["swing", "twist", "roll"]
+    assert [float(lab.split()[1]) for lab in labels] == pytest.approx(bridge, abs=5e-4)
+    assert "dh-unused" in panel.plot.series[7]["class"]  # a fourth row hidden
     # now one the optimizer cannot meet: V_tol 0.1 % over wide bands
     panel.params["vtol"].value = 0.1
     panel.params["insensitivity"].value = 30.0
@@ -235,14 +265,20 @@ def test_a_finished_identification_overlays_its_spectrum_and_log_f_drops_zero(tm
         redraw(p)
         t = np.arange(0, 40, 1 / 30)
         f0 = 0.62  # Hz, not a plant mode: the peak must come from the record
-        rec = {"t": t, "y1": np.sin(2 * np.pi * f0 * t), "y2": 0.5 * np.sin(2 * np.pi * f0 * t)}
-        run = SimpleNamespace(busy=False, state="done", records=[rec],
+        rec = {"t": t, "y1": np.sin(2 * np.pi * f0 * t), "y2": 0.5 * np.sin(2 * np.pi * f0 * t),
+               "shaper": None}  # fmt: skip
+        # a later, shaped run swings at another frequency: the overlay is not its spectrum
+        shaped = {"t": t, "y1": np.sin(2 * np.pi * 1.1 * t), "y2": 0 * t,
+                  "shaper": ImpulseSequence([0, 0.8], [0.5, 0.5])}  # fmt: skip
+        run = SimpleNamespace(busy=False, state="done", records=[rec, shaped],
                               s=SimpleNamespace(axis="bridge"))  # fmt: skip
         for fn in runs.listeners:  # what LiveRuns tells every listener at a run's end
             fn(run)
         p.wait_drawn(timeout=30)
         data = [np.asarray(d) for d in p.plot.data]
-        f, spec = data[0], data[sens.INDEX["identified % of peak"]]
+        f, spec = data[0], data[sens.N_SERIES]  # the last series
+        assert p.plot.series[-1]["label"] == sens.SPECTRUM_LABEL
+        assert len(p.plot.axes) == 3  # its axis only now there is a spectrum
         assert abs(f[np.argmax(spec)] - f0) <= 0.01  # the grid is 0.005 Hz
         assert spec.max() == pytest.approx(100.0, abs=2.0)
         p.log_f.value = True
@@ -250,6 +286,13 @@ def test_a_finished_identification_overlays_its_spectrum_and_log_f_drops_zero(tm
         assert p.plot.scales["x"]["distr"] == 3
         f_log = np.asarray(p.plot.data[0])
         assert f_log[0] > 0 and len(f_log) == len(f) - 1  # only f = 0 left out
+        # the log axis spans the data, not whole decades around it
+        assert p.plot.scales["x"]["range"] == [f_log[0], f_log[-1]]
+        p.log_v.value = True
+        redraw(p)
+        assert p.plot.scales["y"]["distr"] == 3
+        v_log = [np.asarray(d) for d in p.plot.data[1 : sens.N_SERIES]]
+        assert min(float(d.min()) for d in v_log) == sens.FLOOR_PCT  # nothing at log(0)
     finally:
         p.close()
         server.stop()

@@ -41,28 +41,22 @@ def parser() -> OneLineParser:
 
 def main(argv: list[str]) -> int:
     from shapers.digital import digitize
-    from shapers.export import to_c, to_csv, to_json, to_st
+    from shapers.export import export_files
 
     args = parser().parse_args(argv)
     d = digitize(args.spec, args.cycle_ms / 1e3, args.method)
-    if args.format == "c":
-        prefix = args.name or (Path(args.out).name if args.out else "dh_shaper")
-        header, source = to_c(d, prefix)
-        if args.out:
-            out = Path(args.out)
-            _write(out.with_name(out.name + ".h"), header)
-            _write(
-                out.with_name(out.name + ".c"), source.replace(f'"{prefix}.h"', f'"{out.name}.h"')
-            )
-        else:
-            sys.stdout.write(header + "\n" + source)
+    out = Path(args.out) if args.out else None
+    default = {"st": "FB_DualhoistShaper", "c": out.name if out else "dh_shaper"}
+    files = export_files(d, args.format, args.name or default.get(args.format, "dh_shaper"))
+    if out is None:
+        sys.stdout.write("\n".join(files.values()))
         return 0
-    text = {"st": lambda: to_st(d, args.name or "FB_DualhoistShaper"),
-            "json": lambda: to_json(d), "csv": lambda: to_csv(d)}[args.format]()  # fmt: skip
-    if args.out:
-        _write(Path(args.out), text)
-    else:
-        sys.stdout.write(text)
+    if args.format != "c":
+        _write(out, next(iter(files.values())))
+        return 0
+    (h_name, header), (_, source) = files.items()  # FILE.h and FILE.c beside each other
+    _write(out.with_name(out.name + ".h"), header)
+    _write(out.with_name(out.name + ".c"), source.replace(f'"{h_name}"', f'"{out.name}.h"'))
     return 0
 
 

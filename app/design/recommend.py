@@ -98,7 +98,8 @@ def recommend(
     ok = [r for r in out if r.get("holds")]
     best = min(ok, key=lambda r: r["duration_s"]) if ok else None
     return {"candidates": out, "recommended": best, "vtol": vtol,
-            "bands_hz": [list(m.band_hz) for m in modes]}  # fmt: skip
+            "bands_hz": [list(m.band_hz) for m in modes],
+            "band_zetas": [m.damping_ratio for m in modes]}  # fmt: skip
 
 
 def recommend_payload(payload: dict) -> dict:

@@ -65,6 +65,19 @@ def amplitude_spectrum(
     return f[keep], spec[keep]
 
 
+def hooks_spectrum_pct(
+    t: np.ndarray, y1: np.ndarray, y2: np.ndarray
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """Both hooks' amplitude spectra together (root sum square), in percent of the
+    peak; None for a record with no motion."""
+    f, a1 = amplitude_spectrum(t, y1)
+    _, a2 = amplitude_spectrum(t, y2)
+    a = np.hypot(a1, a2)
+    if a.size == 0 or not np.isfinite(a).all() or a.max() <= 0:
+        return None
+    return f, 100.0 * a / a.max()
+
+
 def damped_sinusoids(
     t: np.ndarray, y: np.ndarray, f_lo: float = 0.1, f_hi: float = 3.0,
     mask: np.ndarray | None = None,

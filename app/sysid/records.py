@@ -20,6 +20,7 @@ import math
 
 import numpy as np
 
+from app.sysid.estimators import hooks_spectrum_pct
 from app.sysid.issi import Issi, fit_channels
 
 DEFAULT_COLUMNS = ("phi_1", "phi_2")
@@ -134,6 +135,11 @@ def _check_time(t: np.ndarray, name: str) -> None:
         raise RecordError(f"{name}: sampled at {1 / step:.3g} Hz; the modes need at least 2 Hz")
 
 
+def _spectrum_of(t: np.ndarray, Y: np.ndarray) -> dict | None:
+    spec = hooks_spectrum_pct(t, Y[:, 0], Y[:, 1] if Y.shape[1] > 1 else Y[:, 0])
+    return None if spec is None else {"f_hz": spec[0].tolist(), "pct": spec[1].tolist()}
+
+
 def identify_records(
     texts: list[str],
     names: list[str] | None = None,
@@ -164,6 +170,8 @@ def identify_records(
             for nm, (t, Y) in zip(names, recs)
         ],  # fmt: skip
         "modes": modes,
+        # the first record's (a lab's first ISSI run is the unshaped one), for overlays
+        "spectrum": _spectrum_of(*recs[0]),
         "iterations": issi.iterations,
         **issi.to_dict(),
     }

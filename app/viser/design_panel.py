@@ -36,8 +36,10 @@ from app.viser.drive_panel import line_plot
 from app.viser.recommend_panel import RecommendSection
 from app.viser.text import user_code, user_text
 from app.viser.trial_gate import TrialGate
-from plant import axis_modes
+from plant import axis_modes, select_axis_modes
+from plant.mode_names import name_modes
 from shapers import SHAPER_TYPES, ImpulseSequence
+from shapers.export import export_spec
 
 MAX_MODES = 4
 MAP_N = 15  # grid points per parameter of the 2-D robustness map
@@ -45,6 +47,34 @@ LABELS = {name: st.label for name, st in SHAPER_TYPES.items()}
 TYPE_OF = {v: k for k, v in LABELS.items()}
 # every parameter of any table row, once, with its widget range (percent where it is one)
 PARAMS = {p.name: p for st in SHAPER_TYPES.values() for p in st.params}
+CODE_FORMATS = {"Structured Text (st)": "st", "C99 (c)": "c", "JSON table": "json",
+                "CSV table": "csv"}  # fmt: skip
+
+
+ROB_TITLE = "V at each mode (%) as the parameter varies"
+ROB_UNITS = {"payload_mass": "payload mass (kg)", "cable_length": "cable length (m)"}
+ROB_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728")
+
+
+def rob_series(param: str, names: list[str]) -> tuple[dict, ...]:
+    """The Robustness plot's series: x, V at each mode (named as at the crane now; the
+    rows keep frequency order across the range), and the V_tol line."""
+    modes = [{"label": f"{names[k] if k < len(names) else f'mode {k + 1}'} V %",
+              "stroke": ROB_COLORS[k], **({} if k < len(names) else
+                                          {"class": sens.UNUSED, "show": False})}
+             for k in range(MAX_MODES)]  # fmt: skip
+    v_tol = {"label": "V_tol %", "stroke": "#9467bd", "dash": [3, 3], "width": 1}
+    return ({"label": ROB_UNITS[param]}, *modes, v_tol)
+
+
+def vtol_pct(req: DesignRequest) -> float:
+    """The request's V_tol in %, for a type that takes one; else the 5 % of the field."""
+    takes_vtol = any(p.name == "vtol" for p in SHAPER_TYPES[req.type].params)
+    return 100 * float((getattr(req, "vtol", None) if takes_vtol else None) or 0.05)
+
+
+def rob_axes(param: str) -> tuple[dict, ...]:
+    return ({"label": ROB_UNITS[param]}, {"label": "residual vibration V (%)"})
 
 
 class DesignPanel:
@@ -59,8 +89,9 @@ class DesignPanel:
     ) -> None:
         """sysid: the identification slot whose finished runs overlay their spectrum."""
         self.server, self.rt, self.store = server, rt, store
-        self.identified: dict[str, tuple] = {}  # axis -> (f, % of peak), last run's
-        self._log_drawn = False
+        # axis -> (f, % of peak): the unshaped run of the last identification on it, or
+        # the first of the lab records read while it was selected
+        self.identified: dict[str, tuple] = {}
         # the 2-D map (hundreds of modal analyses) runs in a design child: in a thread
         # here it would hold the GIL from viser and the live loop for a second or more
         self.designs = designs or DesignRunner()
@@ -80,16 +111,20 @@ class DesignPanel:
         self.type = gui.add_dropdown(
             "Shaper", tuple(LABELS[t] for t in DESIGN_TYPES), initial_value="ZV"
         )
+        gui.add_html(sens.STYLE)  # the plots' legend rules (constant text, no user string)
+        self._looks: tuple = ((), False)  # (mode names, has spectrum) the series show
+        self._scales_drawn = sens.scales(False)
         self.plot = gui.add_uplot(
             data=sens.blank(np.linspace(0, 3, 3)),
-            series=({"label": "f (Hz)"}, *sens.SERIES),
+            series=({"label": "f (Hz)"}, *sens.series([], False)),
             title="residual vibration (%) vs frequency",
-            scales=sens.scales(False),
-            axes=sens.AXES,
+            scales=self._scales_drawn,
+            axes=sens.axes(False),
             padding=sens.PADDING,
             aspect=1.4,
         )
         self.log_f = gui.add_checkbox("log frequency axis", False)
+        self.log_v = gui.add_checkbox("log V axis", False, hint="bands and notches read")
         self.summary = gui.add_markdown("")
         self.rows = []
         with gui.add_folder("Design modes"):
@@ -126,6 +161,12 @@ class DesignPanel:
             )
             self.load = gui.add_button("Load")
             self.export = gui.add_button("Export JSON")
+            self.code_format = gui.add_dropdown(
+                "controller format", tuple(CODE_FORMATS), initial_value="Structured Text (st)",
+                hint="the design digitized to the cycle (Murphy and Watanabe's split), as code",
+            )  # fmt: skip
+            self.code_cycle = gui.add_number("cycle (ms)", 10.0, min=0.1, max=100.0, step=0.1)
+            self.export_code = gui.add_button("Export for a controller")
             self.io_text = gui.add_markdown("")
         with gui.add_folder("Robustness", expand_by_default=False):
             self.rob_param = gui.add_dropdown(
@@ -140,10 +181,11 @@ class DesignPanel:
             self.rob_low_2 = gui.add_number("from ", 1.0, min=0.01, step=0.1)
             self.rob_high_2 = gui.add_number("to ", 2.0, min=0.01, step=0.1)
             self.rob_run = gui.add_button("Compute")
-            colors = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728")
-            self.rob_plot = line_plot(
-                gui, "V at each mode (%) as the parameter varies", "value",
-                [(f"mode {k + 1} V %", colors[k]) for k in range(MAX_MODES)],
+            self.rob_plot = gui.add_uplot(
+                data=(np.zeros(2), *[np.zeros(2)] * (MAX_MODES + 1)),
+                series=rob_series(self.rob_param.value, []), title=ROB_TITLE,
+                axes=rob_axes(self.rob_param.value), scales={"x": {"time": False}},
+                padding=sens.PADDING, aspect=1.5,
             )  # fmt: skip
             self.rob_map = gui.add_image(np.full((8, 8, 3), 255, np.uint8), label="map",
                                          visible=False)  # fmt: skip
@@ -170,6 +212,7 @@ class DesignPanel:
         self._sysid = sysid
         if sysid is not None:
             sysid.listeners.append(self._on_identification)
+            sysid.records_listeners.append(self._on_records)
         self.changed()
 
     def _on_identification(self, run) -> None:
@@ -181,6 +224,13 @@ class DesignPanel:
             self.identified[run.s.axis] = spec
             if run.s.axis == self.axis.value:
                 self.changed()
+
+    def _on_records(self, out: dict) -> None:
+        """A lab's records read: the first one's spectrum joins the selected axis' curve."""
+        spec = out.get("spectrum")
+        if spec:
+            self.identified[self.axis.value] = (np.asarray(spec["f_hz"]), np.asarray(spec["pct"]))
+            self.changed()
 
     def _on_event(self, ev) -> None:
         if ev.kind == "config" or (ev.kind == "modes" and ev.exact):
@@ -205,6 +255,7 @@ class DesignPanel:
         self.recommend.gate.close()
         if self._sysid is not None and self._on_identification in self._sysid.listeners:
             self._sysid.listeners.remove(self._on_identification)
+            self._sysid.records_listeners.remove(self._on_records)
         self._closed = True
         self._wake.set()
         self._thread.join(timeout=5)
@@ -294,6 +345,7 @@ class DesignPanel:
             *self.params.values(),
             self.fmax,
             self.log_f,
+            self.log_v,
             self.total,
             self.total_d,
             self.compare,
@@ -316,6 +368,7 @@ class DesignPanel:
         self.save.on_click(lambda _: self._save())
         self.load.on_click(lambda _: self._load())
         self.export.on_click(self._export)
+        self.export_code.on_click(lambda ev: self.jobs.submit(self._export_code, ev.client))
         self.rob_run.on_click(lambda _: self.jobs.submit(self._robustness))
         self.try_run.on_click(lambda _: self.jobs.submit(self._try))
 
@@ -385,24 +438,44 @@ class DesignPanel:
                 metrics(ImpulseSequence(active["times"], active["amplitudes"]), req)["curve"]["v"]
             )
         tot = 100 * np.asarray(r["total_curve"]["v"]) if "total_curve" in r else np.zeros_like(f)
-        takes_vtol = any(p.name == "vtol" for p in SHAPER_TYPES[req.type].params)
-        vtol = 100 * float((getattr(req, "vtol", None) if takes_vtol else None) or 0.05)
+        vtol = vtol_pct(req)
         ins = r.get("insensitivity_5pct") or {}
         five = (ins["f_low"], ins["f_high"]) if ins.get("f_low") is not None else None
-        log_f = bool(self.log_f.value)
-        if log_f != self._log_drawn:  # the x scale changes only with the checkbox
-            self._log_drawn = log_f
-            self.plot.scales = sens.scales(log_f)
+        log_f, log_v = bool(self.log_f.value), bool(self.log_v.value)
+        named = self._axis_modes()
+        spectrum = self.identified.get(self.axis.value)
+        looks = (tuple(n for n, _ in named), spectrum is not None)
+        if looks != self._looks:  # names and axes change with the axis or a new crane only
+            self._looks = looks
+            self.plot.series = ({"label": "f (Hz)"}, *sens.series(list(looks[0]), looks[1]))
+            self.plot.axes = sens.axes(looks[1])
+        positive = f[f > 0]
+        scales = sens.scales(log_f, log_v, (positive[0], positive[-1]) if positive.size else None)
+        if scales != self._scales_drawn:  # a new scale redraws the whole chart: only if new
+            self._scales_drawn = scales
+            self.plot.scales = scales
         self.plot.data = sens.rows(
-            f, v, cmp, tot, [m.frequency_hz for m in self.rt.modes], vtol,
-            [(lo, hi) for lo, hi, _ in r.get("ranges", [])], five,
-            self.identified.get(self.axis.value), log_f,
+            f, v, cmp, tot, [hz for _, hz in named], vtol,
+            [(lo, hi) for lo, hi, _ in r.get("ranges", [])], five, spectrum, log_f, log_v,
         )  # fmt: skip
         self.summary.content = self._summary_text()
 
     def _blank(self) -> None:
         """No design: no curve of one left standing beside the reason."""
-        self.plot.data = sens.blank(np.asarray(self.plot.data[0]))
+        self.plot.data = sens.blank(np.asarray(self.plot.data[0]), bool(self.log_v.value))
+
+    def _axis_modes(self) -> list[tuple[str, float]]:
+        """The selected axis' plant modes now, named as the thesis names them
+        ('swing 0.384 Hz'), in frequency order."""
+        axis = self.axis.value if self.axis.value in ("bridge", "trolley") else "bridge"
+        now = self.rt.modes  # one snapshot: they follow the hoists
+        ms = select_axis_modes(now, axis)
+        try:
+            names = {id(m): n for n, m in name_modes(now).items()}
+        except ValueError:  # a crane whose modes the names do not fit: numbered
+            names = {}
+        return [(f"{names.get(id(m), f'mode {k + 1}')} {m.frequency_hz:.3f} Hz", m.frequency_hz)
+                for k, m in enumerate(ms)]  # fmt: skip
 
     def _summary_text(self) -> str:
         r = self.result
@@ -502,6 +575,29 @@ class DesignPanel:
             f"{self.name.value or 'design'}.json", json.dumps(body, indent=2).encode()
         )
 
+    def _export_code(self, client: viser.ClientHandle | None) -> None:
+        """The design digitized to the cycle and written as code, downloaded (C: the
+        header and the source). Digitizing redesigns the spec: in a design child."""
+        spec = (self.result or {}).get("spec")
+        if client is None or spec is None:
+            self.io_text.content = "Nothing to export: " + user_text(self.error or "no design")
+            return
+        fmt = CODE_FORMATS[self.code_format.value]
+        try:
+            out = self.designs.call(export_spec, spec, float(self.code_cycle.value) / 1e3, fmt,
+                                    self.name.value or "design", wait=True)  # fmt: skip
+        except (ValueError, DesignBudgetError, DesignBusyError) as exc:
+            self.io_text.content = f"**Not exported:** {user_text(exc)}"
+            return
+        for name, text in out["files"].items():
+            client.send_file_download(name, text.encode())
+        left = ", ".join(f"{m['frequency_hz']:.4g} Hz {100 * m['residual']:.3g} %"
+                         for m in out["modes"])  # fmt: skip
+        self.io_text.content = (
+            f"Exported {', '.join(user_code(n) for n in out['files'])} at "
+            f"{self.code_cycle.value:g} ms; residual left: {left or 'no named modes'}."
+        )
+
     def _robustness(self) -> None:
         if self.seq is None:
             return
@@ -529,7 +625,12 @@ class DesignPanel:
             )
             for k in range(MAX_MODES)
         ]
-        self.rob_plot.data = (x, *ys)
+        param = self.rob_param.value
+        names = [n.rsplit(" ", 2)[0] for n, _ in self._axis_modes()]  # as at the crane now
+        self.rob_plot.series = rob_series(param, names)
+        self.rob_plot.axes = rob_axes(param)
+        vtol = vtol_pct(self.request())
+        self.rob_plot.data = (x, *ys, np.full_like(x, vtol))
 
     def _robustness_map(self, lo: float, hi: float) -> None:
         """The worst V over the axis' modes on a grid of two parameters, for the design and
