@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .registry import parse_design, parse_spec
+from .registry import parse_design, parse_spec, to_spec
 from .sequence import ImpulseSequence
 from .vibration import residual_vibration
 
@@ -106,6 +106,23 @@ def _trim(taps: np.ndarray) -> np.ndarray:
     return taps[: nz[-1] + 1] if nz.size else taps[:1]
 
 
+def _factors(spec: str) -> list[str]:
+    """The spec's factors, a per-mode type's modes each a factor of its own ('zv:a,b' is
+    zv:a * zv:b): each is then split at its own mode, where the split is exact."""
+    out = []
+    for factor in spec.split("*"):
+        try:
+            st, targets, params = parse_design(factor)
+        except ValueError:
+            out.append(factor)
+            continue
+        if st.per_mode and len(targets) > 1:
+            out += [to_spec(st.name, [m], params) for m in targets]
+        else:
+            out.append(factor)
+    return out
+
+
 def digitize(spec: str, cycle_s: float, method: str = "split") -> DigitalShaper:
     """The shaper of a spec on a cycle of cycle_s, by `split` or `round`."""
     cycle_s = _check_cycle(cycle_s)
@@ -113,7 +130,7 @@ def digitize(spec: str, cycle_s: float, method: str = "split") -> DigitalShaper:
         raise ValueError(f"method: one of {', '.join(METHODS)}, got {method!r}")
     taps = np.ones(1)
     modes: list[tuple[float, float]] = []
-    for factor in spec.split("*"):
+    for factor in _factors(spec):
         seq = parse_spec(factor)
         try:
             _, targets, _ = parse_design(factor)

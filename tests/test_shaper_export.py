@@ -59,6 +59,22 @@ def test_rounding_is_worse_on_a_stated_case():
     assert v[1] < 1e-12 < v[0]
 
 
+@pytest.mark.parametrize("kind", ["zv", "zvd"])
+def test_a_per_mode_spec_is_split_at_every_one_of_its_modes(kind):
+    """'zv:a,b,c' is the product of one ZV per mode: each is split at its own mode, so a
+    zero-vibration type leaves none at any of them (split at the lowest mode only, the
+    others kept up to 2e-5 at 10 ms), the same table as the factors written out."""
+    modes = ["0.3842", "0.4538@0.02", "0.7959"]
+    d = digitize(f"{kind}:{','.join(modes)}", 0.01)
+    k = np.flatnonzero(d.taps)
+    assert len(d.modes) == 3
+    for f, z in d.modes:
+        assert vibration(k * d.cycle_s, d.taps[k], f, z) < 1e-12
+    product = digitize("*".join(f"{kind}:{m}" for m in modes), 0.01)
+    np.testing.assert_allclose(d.taps, product.taps, atol=1e-15)
+    assert d.taps.sum() == pytest.approx(1.0, abs=1e-12)
+
+
 def test_the_exported_c_compiles_and_shapes_as_the_streaming_shaper(tmp_path):
     d = digitize("zv:0.39*zv:0.4774", 0.004)
     header, source = to_c(d, "bridge_shaper")

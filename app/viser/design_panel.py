@@ -590,7 +590,7 @@ class DesignPanel:
             self.io_text.content = f"**Not exported:** {user_text(exc)}"
             return
         for name, text in out["files"].items():
-            client.send_file_download(name, text.encode())
+            client.send_file_download(name, text.encode(), save_immediately=True)
         left = ", ".join(f"{m['frequency_hz']:.4g} Hz {100 * m['residual']:.3g} %"
                          for m in out["modes"])  # fmt: skip
         self.io_text.content = (

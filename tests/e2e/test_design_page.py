@@ -8,6 +8,7 @@ impulses (the residual-vibration sum) or from the request.
 from __future__ import annotations
 
 import time
+from pathlib import Path
 
 import numpy as np
 import page_plots as plots
@@ -91,7 +92,8 @@ def test_an_si_design_shows_its_vtol_line_and_shaded_bands(server, design_page):
     assert np.allclose(series(page, "V_tol %"), vtol_pct)
     band = series(page, "SI bands")
     inside = band > 0
-    assert np.allclose(band[inside], vtol_pct)
+    design = series(page, "design %")
+    assert np.allclose(band[inside], max(100.0, design.max()))  # the whole height
     # the shading sits where the design's impulses keep V under V_tol (the closed sum)
     r = state["result"]
     v = residual_pct(r["times"], r["amplitudes"], f[inside])
@@ -100,9 +102,23 @@ def test_an_si_design_shows_its_vtol_line_and_shaded_bands(server, design_page):
         assert np.all(inside[(f >= lo) & (f <= hi)])
     five = series(page, "5 % band") > 0
     assert five.any() and np.all(residual_pct(r["times"], r["amplitudes"], f[five]) <= 5.01)
-    # the plant modes reach the curves' top (no line along zero: fill only)
-    spikes, design = series(page, "plant modes"), series(page, "design %")
-    assert spikes.max() >= design.max() and np.count_nonzero(spikes) >= 1
+    # each of the bridge's modes is a spike named by its shape, reaching the curves' top
+    # (no line along zero: fill only); the legend shows no "value" for a spike or a band
+    modes = api(server, "/api/modes")["modes"]
+    labels = chart(page, "c.series.map(s => s.label)")
+    named = [lab for lab in labels if lab.split()[0] in ("swing", "twist", "roll")]
+    assert len(named) == 3
+    for lab in named:
+        spike = series(page, lab)
+        hz = float(lab.split()[1])
+        assert spike.max() >= design.max() and abs(f[np.argmax(spike)] - hz) < 0.006
+        assert min(abs(m["frequency_hz"] - hz) for m in modes) < 5e-4
+    hidden = chart(page, "Array.from(c.root.querySelectorAll('.u-legend tr')).filter(r =>"
+                         " getComputedStyle(r.querySelector('.u-value') || r).display === 'none'"
+                         " || getComputedStyle(r).display === 'none').map(r =>"
+                         " r.querySelector('.u-label').textContent)")  # fmt: skip
+    assert set(named) | {"SI bands", "5 % band"} <= set(hidden)
+    assert "design %" not in hidden and "V_tol %" not in hidden
     page.screenshot(path=str(ARTIFACTS / "design_si_bands.png"))
 
 
@@ -188,3 +204,98 @@ def test_the_cursor_reads_out_f_and_v_under_the_mouse(server, design_page):
     r = state["result"]
     v = residual_pct(r["times"], r["amplitudes"], [f])[0]
     assert float(values[1].rstrip("%")) == pytest.approx(v, abs=0.01)
+
+
+def test_recommend_draws_every_candidate_with_its_legend_and_the_best_bold(server, design_page):
+    """Issue 29: the comparison plot. Every candidate is a line whose legend reads its
+    impulses, duration, worst V and BCB residual (read here from its impulses, the
+    residual sum and REST's own run), and the recommended one, the shortest holding V_tol
+    over every band (found here), is the bold one."""
+    page = design_page
+    page.get_by_text("Recommend", exact=True).first.click()  # open the folder
+    page.get_by_role("button", name="Recommend", exact=True).click()
+    title = "every candidate: V (%) over the bands"
+    plots.wait(page, title, "c.series.some(s => s.label.includes('worst V'))", 120000)
+    labels = plots.evaluate(page, title, "Array.from(c.root.querySelectorAll("
+                            "'.u-legend .u-label')).map(e => [e.textContent,"
+                            " getComputedStyle(e).fontWeight])")  # fmt: skip
+    out = api(server, "/api/design/recommend", {"axis": "bridge", "uncertainty": 0.1,
+                                                "vtol": 0.05})  # fmt: skip
+    shown = {text.split(",")[0]: (text, weight) for text, weight in labels}
+
+    def worst(c) -> float:
+        return max(float(np.max(residual_pct(c["times"], c["amplitudes"],
+                                             np.linspace(lo, hi, 1001)))) / 100
+                   for lo, hi in out["bands_hz"])  # fmt: skip
+
+    ok = [c for c in out["candidates"] if "error" not in c]
+    assert len(ok) >= 4
+    holding = [c for c in ok if worst(c) <= 0.0501]
+    best = min(holding, key=lambda c: c["times"][-1])
+    for c in ok:
+        label = {"zv": "ZV", "zvd": "ZVD", "ei": "EI", "ei2": "2-hump EI", "ei3": "3-hump EI",
+                 "si": "SI"}[c["type"]]  # fmt: skip
+        text, weight = shown[label]
+        assert f"{len(c['times'])} imp, {c['times'][-1]:.2f} s, " in text
+        assert f"worst V {100 * worst(c):.1f} %" in text
+        assert f"BCB residual {1e3 * c['residual_pp_m']:.1f} mm" in text
+        assert (int(weight) >= 700) == (c is best), (text, weight)
+    page.screenshot(path=str(ARTIFACTS / "design_recommend.png"))
+
+
+def test_the_overlay_is_an_unshaped_runs_spectrum_peaking_at_a_plant_mode(server, design_page):
+    """An unshaped bridge move on the server's crane, recorded as a lab's camera would
+    (25 Hz, degrees), uploaded in the Identify tab: the Design tab overlays its spectrum
+    on its own right-hand axis, and the peak sits at one of the crane's bridge modes."""
+    from plant import CraneConfig, axis_modes, simulate_move
+
+    c = CraneConfig.from_dict(api(server, "/api/config"))
+    r = simulate_move(c, bridge=1.0, duration=60.0)
+    tr = r.trajectory
+    t = np.arange(r.command_end_s, tr.t[-1], 1 / 25)
+    seen = tr.angles(c.suspension_height)
+    ang = {k: np.degrees(np.interp(t, tr.t, seen[k])) for k in ("phi_1", "phi_2")}
+    csv = "t,phi_1,phi_2\n" + "".join(f"{x - t[0]:.4f},{a:.5f},{b:.5f}\n"
+                                     for x, a, b in zip(t, ang["phi_1"], ang["phi_2"]))  # fmt: skip
+    page = design_page
+    page.get_by_role("tab", name="Identify").click()
+    page.get_by_text("Records from a real crane").click()
+    with page.expect_file_chooser() as chooser:
+        page.get_by_role("button", name="Add a record (CSV)").click()
+    chooser.value.set_files(files=[{"name": "unshaped.csv", "mimeType": "text/csv",
+                                    "buffer": csv.encode()}])  # fmt: skip
+    page.get_by_text("(unshaped.csv)").wait_for(timeout=60000)
+    page.get_by_role("tab", name="Design").click()
+    label = "unshaped run % of peak"
+    wait_chart(page, f"c.series.some(s => s.label === {label!r} && s.show)"
+                     " && c.axes.length === 3")  # fmt: skip
+    spec, f = series(page, label), series(page, "f (Hz)")
+    peak = f[np.argmax(spec)]
+    bridge = [m.frequency_hz for m in axis_modes(c, "bridge")]
+    assert min(abs(peak - hz) for hz in bridge) <= 0.01, (peak, bridge)
+
+
+def test_export_for_a_controller_downloads_the_digitized_design(server, design_page):
+    """The Export button: the panel's design on a 10 ms cycle as a JSON table. Its weights
+    keep unit gain and leave no vibration at any design mode (the residual sum of the
+    downloaded table itself)."""
+    import json
+
+    page = design_page
+    wait_chart(page, "c.data[1].some(v => v > 0)")
+    state = until(server, lambda st: st["drawn_generation"] >= st["generation"])
+    pick(page, "controller format", "JSON table")
+    box = page.get_by_label("cycle (ms)")
+    box.fill("10")
+    box.press("Enter")
+    with page.expect_download(timeout=60000) as dl:
+        page.get_by_role("button", name="Export for a controller").click()
+    table = json.loads(Path(dl.value.path()).read_text())
+    assert table["design"] == state["result"]["spec"] and table["cycle_s"] == 0.01
+    d, w = np.asarray(table["delays"]), np.asarray(table["weights"])
+    assert w.sum() == pytest.approx(1.0, abs=1e-12)
+    for m in state["request"]["modes"]:
+        wd = 2 * np.pi * m["frequency_hz"] * np.sqrt(1 - m["damping_ratio"] ** 2)
+        decay = np.exp(2 * np.pi * m["frequency_hz"] * m["damping_ratio"] * 0.01 * d)
+        left = abs(np.sum(w * decay * np.exp(1j * wd * 0.01 * d))) / np.sum(w * decay)
+        assert left < 1e-9, (m, left)
