@@ -150,7 +150,7 @@ def test_recommend_lists_the_candidates_and_applies_the_marked_one(panel):
         k, s = by_label[LABELS[c["type"]]]
         n, dur = len(c["times"]), c["times"][-1]
         assert f"{n} imp, {dur:.2f} s, worst V {100 * worst(c):.1f} %" in s["label"]
-        assert f"BCB residual {1e3 * c['residual_pp_m']:.1f} mm" in s["label"]
+        assert f"BCB residual {1e3 * c['residual_pp_m']:.2g} mm" in s["label"]
         seq = ImpulseSequence(c["times"], c["amplitudes"])
         np.testing.assert_allclose(data[k], 100 * residual_vibration(seq, data[0]), atol=1e-9)
         assert ("dh-best" in s.get("class", "")) == (c["type"] == best["type"])

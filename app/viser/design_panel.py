@@ -112,11 +112,11 @@ class DesignPanel:
             "Shaper", tuple(LABELS[t] for t in DESIGN_TYPES), initial_value="ZV"
         )
         gui.add_html(sens.STYLE)  # the plots' legend rules (constant text, no user string)
-        self._looks: tuple = ((), False)  # (mode names, has spectrum) the series show
+        self._looks: tuple = ((), False, True)  # (mode names, spectrum?, total?) shown
         self._scales_drawn = sens.scales(False)
         self.plot = gui.add_uplot(
             data=sens.blank(np.linspace(0, 3, 3)),
-            series=({"label": "f (Hz)"}, *sens.series([], False)),
+            series=({"label": "f (Hz)"}, *sens.series([], False, True)),
             title="residual vibration (%) vs frequency",
             scales=self._scales_drawn,
             axes=sens.axes(False),
@@ -182,7 +182,7 @@ class DesignPanel:
             self.rob_high_2 = gui.add_number("to ", 2.0, min=0.01, step=0.1)
             self.rob_run = gui.add_button("Compute")
             self.rob_plot = gui.add_uplot(
-                data=(np.zeros(2), *[np.zeros(2)] * (MAX_MODES + 1)),
+                data=(np.arange(2.0), *[np.zeros(2)] * (MAX_MODES + 1)),
                 series=rob_series(self.rob_param.value, []), title=ROB_TITLE,
                 axes=rob_axes(self.rob_param.value), scales={"x": {"time": False}},
                 padding=sens.PADDING, aspect=1.5,
@@ -444,10 +444,10 @@ class DesignPanel:
         log_f, log_v = bool(self.log_f.value), bool(self.log_v.value)
         named = self._axis_modes()
         spectrum = self.identified.get(self.axis.value)
-        looks = (tuple(n for n, _ in named), spectrum is not None)
+        looks = (tuple(n for n, _ in named), spectrum is not None, "total_curve" in r)
         if looks != self._looks:  # names and axes change with the axis or a new crane only
             self._looks = looks
-            self.plot.series = ({"label": "f (Hz)"}, *sens.series(list(looks[0]), looks[1]))
+            self.plot.series = ({"label": "f (Hz)"}, *sens.series(list(looks[0]), *looks[1:]))
             self.plot.axes = sens.axes(looks[1])
         positive = f[f > 0]
         scales = sens.scales(log_f, log_v, (positive[0], positive[-1]) if positive.size else None)

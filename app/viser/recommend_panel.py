@@ -22,6 +22,7 @@ from shapers import SHAPER_TYPES, ImpulseSequence, residual_vibration
 TITLE = "every candidate: V (%) over the bands"
 COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b")
 POINTS = 400
+Y_TOP = 4  # the V axis ends at this many V_tol
 NOTHING = "(recommend first)"
 
 
@@ -33,7 +34,7 @@ def legend_text(c: dict) -> str:
     text = (f"{label}, {c['n_impulses']} imp, {c['duration_s']:.2f} s, "
             f"worst V {100 * c['worst_v']:.1f} %")  # fmt: skip
     if "residual_pp_m" in c:
-        text += f", BCB residual {1e3 * c['residual_pp_m']:.1f} mm"
+        text += f", BCB residual {1e3 * c['residual_pp_m']:.2g} mm"  # 9.1 mm, 0.01 mm
     return text
 
 
@@ -80,7 +81,7 @@ def compare_rows(out: dict) -> tuple[np.ndarray, ...]:
             at = nearest == j
             v[at] = residual_vibration(seq, f[at], float(z))
         ys.append(100 * v)
-    top = max(100.0, *(float(y.max()) for y in ys))
+    top = Y_TOP * 100 * out["vtol"]
     shade = np.zeros_like(f)
     for lo, hi in bands:
         shade[(f >= lo) & (f <= hi)] = top
@@ -111,7 +112,7 @@ class RecommendSection:
         self.vtol = gui.add_number("V_tol (%)", 5.0, min=0.1, max=50.0, step=0.1)
         self.run = gui.add_button("Recommend")
         self.plot = gui.add_uplot(
-            data=(np.zeros(2), *[np.zeros(2)] * (len(CANDIDATES) + 2)),
+            data=(np.arange(2.0), *[np.zeros(2)] * (len(CANDIDATES) + 2)),
             series=compare_series(None), title=TITLE,
             axes=({"label": "frequency (Hz)"}, {"label": "residual vibration V (%)"}),
             scales={"x": {"time": False}}, padding=sens.PADDING, aspect=1.2,
@@ -146,8 +147,14 @@ class RecommendSection:
             self.table.content = f"**Cannot recommend:** {user_text(exc)}"
             return
         self.result = {**out, "axis": axis}
+        rows = compare_rows(out)
+        # the x bounds as such: the page would keep them relative to the old data's span
+        # V up to a few V_tol: where the candidates differ (above, they are all out)
+        y_top = Y_TOP * 100 * out["vtol"]
+        self.plot.scales = {"x": {"time": False, "range": [rows[0][0], rows[0][-1]]},
+                            "y": {"auto": False, "range": [0, y_top]}}  # fmt: skip
         self.plot.series = compare_series(out)
-        self.plot.data = compare_rows(out)
+        self.plot.data = rows
         self.apply_any.options = tuple(
             SHAPER_TYPES[c["type"]].label for c in out["candidates"] if "error" not in c
         ) or (NOTHING,)

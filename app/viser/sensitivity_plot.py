@@ -52,9 +52,13 @@ SPEC_AXIS = {"scale": "spec", "side": 1, "label": "unshaped run (% of peak)",
 PADDING = (12, 8, 0, 0)
 
 
-def series(mode_names: list[str], has_spectrum: bool) -> tuple[dict, ...]:
+def series(mode_names: list[str], has_spectrum: bool, has_total: bool = True) -> tuple[dict, ...]:
     """Every series after f: a spike per named mode ('swing 0.384 Hz'), the rest
-    unused (their legend rows hidden), and the spectrum's row only with a spectrum."""
+    unused (their legend rows hidden), the spectrum's row only with a spectrum and the
+    total shaper's only when it is asked for."""
+    head = [dict(s) for s in SERIES_HEAD]
+    if not has_total:
+        head[2].update({"class": UNUSED, "show": False})
     spikes = []
     for k in range(MAX_SPIKES):
         name = mode_names[k] if k < len(mode_names) else f"mode {k + 1}"
@@ -64,7 +68,7 @@ def series(mode_names: list[str], has_spectrum: bool) -> tuple[dict, ...]:
     tail = [dict(s) for s in SERIES_TAIL]
     if not has_spectrum:
         tail[-1].update({"class": UNUSED, "show": False})
-    return (*SERIES_HEAD, *spikes, *tail)
+    return (*head, *spikes, *tail)
 
 
 def axes(has_spectrum: bool) -> tuple[dict, ...]:

@@ -238,8 +238,19 @@ def test_recommend_draws_every_candidate_with_its_legend_and_the_best_bold(serve
         text, weight = shown[label]
         assert f"{len(c['times'])} imp, {c['times'][-1]:.2f} s, " in text
         assert f"worst V {100 * worst(c):.1f} %" in text
-        assert f"BCB residual {1e3 * c['residual_pp_m']:.1f} mm" in text
+        assert f"BCB residual {1e3 * c['residual_pp_m']:.2g} mm" in text
         assert (int(weight) >= 700) == (c is best), (text, weight)
+    # drawn over the bands' own frequencies (not the page's 0-100 default)
+    span = plots.evaluate(page, title, "[c.scales.x.min, c.scales.x.max, c.data[0][0],"
+                          " c.data[0][c.data[0].length - 1]]")  # fmt: skip
+    assert span[0] == pytest.approx(span[2], rel=1e-6) and span[1] == pytest.approx(span[3])
+    assert (
+        span[2]
+        < min(lo for lo, _ in out["bands_hz"])
+        < max(hi for _, hi in out["bands_hz"])
+        < span[3]
+    )
+    page.get_by_text("every candidate: V (%) over the bands").scroll_into_view_if_needed()
     page.screenshot(path=str(ARTIFACTS / "design_recommend.png"))
 
 
