@@ -30,6 +30,7 @@ def test_bench_design_panel(tmp_path):
         ]
         for label, kind, _ in cases:
             panel.type.value = LABELS[kind]
+            wait_drawn(panel)  # the type's first design (the design child's first start)
             times = []
             for k in range(3):
                 panel.rows[0]["f"].value = round(

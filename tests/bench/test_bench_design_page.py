@@ -1,0 +1,121 @@
+"""Design tab redraws as a user sees them (issue 29): in chromium, on a real
+`dualhoist serve`, from the Enter that commits a new frequency to the page's chart
+holding the new curve, with one other process keeping a core busy. Then the export
+from the command line, whole commands."""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import shutil
+import statistics
+import subprocess
+import sys
+import time
+
+import pytest
+from conftest import ROOT, readme_row, table
+from serving import start_serve, stop_serve
+
+TITLE = "residual vibration (%) vs frequency"
+GOALS_S = {"ZV": None, "SI": 0.200, "SMA": 1.0}  # issue 29's targets (ZV has none)
+EDITS = 7
+
+
+def _spin() -> None:  # the other busy process of the issue's "2-core machine"
+    while True:
+        pass
+
+
+def _chart(expr: str) -> str:
+    return (
+        "(() => { const r = (window.__viserTestpoints || {}).uplots || {};"
+        " const c = Object.values(r).map(x => x.chart)"
+        f".find(c => c.root.querySelector('.u-title')?.textContent === {TITLE!r});"
+        f" return c ? ({expr}) : null; }})()"
+    )
+
+
+CURVE = _chart("Array.from(c.data[1]).join(',')")
+
+
+def _redraw_s(page, value: str) -> float:
+    """Enter a new f1, wait (each animation frame) for the design curve to change."""
+    before = page.evaluate(CURVE)
+    box = page.get_by_label("f1 (Hz)")
+    box.fill(value)
+    t0 = time.perf_counter()
+    box.press("Enter")
+    page.wait_for_function(
+        "(b) => { const d = " + CURVE + "; return d !== null && d !== b"
+        " && !/^(0,)*0$/.test(d); }",
+        arg=before, polling="raf", timeout=60000,
+    )  # fmt: skip
+    return time.perf_counter() - t0
+
+
+def test_bench_design_tab_redraws_in_chromium(tmp_path):
+    from playwright.sync_api import sync_playwright
+
+    chromium = shutil.which("chromium")
+    if chromium is None:
+        pytest.skip("chromium not installed (.ci/run installs it)")
+    proc, urls = start_serve(tmp_path / "data")
+    spinner = mp.get_context("spawn").Process(target=_spin, daemon=True)
+    pw = sync_playwright().start()
+    try:
+        browser = pw.chromium.launch(executable_path=chromium, args=["--no-sandbox"])
+        page = browser.new_page(viewport={"width": 1280, "height": 900})
+        page.goto(urls["viser"])
+        page.get_by_role("tab", name="Design").click()
+        page.wait_for_function(_chart("c.data[1].some(v => v > 0)"), timeout=60000)
+        spinner.start()
+        rows, verdicts = [], []
+        for label in GOALS_S:
+            page.get_by_label("Shaper", exact=True).first.click()
+            page.get_by_role("option", name=label, exact=True).click()
+            _redraw_s(page, "0.3852")  # the type's first design (and a warm child)
+            times = [_redraw_s(page, f"{0.3862 + 0.001 * k:.4f}") for k in range(EDITS)]
+            med = statistics.median(times)
+            goal = GOALS_S[label]
+            verdict = (
+                ""
+                if goal is None
+                else (f" (goal {1e3 * goal:.0f} ms: {'met' if med <= goal else 'MISSED'})")
+            )
+            rows.append([label, f"{1e3 * med:.0f} ms", f"{1e3 * min(times):.0f} ms",
+                         f"{1e3 * max(times):.0f} ms", verdict.strip(" ()")])  # fmt: skip
+            verdicts.append(f"{label} {1e3 * med:.0f} ms{verdict}")
+        browser.close()
+    finally:
+        if spinner.is_alive():
+            spinner.kill()
+        pw.stop()
+        stop_serve(proc)
+    table("Design tab in chromium, Enter -> new curve drawn (one core kept busy)",
+          ["design", "median", "best", "worst", "goal"], rows)  # fmt: skip
+    readme_row("Design tab redraw in chromium, Enter -> drawn, a core busy: median",
+               ", ".join(verdicts))  # fmt: skip
+
+
+def _cli_s(*args: str) -> float:
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-m", "app.cli", *args], cwd=ROOT, check=True,
+                   capture_output=True)  # fmt: skip
+    return time.perf_counter() - t0
+
+
+def test_bench_shaper_export_cli(tmp_path):
+    zv = "zv:0.3842,0.4538,0.7959"
+    cases = [
+        ("ZV, 3 modes, 10 ms, st", [zv, "--cycle-ms", "10", "--format", "st"]),
+        ("ZV, 3 modes, 4 ms, c", [zv, "--cycle-ms", "4", "--format", "c",
+                                  "--out", str(tmp_path / "bridge")]),
+        ("SI, 3 ranges, 20 ms, json", ["si:0.3842,0.4538,0.7959", "--cycle-ms", "20"]),
+    ]  # fmt: skip
+    rows = []
+    for label, args in cases:
+        times = [_cli_s("shaper", "export", *args) for _ in range(3)]
+        rows.append([label, f"{min(times):.2f} s", f"{max(times):.2f} s"])
+    table("dualhoist shaper export, whole command", ["export", "best", "worst"], rows)
+    readme_row("dualhoist shaper export, whole command: ZV st / ZV c / SI json (best of 3)",
+               " / ".join(r[1] for r in rows))  # fmt: skip
