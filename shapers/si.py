@@ -24,6 +24,8 @@ MIN_FREQUENCY_HZ = 1e-3  # a 1000 s period: far below any crane mode, far above 
 GRID_POINTS = 60
 POLYGON_SIDES = 16
 DENSE_POINTS = 2000
+EXCHANGES = 4  # rounds of adding the dense grid's violations to the polish's samples
+BISECT_TOL = 0.01  # the LP stage's duration, relative: the polish then finds the optimum
 
 
 @dataclass(frozen=True)
@@ -184,6 +186,18 @@ def _tidy(seq: ImpulseSequence, ranges: list, samples: np.ndarray) -> ImpulseSeq
     return seq
 
 
+def _worst_points(seq: ImpulseSequence, ranges: list[FrequencyRange]) -> np.ndarray:
+    """Rows (f, zeta, v_tol) where V exceeds v_tol on the dense grid: each range's local
+    maxima over it, to be held a hair under v_tol (empty: the design meets every range)."""
+    rows = []
+    for r in ranges:
+        f = np.linspace(r.f_low, r.f_high, DENSE_POINTS)
+        over = residual_vibration(seq, f, r.zeta) - r.v_tol
+        peak = (over > 1e-9) & (over >= np.roll(over, 1)) & (over >= np.roll(over, -1))
+        rows.extend((x, r.zeta, r.v_tol * (1 - 1e-6)) for x in f[peak])
+    return np.array(rows).reshape(-1, 3)
+
+
 def max_violation(seq: ImpulseSequence, ranges: list[FrequencyRange]) -> float:
     """Largest V - v_tol over a dense grid of every range (<= 0 means met)."""
     worst = -np.inf
@@ -219,7 +233,7 @@ def si_shaper(
             f"({max_periods:g} periods of {f_min:g} Hz) meets every range"
         )
     lo = hi / 1.4 if hi > 0.5 / f_min else 0.0
-    while hi - lo > 0.01 * hi:
+    while hi - lo > BISECT_TOL * hi:
         mid = 0.5 * (lo + hi)
         s_mid = _lp(mid, _samples(ranges, mid, 1.0))
         if s_mid is None:
@@ -234,12 +248,16 @@ def si_shaper(
         samples[:, 2] *= 1 - margin
         for seed in seeds:
             fine = _polish(seed, samples)
-            if (
-                fine is not None
-                and fine.duration <= coarse.duration
-                and max_violation(fine, ranges) <= 1e-9
-            ):
-                return _tidy(fine, ranges, samples)
+            for _ in range(EXCHANGES):
+                if fine is None or fine.duration > coarse.duration:
+                    break
+                worst = _worst_points(fine, ranges)
+                if worst.size == 0:
+                    return _tidy(fine, ranges, samples)
+                # V crept over V_tol between the samples: those frequencies join them, and
+                # the polish goes on from where it stopped (a few iterations, not a restart)
+                samples = np.vstack([samples, worst])
+                fine = _polish(fine, samples)
     if max_violation(coarse, ranges) <= 1e-9:
         return coarse
     raise ValueError(
