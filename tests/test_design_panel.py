@@ -87,9 +87,16 @@ def test_try_it_and_robustness(panel):
     panel.rob_param.value = "payload_mass"
     panel.rob_low.value, panel.rob_high.value = 5.0, 100.0
     panel._robustness()
-    x, *ys = (np.asarray(d) for d in panel.rob_plot.data)
+    x, *ys, vtol = (np.asarray(d) for d in panel.rob_plot.data)
     assert x[0] == 5.0 and x[-1] == 100.0
     assert min(ys[0]) < 1.0  # the design mass (7 kg) sits near V = 0
+    # labelled: the parameter with its unit, V in %, the modes by name, V_tol drawn
+    assert panel.rob_plot.axes[0]["label"] == "payload mass (kg)"
+    assert "V (%)" in panel.rob_plot.axes[1]["label"]
+    names = [s["label"].split()[0] for s in panel.rob_plot.series[1:4]]
+    assert names == ["swing", "twist", "roll"] and panel.rob_plot.series[-1]["label"] == "V_tol %"
+    assert np.all(vtol == 5.0)  # a ZV has no V_tol: the 5 % of the field
+    assert not panel.rob_plot.series[4].get("show", True)  # no fourth bridge mode
 
 
 def test_robustness_map_over_two_parameters(panel):
