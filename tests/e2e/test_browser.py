@@ -189,9 +189,9 @@ def test_identify_panel_runs_on_the_live_crane(server, browser):
     page.get_by_role("tab", name="Design").click()
     title = "residual vibration (%) vs frequency"
     plots.wait(page, title, "c.data[c.series.findIndex(s => s.label === "
-               "'identified % of peak')].some(v => v > 99)")  # fmt: skip
+               "'unshaped run % of peak')].some(v => v > 99)")  # fmt: skip
     f = plots.series(page, title, "f (Hz)")
-    f_peak = f[np.argmax(plots.series(page, title, "identified % of peak"))]
+    f_peak = f[np.argmax(plots.series(page, title, "unshaped run % of peak"))]
     page.close()
     assert st["state"] == "done", st["message"]
     assert st["settings"]["record_s"] == 15 and st["settings"]["speed"] == 16

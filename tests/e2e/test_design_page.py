@@ -275,12 +275,17 @@ def test_the_overlay_is_an_unshaped_runs_spectrum_peaking_at_a_plant_mode(server
         page.get_by_role("button", name="Add a record (CSV)").click()
     chooser.value.set_files(files=[{"name": "unshaped.csv", "mimeType": "text/csv",
                                     "buffer": csv.encode()}])  # fmt: skip
-    page.get_by_text("(unshaped.csv)").wait_for(timeout=60000)
-    page.get_by_role("tab", name="Design").click()
-    label = "unshaped run % of peak"
-    wait_chart(page, f"c.series.some(s => s.label === {label!r} && s.show)"
-                     " && c.axes.length === 3")  # fmt: skip
-    spec, f = series(page, label), series(page, "f (Hz)")
+    try:
+        page.get_by_text("(unshaped.csv)").wait_for(timeout=60000)
+        page.get_by_role("tab", name="Design").click()
+        label = "unshaped run % of peak"
+        wait_chart(page, f"c.series.some(s => s.label === {label!r} && s.show)"
+                         " && c.axes.length === 3")  # fmt: skip
+        spec, f = series(page, label), series(page, "f (Hz)")
+    finally:  # the server is shared: the next test's records start from none
+        page.get_by_role("tab", name="Identify").click()
+        page.get_by_role("button", name="Clear records").click()
+        page.get_by_text("No records yet.").wait_for(timeout=10000)
     peak = f[np.argmax(spec)]
     bridge = [m.frequency_hz for m in axis_modes(c, "bridge")]
     assert min(abs(peak - hz) for hz in bridge) <= 0.01, (peak, bridge)
