@@ -15,7 +15,7 @@ import numpy as np
 
 from .closed_form import convolve_all, ummv_shaper, umzv_shaper
 from .sequence import ImpulseSequence
-from .solvers import minimize
+from .solvers import fsolve, minimize
 from .target import TargetMode
 from .vibration import TWO_PI, residual_vibration
 
@@ -24,6 +24,7 @@ from .vibration import TWO_PI, residual_vibration
 MIN_GAP_S = 0.01
 FEAS_TOL = 1e-6
 MAX_IMPULSES = 15  # the search bound: every odd count up to this is tried
+IDLE_COUNTS = 2  # ... unless this many counts in a row shorten nothing
 
 
 @dataclass(frozen=True)
@@ -147,6 +148,13 @@ def _solve(
 ) -> np.ndarray:
     """Shortest times from one start: minimize t_n under every bound."""
     cons, _, _ = _constraints(suppress, amp, va)
+    eq = next((c for c in cons if c["type"] == "eq"), None)
+    if eq is not None and eq["fun"](gaps0).size == gaps0.size:
+        # as many zero-vibration equations as gaps: the feasible set is isolated points,
+        # so the root this start leads to is all there is to find (SLSQP took up to 80
+        # iterations to wander to it); a root that misses a bound fails _meets
+        g = fsolve(eq["fun"], gaps0, fprime=eq["jac"], xtol=1e-13, full_output=True)[0]
+        return _times(g)
     res = minimize(
         lambda g: float(np.sum(g)),
         gaps0,
@@ -272,12 +280,19 @@ def sma_design(
     d0 = guess.duration
     half = 0.5 / (amplify.frequency_hz * np.sqrt(1 - amplify.damping_ratio**2))
     found: list[np.ndarray] = []
+    best, idle = None, 0
     for n in range(n_min, top + 1, 2):
         for g0 in _starts(n, d0, random_starts, half):
             t = _solve(g0, suppress, amplify, va, d0)
             if _meets(t, suppress, amplify, va):
                 found.append(_pruned(t, suppress, amplify, va, d0))
-    best = _choose(found)
+        now = _choose(found)
+        # more impulses are kept only for 1 % less duration: after IDLE_COUNTS counts in
+        # a row that gave none, larger counts are not searched
+        idle = idle + 1 if best is not None and now is not None and now[-1] >= best[-1] else 0
+        best = now
+        if idle >= IDLE_COUNTS:
+            break
     if best is None:
         reach, strongest = _strongest_design(suppress, amplify, d0, top, random_starts)
         if strongest is None or reach < va - FEAS_TOL:

@@ -89,6 +89,21 @@ def test_sma_ka_raises_amplification_and_damped_modes():
         assert residual_vibration(more.shaper, m.frequency_hz, m.damping_ratio) < 1e-6
 
 
+@pytest.mark.parametrize("amp_hz, sup_hz", [(0.4538, (0.3842, 0.7959)), (0.3842, (0.4538, 0.7959))])
+def test_sma_search_shortcuts_find_what_the_whole_search_finds(monkeypatch, amp_hz, sup_hz):
+    """Two shortcuts of the search: counts stop after two in a row that shorten nothing,
+    and a count with as many zero-vibration equations as gaps is solved for its roots.
+    The whole search (every count to 15) finds the same shaper."""
+    import shapers.sma as sma
+
+    sup, amp = [TargetMode(f) for f in sup_hz], TargetMode(amp_hz)
+    quick = sma_design(sup, amp).shaper
+    monkeypatch.setattr(sma, "IDLE_COUNTS", 99)
+    whole = sma_design(sup, amp).shaper
+    assert quick.n == whole.n and quick.duration == pytest.approx(whole.duration, rel=1e-6)
+    assert max(residual_vibration(quick, list(sup_hz))) < 1e-6
+
+
 def test_sma_relaxed_vj_allows_residual_up_to_bound():
     r = sma_design(
         [TargetMode(0.38, bound=0.05), TargetMode(0.79, bound=0.05)], TargetMode(0.45, bound=0.65)
