@@ -136,3 +136,57 @@ def test_full_move_reference_in_the_linear_regime_matches_the_step_response():
     for a in identify_amplitudes(c, ident):
         k = int(np.argmin([abs(f - a["frequency_hz"]) for f in freqs]))
         np.testing.assert_allclose(a["per_impulse_deg"], model[k], rtol=0.01)
+
+
+def test_the_fft_baseline_ends_at_the_thesis_noise_and_says_why():
+    """Issue 30: the thesis' FFT peak picker at its noise (4 deg peak, 15 dropouts) finds
+    peaks of noise run after run; each used to double the next ZV until one run took
+    2^20 impulses. Now, on 20 seeds, every search ends within its 6 runs, no next shaper
+    has more than 2^6 impulses, and a search that stops early says why. The parametric
+    estimator at the same noise still finds the crane's three bridge modes."""
+    from app.sysid.issi import MAX_FOUND
+
+    from plant import axis_modes
+
+    truth = [m.frequency_hz for m in axis_modes(nominal(), "bridge")]
+    stopped = 0
+    for seed in range(20):
+        cam = Camera(noise_peak_deg=4.0, dropouts=15, seed=seed)
+        ident = identify_frequencies(nominal(), "bridge", cam, "fft").to_dict()
+        runs = ident["iterations"]
+        assert 1 <= len(runs) <= 6
+        assert len(ident["modes"]) <= MAX_FOUND
+        for r in runs:  # every run's shaper: one ZV per believed mode at most
+            assert r["shaper"] is None or len(r["shaper"]["times"]) <= 2**MAX_FOUND
+        if ident["stopped"]:
+            stopped += 1
+            assert ident["stopped"].startswith(f"stopped after run {len(runs)}:")
+    assert stopped >= 10  # the noise fools the FFT on most seeds
+    ident = identify_frequencies(
+        nominal(), "bridge", Camera(noise_peak_deg=4.0, dropouts=15, seed=2), "parametric"
+    ).to_dict()
+    found = [m["frequency_hz"] for m in ident["modes"]]
+    assert len(truth) == 3 and ident["stopped"] is None
+    for f in truth:
+        assert min(abs(g - f) / f for g in found) < 0.01
+
+
+def test_a_search_fed_noise_keeps_at_most_six_modes_and_stops():
+    """Records of pure noise on top of one swing: the FFT finds up to 6 new peaks in
+    each, which without a bound would join the modes (and double the next ZV) every run.
+    The search believes at most 6 modes, then stops with the reason."""
+    import numpy as np
+
+    from app.sysid.issi import Issi
+
+    issi = Issi("fft", max_runs=6)
+    t = np.arange(0, 60, 1 / 30)
+    rng = np.random.default_rng(7)
+    while (run := issi.next_run()) is not None:
+        y = np.sin(2 * np.pi * 0.38 * t) + 0.8 * rng.standard_normal(t.size)
+        issi.take(t, np.column_stack([y, y]), run)
+        assert len(issi.found) <= 6
+        shaper = issi.search.shaper()
+        assert shaper is None or shaper.n <= 2**6
+    assert issi.stopped is not None and "at most 6 are believed" in issi.stopped
+    assert len(issi.iterations) < 6

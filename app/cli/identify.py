@@ -202,6 +202,8 @@ def _print(out: dict, args: argparse.Namespace) -> None:
             "  modal analysis: " + ", ".join(f"{f:.4f}" for f in out["modal_analysis_hz"]) + " Hz"
         )
     print(f"next run's shaper (suppresses the modes found): {out['next_shaper']}")
+    if out.get("stopped"):
+        print(f"the search {out['stopped']}")
     if out.get("confirm_shaper"):
         f = ", ".join(f"{x:.4f}" for x in out["candidates_hz"])
         print(f"candidate {f} Hz still open; to settle it run: {out['confirm_shaper']}")

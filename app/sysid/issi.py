@@ -30,6 +30,11 @@ CONFIRM_WINDOW = 0.03  # a candidate is looked for within +/- 3 % of its frequen
 CONFIRM_ALPHA = 0.001  # the confirming test's level (its SMA run amplifies the mode)
 CONFIRM_VA = 2.0  # the SMA run amplifies a candidate up to 200 % (if it can)
 ESTIMATORS = ("parametric", "fft")
+# The most modes the search believes: a crane has four (trolley, swing, twist, roll), and
+# each mode doubles the next run's ZV (2^6 = 64 impulses). A noisy record's FFT finds
+# peaks that are no modes, run after run; past this many the search stops and says so,
+# where it once convolved 2^20 impulses for ten minutes.
+MAX_FOUND = 6
 
 
 @dataclass(frozen=True)
@@ -125,6 +130,7 @@ class Issi:
         self.rejected: list[float] = []
         self._next: Run | None = Run("search", None, "none")
         self._largest = 0.0  # the largest mode amplitude in any record so far
+        self.stopped: str | None = None  # why the search stopped before it was done
 
     @property
     def found(self) -> list:
@@ -142,6 +148,16 @@ class Issi:
         fit = self._estimate(t, Y)
         self._largest = max([self._largest, *(m.amplitude for m in fit.modes)])
         new = self.search.add(fit.modes)
+        if len(self.search.found) > MAX_FOUND:  # these peaks are no crane's modes
+            for m in new:
+                self.search.found.remove(m)
+            self.stopped = (
+                f"stopped after run {len(self.iterations) + 1}: its {self.estimator} peaks "
+                f"would make {len(self.search.found) + len(new)} modes (a crane has 4; at "
+                f"most {MAX_FOUND} are believed): peaks of noise the estimator cannot tell "
+                "from modes, so its new ones are not kept"
+            )
+            new = []
         confirmed, rejected = [], []
         for f in list(self.open):
             if self.search.known(f):
@@ -188,7 +204,7 @@ class Issi:
             "noise_sd": fit.noise_sd,
         }
         self.iterations.append(row)
-        self._next = self._plan(bool(new or confirmed))
+        self._next = None if self.stopped else self._plan(bool(new or confirmed))
         return row
 
     def _seen(self, f_hz: float) -> bool:
@@ -224,6 +240,7 @@ class Issi:
             "candidates_hz": list(self.open),
             "rejected_hz": list(self.rejected),
             "confirm_shaper": self.confirm_spec(),
+            "stopped": self.stopped,
         }
 
 
