@@ -145,7 +145,6 @@ def test_the_fft_baseline_ends_at_the_thesis_noise_and_says_why():
     has more than 2^6 impulses, and a search that stops early says why. The parametric
     estimator at the same noise still finds the crane's three bridge modes."""
     from app.sysid.issi import MAX_FOUND
-
     from plant import axis_modes
 
     truth = [m.frequency_hz for m in axis_modes(nominal(), "bridge")]
