@@ -175,3 +175,27 @@ def test_the_sweep_time_figure_scales_as_iso_7626_rates_do(quick):
     lin_f, log_f = rows[(0.6, 0.01)]
     assert lin / lin_f == pytest.approx(4.0) and log / log_f == pytest.approx(2.0)
     assert (out / "sweep_time.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_the_fig_3_3_page_draws_the_thesis_trapezoids_at_400_and_the_half_bcb_at_200(quick):
+    """Fig. 3.3 as the thesis draws it: trapezoids (v = 1 m/s, a = 1 m/s^2) of 1.0, 1.2
+    and 1.4 m, and the 1/2 BCB (1 s at 1 m/s^2). Each curve in the page's CSV is the
+    closed-form transform of its impulses, |1 - e^{iwt_a}| |1 - e^{iw(t_a + t_c)}| for a
+    trapezoid (t_a = v / a = 1 s, t_c = d / v - t_a) and |1 - e^{iwt_a}| for the 1/2 BCB;
+    the 1.0 m and 1.4 m trapezoids peak at 400 % and the 1/2 BCB at 200 % (within 1 %)."""
+    tmp_path, _ = quick
+    rows = list(csv.DictReader((tmp_path / "shaper_factors.csv").open()))
+    f = np.array([float(r["f_hz"]) for r in rows])
+    w = 2 * np.pi * f
+    ta = 1.0
+    for d in (1.0, 1.2, 1.4):
+        tc = d / 1.0 - ta
+        closed = 100 * np.abs(1 - np.exp(1j * w * ta)) * np.abs(1 - np.exp(1j * w * (ta + tc)))
+        drawn = np.array([float(r[f"trapezoid_{d:g}_m_pct"]) for r in rows])
+        np.testing.assert_allclose(drawn, closed, atol=1e-9)
+        if d != 1.2:  # 1.2 m: the two sines never reach 1 together below 3 Hz (392 %)
+            assert drawn.max() == pytest.approx(400.0, rel=0.01)
+    half = np.array([float(r["1/2_BCB_pct"]) for r in rows])
+    np.testing.assert_allclose(half, 100 * np.abs(1 - np.exp(1j * w * ta)), atol=1e-9)
+    assert half.max() == pytest.approx(200.0, rel=0.01)
+    assert (tmp_path / "shaper_factors.png").read_bytes()[:4] == b"\x89PNG"
