@@ -199,3 +199,20 @@ def test_the_fig_3_3_page_draws_the_thesis_trapezoids_at_400_and_the_half_bcb_at
     np.testing.assert_allclose(half, 100 * np.abs(1 - np.exp(1j * w * ta)), atol=1e-9)
     assert half.max() == pytest.approx(200.0, rel=0.01)
     assert (tmp_path / "shaper_factors.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_the_fig_4_10_page_is_drawn_over_the_trolley_distance(quick, tmp_path):
+    """The thesis draws Fig. 4.10's RA_total against the trolley distance, one line per
+    bridge distance: the report's own drawing of its l_shaped.csv, read back from the
+    axes, has the trolley distances on x, one line for each bridge distance."""
+    from app.report.moves import draw_l_shaped
+
+    out, _ = quick
+    rows = [[float(r["trolley_m"]), float(r["bridge_m"]), r["setting"], r["shaper"],
+             float(r["hook1_ra_total_m"]), float(r["hook2_ra_total_m"])]
+            for r in csv.DictReader((out / "l_shaped.csv").open())]  # fmt: skip
+    trolley = sorted({r[0] for r in rows})
+    drawn = draw_l_shaped(tmp_path / "l.png", rows, trolley, "si")
+    assert drawn["xlabel"] == "trolley distance (m)"
+    assert len(drawn["lines_x"]) == len({r[1] for r in rows})
+    assert all(x == trolley for x in drawn["lines_x"])

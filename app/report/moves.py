@@ -136,23 +136,31 @@ def draw_residual_vs_distance(path: Path, rows: list[list]) -> None:
     plt.close(fig)
 
 
-def draw_l_shaped(path: Path, rows: list[list], trolley: list[float], shaper: str) -> None:
-    """Fig. 4.10's RA_total per trolley distance over the bridge distance (a worker may
-    draw it: data in, PNG at path)."""
+def draw_l_shaped(path: Path, rows: list[list], trolley: list[float], shaper: str) -> dict:
+    """Fig. 4.10 as the thesis draws it: RA_total over the trolley distance, a line per
+    bridge distance (a worker may draw it: data in, PNG at path). Returns what the axes
+    hold: the x label and each line's x data, read back from matplotlib."""
+    bridge = sorted({r[1] for r in rows})
     fig, axes = plt.subplots(2, 2, figsize=(12, 8), sharex=True, constrained_layout=True)
-    colors = plt.cm.viridis(np.linspace(0, 1, len(trolley)))
+    colors = plt.cm.viridis(np.linspace(0, 1, len(bridge)))
     for i, setting in enumerate(("unshaped", "shaped")):
         for j, k in enumerate((4, 5)):
             ax = axes[i, j]
-            for a, col in zip(trolley, colors):
-                sel = [r for r in rows if r[0] == a and r[2] == setting]
-                ax.plot([r[1] for r in sel], [r[k] for r in sel], "o-", ms=3, color=col,
-                        label=f"trolley {a:g} m")  # fmt: skip
+            for b, col in zip(bridge, colors):
+                sel = sorted((r for r in rows if r[1] == b and r[2] == setting),
+                             key=lambda r: r[0])  # fmt: skip
+                ax.plot([r[0] for r in sel], [r[k] for r in sel], "o-", ms=3, color=col,
+                        label=f"bridge {b:g} m")  # fmt: skip
             ax.set(title=f"hook {j + 1}, {setting}", ylabel="RA_total (m)")
             ax.grid(alpha=0.3)
     for ax in axes[1]:
-        ax.set_xlabel("bridge distance (m)")
+        ax.set_xlabel("trolley distance (m)")
     axes[0, 1].legend(fontsize=7, ncol=2)
-    fig.suptitle(f"L-shaped moves (shaped: {shaper})", fontsize=10)
+    fig.suptitle(f"Fig. 4.10: L-shaped moves, trolley then bridge (shaped: {shaper})",
+                 fontsize=10)  # fmt: skip
+    lines = axes[0, 0].lines
+    drawn = {"xlabel": axes[1, 0].get_xlabel(),
+             "lines_x": [[float(x) for x in ln.get_xdata()] for ln in lines]}  # fmt: skip
     fig.savefig(path, dpi=100)
     plt.close(fig)
+    return drawn
