@@ -216,3 +216,29 @@ def test_the_fig_4_10_page_is_drawn_over_the_trolley_distance(quick, tmp_path):
     assert drawn["xlabel"] == "trolley distance (m)"
     assert len(drawn["lines_x"]) == len({r[1] for r in rows})
     assert all(x == trolley for x in drawn["lines_x"])
+
+
+def test_the_fig_4_1_page_is_the_thesis_0_4_m_trolley_move(quick):
+    """Fig. 4.1: the 0.4 m trolley move, unshaped: the page's residual p-p is what
+    simulate_move gives on the same move (run here again), and within 5 % of the
+    thesis' 50 cm. The other thesis moves of the page are there with their figures."""
+    from plant import simulate_move
+
+    out, _ = quick
+    rows = {r["case"]: r for r in csv.DictReader((out / "time_responses.csv").open())}
+    fig41 = rows["trolley 0.4 m, unshaped"]
+    assert fig41["figure"] == "Fig. 4.1"
+    again = simulate_move(nominal(), trolley=0.4, duration=40.0).residual_pp_m
+    for h in ("hook1", "hook2"):
+        assert float(fig41[f"{h}_residual_pp_m"]) == pytest.approx(again[h]["total"], rel=1e-9)
+        assert float(fig41[f"{h}_residual_pp_m"]) == pytest.approx(0.50, rel=0.05)
+    assert rows["bridge 0.9 m, unshaped"]["figure"] == "Figs. 4.4-4.6"
+    shaped = [k for k, r in rows.items() if r["figure"] == "Figs. 2.4, 2.5"]
+    assert sorted(shaped) == sorted(
+        [
+            "bridge 0.4 m, unshaped",
+            "bridge 0.4 m, ZV (swing)",
+            "bridge 0.4 m, SMA 65 %",
+            "bridge 0.4 m, SMA 100 %",
+        ]
+    )

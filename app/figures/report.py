@@ -1,8 +1,9 @@
-"""Report figures that are drawn, not swept: the thesis' example moves in time (Figs. 2.4,
-2.5, 4.1, 4.4-4.6) and total shaper factors of the 1/2 BCB and the shapers (Fig. 3.3)."""
+"""Report figures that are drawn, not swept: the thesis' moves in time (Figs. 2.4, 2.5,
+4.1, 4.4-4.6) and the total shaper factors of Fig. 3.3."""
 
 from __future__ import annotations
 
+import csv
 from pathlib import Path
 
 import numpy as np  # noqa: E402
@@ -10,42 +11,84 @@ import numpy as np  # noqa: E402
 from app.figures import plt
 from app.report.moves import convolved_zv  # noqa: E402
 from app.sysid.procedure import amplifier  # noqa: E402
-from plant import axis_modes, nominal, simulate_move  # noqa: E402
-from shapers import half_bcb_shaper, residual_vibration, trapezoid_shaper, zv_shaper  # noqa: E402
+from plant import CraneConfig, axis_modes, nominal, simulate_move  # noqa: E402
+from shapers import (  # noqa: E402
+    TargetMode,
+    half_bcb_shaper,
+    residual_vibration,
+    sma_shaper,
+    trapezoid_shaper,
+    zv_shaper,
+)
 
-EXAMPLES = (("trolley", 1.0), ("bridge", 1.2))  # m: the thesis' example moves
+SMA_CASES = (("SMA 65 %", 0.65), ("SMA 100 %", 1.0))  # Figs. 2.4, 2.5: V_a at the twist
+
+
+def thesis_moves(c: CraneConfig) -> dict[str, tuple[str, dict]]:
+    """The moves the thesis draws in time, by case: (figure, simulate_move's arguments)."""
+    ms = axis_modes(c, "bridge")
+    zv = zv_shaper(ms[0].frequency_hz, ms[0].damping_ratio)  # at the swing mode
+    cases = {
+        "trolley 0.4 m, unshaped": ("Fig. 4.1", {"trolley": 0.4}),
+        "bridge 0.9 m, unshaped": ("Figs. 4.4-4.6", {"bridge": 0.9}),
+        "bridge 0.4 m, unshaped": ("Figs. 2.4, 2.5", {"bridge": 0.4}),
+        "bridge 0.4 m, ZV (swing)": ("Figs. 2.4, 2.5", {"bridge": 0.4, "bridge_shaper": zv}),
+    }
+    for label, va in SMA_CASES:  # amplify the twist, suppress swing and roll (Table 2.1)
+        sma = sma_shaper([TargetMode(ms[0].frequency_hz), TargetMode(ms[2].frequency_hz)],
+                         TargetMode(ms[1].frequency_hz, bound=va))  # fmt: skip
+        cases[f"bridge 0.4 m, {label}"] = ("Figs. 2.4, 2.5", {"bridge": 0.4, "bridge_shaper": sma})
+    return {k: (fig, {a: ((v.times, v.amplitudes) if hasattr(v, "times") else v)
+                      for a, v in kw.items()}) for k, (fig, kw) in cases.items()}  # fmt: skip
 
 
 def time_responses(path: Path) -> dict:
-    """Hook positions along the move's axis after each example move, unshaped and shaped
-    (convolved ZV over the axis' modes), and the drive itself."""
+    """The thesis' moves in time: Fig. 4.1's 0.4 m trolley move (the hooks' sway, about
+    50 cm peak to peak), Figs. 4.4-4.6's 0.9 m bridge move (the hook angles phi and the
+    payload's twist gamma), and Figs. 2.4-2.5's 0.4 m bridge move unshaped, with a ZV at
+    the swing mode and with the SMA shapers that amplify the twist to 65 % and 100 %.
+    Their residual p-p go to a CSV beside the figure; returns them by case."""
     c = nominal()
-    fig, axes = plt.subplots(2, 2, figsize=(12, 7), sharex=True, constrained_layout=True)
-    out = {}
-    for col, (axis, d) in enumerate(EXAMPLES):
-        seq = convolved_zv(c, axis)
-        k = 0 if axis == "bridge" else 1  # x for the bridge, y for the trolleys
-        drive = 0 if axis == "bridge" else 2
-        settings = (("unshaped", None), ("shaped", (seq.times, seq.amplitudes)))
-        for row, (label, shaper) in enumerate(settings):
-            r = simulate_move(c, duration=30.0, **{axis: d, f"{axis}_shaper": shaper})
-            tr = r.trajectory
-            ax = axes[row, col]
-            x0 = tr.drive_pos[0, drive]
-            ax.plot(tr.t, tr.drive_pos[:, drive] - x0, "k-", lw=1, label=f"{axis} drive")
-            ax.plot(tr.t, tr.hook_1[:, k] - tr.hook_1[0, k], "C0-", lw=0.9, label="hook 1")
-            ax.plot(tr.t, tr.hook_2[:, k] - tr.hook_2[0, k], "C3-", lw=0.9, label="hook 2")
-            ax.axvline(r.command_end_s, color="0.6", lw=0.8, ls=":")
-            ax.set(title=f"{axis} {d:g} m, {label}", ylabel=f"{'xy'[k]} from start (m)")
-            ax.grid(alpha=0.3)
-            out[f"{axis}_{label}_pp_m"] = max(
-                r.residual_pp_m[h]["total"] for h in ("hook1", "hook2")
-            )
-    for ax in axes[1]:
+    cases = thesis_moves(c)
+    runs = {k: simulate_move(c, duration=40.0, **kw) for k, (_, kw) in cases.items()}
+    fig, axes = plt.subplots(2, 2, figsize=(13, 8), constrained_layout=True)
+    r = runs["trolley 0.4 m, unshaped"]
+    tr = r.trajectory
+    ax = axes[0, 0]
+    ax.plot(tr.t, tr.drive_pos[:, 2] - tr.drive_pos[0, 2], "k-", lw=1, label="trolley drive")
+    ax.plot(tr.t, tr.hook_1[:, 1] - tr.hook_1[0, 1], "C0-", lw=0.9, label="hook 1")
+    ax.plot(tr.t, tr.hook_2[:, 1] - tr.hook_2[0, 1], "C3--", lw=0.9, label="hook 2")
+    ax.set(title="Fig. 4.1: trolley 0.4 m, unshaped", ylabel="y from start (m)")
+    r = runs["bridge 0.9 m, unshaped"]
+    seen = r.trajectory.angles(c.suspension_height)
+    ax = axes[0, 1]
+    for key, style in (("phi_1", "C0-"), ("phi_2", "C3-"), ("gamma", "C2-")):
+        ax.plot(r.trajectory.t, np.degrees(seen[key]), style, lw=0.9, label=key)
+    ax.set(title="Figs. 4.4-4.6: bridge 0.9 m, unshaped: hook angles and twist",
+           ylabel="angle (deg)")  # fmt: skip
+    for col, hook in enumerate(("hook_1", "hook_2")):
+        ax = axes[1, col]
+        for k, (label, run) in enumerate((k, v) for k, v in runs.items() if "0.4 m, " in k
+                                         and k.startswith("bridge")):  # fmt: skip
+            h = getattr(run.trajectory, hook)
+            ax.plot(run.trajectory.t, h[:, 0] - h[0, 0], lw=0.9, color=f"C{k}",
+                    label=label.split(", ")[1])  # fmt: skip
+        ax.set(title=f"Figs. 2.4, 2.5: bridge 0.4 m, {hook.replace('_', ' ')}",
+               ylabel="x from start (m)")  # fmt: skip
+    for ax in axes.flat:
         ax.set_xlabel("time (s)")
-    axes[0, 0].legend(fontsize=7)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
     fig.savefig(path, dpi=100)
     plt.close(fig)
+    out = {k: max(r.residual_pp_m[h]["total"] for h in ("hook1", "hook2"))
+           for k, r in runs.items()}  # fmt: skip
+    with path.with_suffix(".csv").open("w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["figure", "case", "hook1_residual_pp_m", "hook2_residual_pp_m"])
+        for k, r in runs.items():
+            w.writerow([cases[k][0], k, repr(r.residual_pp_m["hook1"]["total"]),
+                        repr(r.residual_pp_m["hook2"]["total"])])  # fmt: skip
     return out
 
 
