@@ -242,3 +242,44 @@ def test_the_fig_4_1_page_is_the_thesis_0_4_m_trolley_move(quick):
             "bridge 0.4 m, SMA 100 %",
         ]
     )
+
+
+def table_rows(out) -> dict[str, list[str]]:
+    """The summary's thesis-beside-ours table: quantity -> its cells."""
+    text = (out / "summary.md").read_text().split("## The thesis beside ours", 1)[1]
+    rows = {}
+    for line in text.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 6 and cells[0] not in ("quantity", "---"):
+            rows[cells[0]] = cells
+    return rows
+
+
+def test_the_thesis_table_has_25_rows_and_five_of_them_hold_when_recomputed_here(quick):
+    """At least 25 thesis numbers beside ours, each with a verdict at its tolerance (an
+    experiment's row says a model cannot match it). Five recomputed here, each another
+    way: the trolley mode as a 1.5 m pendulum, Fig. 4.1's move simulated again, the
+    trapezoid's peak from its transform, a UM-ZV at 3f from its three phases, and the
+    decay time from the envelope."""
+    from plant import simulate_move
+
+    out, _ = quick
+    rows = table_rows(out)
+    assert len(rows) >= 25
+    for cells in rows.values():
+        assert cells[5].startswith(("ok (within", "differs (within", "experiment:")), cells
+    ours = {q: float(c[3]) for q, c in rows.items() if c[3] != "-"}
+    assert ours["trolley mode (Hz)"] == pytest.approx(np.sqrt(9.81 / 1.5) / (2 * np.pi),
+                                                      rel=1e-3)  # fmt: skip
+    pp = simulate_move(nominal(), trolley=0.4, duration=40.0).residual_pp_m["hook1"]["total"]
+    assert ours["trolley 0.4 m move, residual p-p, hook 1 (m)"] == pytest.approx(pp, rel=1e-3)
+    w = 2 * np.pi * np.linspace(0, 3, 30001)  # |1 - e^{iw}|^2 peaks at w = pi: 4
+    assert ours["trapezoid, v = 1 m/s, a = 1 m/s^2, 1.0 m: peak shaper factor (%)"] == (
+        pytest.approx(100 * np.max(np.abs(1 - np.exp(1j * w)) ** 2), rel=1e-3)
+    )
+    phases = 2 * np.pi * 3 * np.array([0.0, 1 / 6, 1 / 3])  # UM-ZV's times at 3f, in periods
+    v3 = abs(np.sum(np.array([1.0, -1.0, 1.0]) * np.exp(1j * phases)))
+    assert ours["UM-ZV at f: V at 3f (%)"] == pytest.approx(100 * v3, rel=1e-3)
+    decay = np.log(14 / 2) / (0.065 * 2 * np.pi * 0.39)
+    assert ours["swing decay from 14 to 2 cm at zeta 0.065 (s)"] == pytest.approx(decay, rel=1e-3)
+    assert rows["CBO study: completion time shaped (s)"][5].startswith("experiment:")

@@ -47,7 +47,8 @@ def time_responses(path: Path) -> dict:
     50 cm peak to peak), Figs. 4.4-4.6's 0.9 m bridge move (the hook angles phi and the
     payload's twist gamma), and Figs. 2.4-2.5's 0.4 m bridge move unshaped, with a ZV at
     the swing mode and with the SMA shapers that amplify the twist to 65 % and 100 %.
-    Their residual p-p go to a CSV beside the figure; returns them by case."""
+    Their residual p-p go to a CSV beside the figure; returns them by case, (hook 1,
+    hook 2) in m."""
     c = nominal()
     cases = thesis_moves(c)
     runs = {k: simulate_move(c, duration=40.0, **kw) for k, (_, kw) in cases.items()}
@@ -81,7 +82,7 @@ def time_responses(path: Path) -> dict:
         ax.legend(fontsize=7)
     fig.savefig(path, dpi=100)
     plt.close(fig)
-    out = {k: max(r.residual_pp_m[h]["total"] for h in ("hook1", "hook2"))
+    out = {k: tuple(r.residual_pp_m[h]["total"] for h in ("hook1", "hook2"))
            for k, r in runs.items()}  # fmt: skip
     with path.with_suffix(".csv").open("w", newline="") as fh:
         w = csv.writer(fh)

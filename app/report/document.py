@@ -21,11 +21,12 @@ from app.figures.report import shaper_factors, time_responses  # noqa: E402
 from app.report.common import sweep, write_csv  # noqa: E402
 from app.report.drawings import Drawings
 from app.report.hoisting import residual_while_hoisting, schedule_figure  # noqa: E402
-from app.report.html import thesis_table, write_html  # noqa: E402
+from app.report.html import write_html  # noqa: E402
 from app.report.modes import modes_vs_parameters  # noqa: E402
 from app.report.moves import l_shaped, residual_vs_distance  # noqa: E402
 from app.report.sweeptime import sweep_time  # noqa: E402
 from app.report.tasks import coupling_rows  # noqa: E402
+from app.report.thesis import thesis_table  # noqa: E402
 from app.sweep.engine import Engine  # noqa: E402
 from plant import modes, nominal  # noqa: E402
 from plant.modal import modal_basis  # noqa: E402
@@ -140,7 +141,8 @@ def build_report(
         )
         shapes = mode_shapes(out, drawings)
         drawn = drawings.finish()
-    res["time"], res["sweep_time"] = drawn["time"], drawn["sweep_time"]
+    res["time_hooks"], res["sweep_time"] = drawn["time"], drawn["sweep_time"]
+    res["shaper_factors"] = drawn["shaper_factors"]
     res["elapsed_s"] = time.perf_counter() - t0
     lines = [
         "# dualhoist report: thesis chapter 4 from the model",
@@ -186,12 +188,12 @@ def build_report(
         *res["modes"]["table"],
         "",
         "## Moves while hoisting from 1.5 m (residual_while_hoisting.png)",
-        "- trolley: follow (length-scheduled ZV) over a ZV fixed at 1.5 m, worst final "
-        "length: "
+        "- trolley: the residual with follow (the length-scheduled ZV) in percent of the "
+        "residual with a ZV fixed at 1.5 m, at the worst final length: "
         + (
             "-"
             if res["hoisting"]["trolley_follow_over_fixed_max"] is None
-            else f"{res['hoisting']['trolley_follow_over_fixed_max']:.2f}"
+            else f"{100 * res['hoisting']['trolley_follow_over_fixed_max']:.0f} %"
         ),
         "- how the impulses are timed: hoisting_schedule.png",
         "",

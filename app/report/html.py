@@ -1,56 +1,10 @@
-"""The report's thesis-vs-ours table and its one-file HTML form (figures embedded), to
-hand to a colleague."""
+"""The report's one-file HTML form (figures embedded), to hand to a colleague."""
 
 from __future__ import annotations
 
 import base64
 import html
 from pathlib import Path
-
-from plant import axis_modes, nominal
-
-# Numbers the thesis reports (SPEC: A. Miller, 2015, chapters 1 and 4)
-THESIS = {
-    "trolley mode (Hz)": 0.41,
-    "bridge swing mode (Hz)": 0.38,
-    "bridge twist mode (Hz)": 0.45,
-    "bridge roll mode (Hz)": 0.79,
-    "L-shaped unshaped RA_total, hook 1, mean (m)": 0.49,
-    "L-shaped unshaped RA_total, hook 1, SD (m)": 0.13,
-    "L-shaped unshaped RA_total, hook 2, mean (m)": 0.55,
-    "L-shaped unshaped RA_total, hook 2, SD (m)": 0.15,
-    "twist per impulse at R_W = 1 (deg)": 0.0,
-    "modal coupling after a single-mode release (%)": 0.0,
-}
-
-
-def ours(res: dict) -> dict[str, float]:
-    c = nominal()
-    bridge = [m.frequency_hz for m in axis_modes(c, "bridge")]
-    ls = res["l_shaped"]
-    return {
-        "trolley mode (Hz)": axis_modes(c, "trolley")[0].frequency_hz,
-        "bridge swing mode (Hz)": bridge[0],
-        "bridge twist mode (Hz)": bridge[1],
-        "bridge roll mode (Hz)": bridge[2],
-        "L-shaped unshaped RA_total, hook 1, mean (m)": ls["unshaped_hook1"][0],
-        "L-shaped unshaped RA_total, hook 1, SD (m)": ls["unshaped_hook1"][1],
-        "L-shaped unshaped RA_total, hook 2, mean (m)": ls["unshaped_hook2"][0],
-        "L-shaped unshaped RA_total, hook 2, SD (m)": ls["unshaped_hook2"][1],
-        "twist per impulse at R_W = 1 (deg)": res["modes"]["twist_at_rectangle_deg"],
-        "modal coupling after a single-mode release (%)": 100 * res["coupling"]["max_coupling"],
-    }
-
-
-def thesis_table(res: dict) -> list[str]:
-    """Markdown rows: each thesis number beside ours and the difference."""
-    mine = ours(res)
-    lines = ["| quantity | thesis | ours | difference |", "|---|---|---|---|"]
-    for k, t in THESIS.items():
-        v = mine[k]
-        diff = f"{100 * (v - t) / t:+.1f} %" if t else f"{v - t:+.2g}"
-        lines.append(f"| {k} | {t:g} | {v:.4g} | {diff} |")
-    return lines
 
 
 def _inline(text: str) -> str:
