@@ -23,7 +23,19 @@ def test_report_quick_writes_everything(quick):
         assert (tmp_path / f"{name}.png").read_bytes()[:4] == b"\x89PNG"
         rows = list(csv.DictReader((tmp_path / f"{name}.csv").open()))
         assert rows, name
-    assert "Mode shapes" in (tmp_path / "summary.md").read_text()
+    # every figure as vector graphics too, and its data: an SVG and a CSV beside each PNG
+    for png in tmp_path.glob("*.png"):
+        assert (tmp_path / f"{png.stem}.svg").read_text().lstrip().startswith("<?xml"), png
+        assert list(csv.DictReader((tmp_path / f"{png.stem}.csv").open())), png
+    # report.pdf: one page per section of the document
+    import re
+
+    sections = [ln for ln in (tmp_path / "summary.md").read_text().splitlines()
+                if ln.startswith("## ")]  # fmt: skip
+    pdf = (tmp_path / "report.pdf").read_bytes()
+    assert pdf[:5] == b"%PDF-" and len(sections) >= 10
+    assert len(re.findall(rb"/Type\s*/Page[^s]", pdf)) == len(sections)
+    assert "## Mode shapes" in (tmp_path / "summary.md").read_text()
     # the mass sweep's modal frequencies at 5 kg differ from those at 100 kg, and the trolley
     # pendulum is absent from the bridge sweep; identification lands within 1 % where it ran
     rows = list(csv.DictReader((tmp_path / "modes_vs_parameters.csv").open()))

@@ -36,5 +36,8 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError("--workers must be within 1-256")
     with blas_limit(args.blas_threads):
         res = build_report(args.out, args.quick, args.scheduler, args.workers)
-    print(f"report written to {args.out}/ in {res['elapsed_s']:.0f} s (summary.md, PNG, CSV)")
+    print(
+        f"report written to {args.out}/ in {res['elapsed_s']:.0f} s (report.html, "
+        "report.pdf, summary.md; each figure as PNG, SVG and CSV)"
+    )
     return 0

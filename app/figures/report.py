@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np  # noqa: E402
 
-from app.figures import plt
+from app.figures import plt, save
 from app.report.moves import convolved_zv  # noqa: E402
 from app.sysid.procedure import amplifier  # noqa: E402
 from plant import CraneConfig, axis_modes, nominal, simulate_move  # noqa: E402
@@ -80,8 +80,7 @@ def time_responses(path: Path) -> dict:
         ax.set_xlabel("time (s)")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    save(fig, path)
     out = {k: tuple(r.residual_pp_m[h]["total"] for h in ("hook1", "hook2"))
            for k, r in runs.items()}  # fmt: skip
     with path.with_suffix(".csv").open("w", newline="") as fh:
@@ -137,8 +136,7 @@ def shaper_factors(path: Path) -> dict:
     for ax in (left, right):
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    save(fig, path)
     with path.with_suffix(".csv").open("w") as fh:  # the left panel, as drawn
         fh.write(",".join(["f_hz", *(f"{k.replace(' ', '_')}_pct" for k in pct)]) + "\n")
         for i, x in enumerate(f):

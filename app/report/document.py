@@ -16,14 +16,14 @@ from pathlib import Path
 
 import numpy as np  # noqa: E402
 
-from app.figures import plt
+from app.figures import plt, save
 from app.figures.report import shaper_factors, time_responses  # noqa: E402
 from app.report.common import sweep, write_csv  # noqa: E402
 from app.report.drawings import Drawings
 from app.report.hoisting import residual_while_hoisting, schedule_figure  # noqa: E402
-from app.report.html import write_html  # noqa: E402
 from app.report.modes import modes_vs_parameters  # noqa: E402
 from app.report.moves import l_shaped, residual_vs_distance  # noqa: E402
+from app.report.sections import Section, write_html, write_markdown, write_pdf
 from app.report.sweeptime import sweep_time  # noqa: E402
 from app.report.tasks import coupling_rows  # noqa: E402
 from app.report.thesis import thesis_table  # noqa: E402
@@ -71,8 +71,7 @@ def draw_modal_coupling(path: Path, released: list[tuple]) -> None:
         )
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    save(fig, path)
 
 
 def mode_shapes(out: Path, drawings: Drawings) -> list[list]:
@@ -106,8 +105,7 @@ def draw_mode_shapes(path: Path, rows: list[list]) -> None:
     ax.set_xticks(x, [f"{r[1]:.3f} Hz" for r in rows])
     ax.set(ylabel="shape (largest hook angle = 1)", title="mode shapes, nominal crane")
     ax.legend()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    save(fig, path)
 
 
 def build_report(
@@ -144,75 +142,106 @@ def build_report(
     res["time_hooks"], res["sweep_time"] = drawn["time"], drawn["sweep_time"]
     res["shaper_factors"] = drawn["shaper_factors"]
     res["elapsed_s"] = time.perf_counter() - t0
-    lines = [
-        "# dualhoist report: thesis chapter 4 from the model",
-        "",
-        f"{'quick' if quick else 'full'} run, {res['elapsed_s']:.0f} s.",
-        "",
-        "## Residual amplitude vs move distance (bridge, undamped, hook 2)",
-        f"- unshaped: up to {1e3 * res['residual']['bridge_unshaped_max_m']:.1f} mm p-p",
-        "- shaped (convolved ZV over the bridge modes): up to "
-        f"{1e3 * res['residual']['bridge_shaped_max_m']:.2f} mm p-p",
-        "",
-        "## L-shaped moves: RA_total mean +/- SD over the grid",
-    ]
-    for k in ("unshaped_hook1", "unshaped_hook2", "shaped_hook1", "shaped_hook2"):
-        m, s = res["l_shaped"][k]
-        lines.append(f"- {k}: {1e3 * m:.1f} +/- {1e3 * s:.1f} mm")
-    lines.append(f"- shaped with {res['l_shaped']['shaper']}")
-    lines += [
-        "",
-        "## Modal coupling",
-        "- largest other-mode amplitude after a single-mode release: "
-        f"{100 * res['coupling']['max_coupling']:.2f} % of the released mode",
-        "",
-        "## Modes vs parameters",
-        f"- identification at {res['modes']['identified_points']} points; "
-        "largest difference from the modal analysis: "
-        + (
-            "-"
-            if res["modes"]["max_identification_error"] is None
-            else f"{100 * res['modes']['max_identification_error']:.2f} %"
-        ),
-        "- per-impulse amplitudes identified with SMA shapers vs the linear model "
-        "(modes over 0.05 deg): largest difference "
-        + (
-            "-"
-            if res["modes"]["max_amplitude_error"] is None
-            else f"{100 * res['modes']['max_amplitude_error']:.1f} %"
-        ),
-        "",
-        "| parameter | kg | value | mode | model Hz | identified Hz | error | per impulse, "
-        "model (deg, hook 1 / 2) | identified |",
-        "|---|---|---|---|---|---|---|---|---|",
-        *res["modes"]["table"],
-        "",
-        "## Moves while hoisting from 1.5 m (residual_while_hoisting.png)",
-        "- trolley: the residual with follow (the length-scheduled ZV) in percent of the "
-        "residual with a ZV fixed at 1.5 m, at the worst final length: "
-        + (
-            "-"
-            if res["hoisting"]["trolley_follow_over_fixed_max"] is None
-            else f"{100 * res['hoisting']['trolley_follow_over_fixed_max']:.0f} %"
-        ),
-        "- how the impulses are timed: hoisting_schedule.png",
-        "",
-        "## Swept-sine test time at ISO 7626-2's maximum rates (Fig. 1.6, sweep_time.png)",
-        f"- over 0.3-1.5 Hz, modes at 0.3-1.5 Hz with zeta 0.01-0.1: "
-        f"{res['sweep_time']['shortest_min']:.1f} min to "
-        f"{res['sweep_time']['longest_min'] / 60:.1f} h; ISSI's three 40 s records: 2 min",
-        "",
-        "## Mode shapes (nominal)",
-        "",
-        "| mode | f (Hz) | phi_1 | phi_2 | theta_1 | gamma | psi |",
-        "|---|---|---|---|---|---|---|",
-    ]
-    lines += [
-        f"| {r[0]} | {r[1]:.4f} | {r[2]:+.3f} | {r[3]:+.3f} | {r[4]:+.3f} | {r[5]:+.3f} "
-        f"| {r[6]:+.3f} |"
-        for r in shapes
-    ]
-    lines += ["", "## The thesis beside ours", "", *thesis_table(res)]
-    (out / "summary.md").write_text("\n".join(lines) + "\n")
-    write_html(out)
+    title = "dualhoist report: the thesis' analyses from the model"
+    intro = [f"{'quick' if quick else 'full'} run, {res['elapsed_s']:.0f} s. Nominal crane "
+             "(Table 1.2: 7 kg triangular payload 2.3 m x 1.2 m, 1.5 m cables, trolleys "
+             "2.3 m apart) unless a section says otherwise; every figure also as SVG, its "
+             "data as CSV."]  # fmt: skip
+    sections = report_sections(res, shapes)
+    write_markdown(out, title, intro, sections)
+    write_html(out, title, intro, sections)
+    write_pdf(out, title, sections)
     return res
+
+
+def report_sections(res: dict, shapes: list[list]) -> list[Section]:
+    """The report's text and figures, section by section in the thesis' order."""
+    st, ls, md, ho = res["sweep_time"], res["l_shaped"], res["modes"], res["hoisting"]
+    err = md["max_identification_error"]
+    amp = md["max_amplitude_error"]
+    follow = ho["trolley_follow_over_fixed_max"]
+    return [
+        Section("Swept-sine test time at ISO 7626-2's maximum rates (ch. 1)", [
+            f"- over 0.3-1.5 Hz, modes at 0.3-1.5 Hz with zeta 0.01-0.1: "
+            f"{st['shortest_min']:.1f} min to {st['longest_min'] / 60:.1f} h; ISSI's three "
+            "40 s records: 2 min"],
+            [("sweep_time", "Swept-sine test time (min, log scale) over 0.3-1.5 Hz at the "
+              "maximum linear and logarithmic sweep rates ISO 7626-2 recommends, against the "
+              "frequency of the slowest mode, for damping ratios 0.01-0.1; dashed: ISSI's "
+              "three 40 s records (thesis Fig. 1.6).")]),
+        Section("The thesis' moves in time (chs. 2 and 4)", [
+            "- the moves the thesis draws, simulated on the nominal crane: a model, where "
+            "Figs. 4.1 and 4.4-4.6 show the real crane"],
+            [("time_responses", "Top left: 0.4 m trolley move, unshaped, both hooks' y "
+              "(Fig. 4.1). Top right: 0.9 m bridge move, unshaped, hook angles phi_1, phi_2 "
+              "and the payload's twist gamma in degrees (Figs. 4.4-4.6). Bottom: 0.4 m bridge "
+              "move unshaped, with a ZV at the swing mode, and with SMA shapers that amplify "
+              "the twist to 65 % and 100 % while suppressing swing and roll (Figs. 2.4, 2.5).")]),
+        Section("Total shaper factors (ch. 3)", [],
+            [("shaper_factors", "Left: total shaper factor (%) of trapezoidal moves at "
+              "v = 1 m/s, a = 1 m/s² of 1.0, 1.2 and 1.4 m, and of the 1/2 BCB, 0-3 Hz "
+              "(thesis Fig. 3.3). Right: the crane's own 1/2 BCB (0.33 m/s, 1 m/s²) alone and "
+              "convolved with the identification's shapers, at the bridge modes.")]),
+        Section("Residual amplitude vs move distance (ch. 4)", [
+            f"- bridge, undamped, hook 2, unshaped: up to "
+            f"{1e3 * res['residual']['bridge_unshaped_max_m']:.1f} mm p-p",
+            "- shaped (convolved ZV over the bridge modes): up to "
+            f"{1e3 * res['residual']['bridge_shaped_max_m']:.2f} mm p-p"],
+            [("residual_vs_distance", "Residual p-p (m, log scale) of hook 1 and hook 2 after "
+              "trolley and bridge moves of 0.1-2.0 m, payload 7 and 70 kg, undamped and with "
+              "Table 4.1's damping, unshaped (solid) and shaped with the convolved ZV over the "
+              "axis' modes (dashed) (thesis Figs. 4.7-4.9).")]),
+        Section("L-shaped moves (ch. 4)", [
+            *(f"- {k.replace('_', ', ')}: RA_total {1e3 * ls[k][0]:.1f} +/- "
+              f"{1e3 * ls[k][1]:.1f} mm over the grid"
+              for k in ("unshaped_hook1", "unshaped_hook2", "shaped_hook1", "shaped_hook2")),
+            f"- shaped with {ls['shaper']}"],
+            [("l_shaped", "RA_total (m) of hook 1 and hook 2 after L-shaped moves: trolley "
+              "0.4-1.2 m, a 0.5 s pause, bridge 0.4-2.0 m, over the trolley distance with a "
+              "line per bridge distance, unshaped and shaped (thesis Fig. 4.10).")]),
+        Section("Modal coupling (ch. 4)", [
+            "- largest other-mode amplitude after a single-mode release: "
+            f"{100 * res['coupling']['max_coupling']:.2f} % of the released mode (a linear "
+            "model's modes would not couple; the nonlinear plant's do, a little, at 3 deg)"],
+            [("modal_coupling", "Modal coordinates after mode 1 is released with its largest "
+              "hook angle at 3 deg, equal (1.5 / 1.5 m) and unequal (1.5 / 1.0 m) cables.")]),
+        Section("Modes vs parameters (ch. 4)", [
+            f"- identification (ISSI) at {md['identified_points']} points; largest frequency "
+            "difference from the modal analysis: " + ("-" if err is None else
+                                                      f"{100 * err:.2f} %"),
+            "- per-impulse amplitudes identified with SMA shapers vs the linear model (modes "
+            "over 0.05 deg): largest difference " + ("-" if amp is None else
+                                                      f"{100 * amp:.1f} %"),
+            "",
+            "| parameter | kg | value | mode | model Hz | identified Hz | error | per impulse, "
+            "model (deg, hook 1 / 2) | identified |",
+            "|---|---|---|---|---|---|---|---|---|",
+            *md["table"]],
+            [("modes_vs_parameters", "Bridge modes (swing, twist, roll) against the payload "
+              "mass 5-100 kg, the payload width 0.1-4 m and the width ratio R_W 0-3.3, at 7 "
+              "and 70 kg: frequency undamped and damped, and each hook's per-impulse "
+              "amplitude of the linear model; x: identified by ISSI (thesis Figs. 4.11-4.13, "
+              "4.15-4.18, 4.20-4.21)."),
+             ("modes_amplitude_vs_frequency", "Each mode's hook displacement per impulse "
+              "(m p-p) against its frequency as the parameter grows (arrows); lines: the "
+              "linear model, x: ISSI's frequency and SMA-run amplitude (thesis Figs. 4.14, "
+              "4.19, 4.22).")]),
+        Section("Mode shapes (ch. 4)", [
+            "| mode | f (Hz) | phi_1 | phi_2 | theta_1 | gamma | psi |",
+            "|---|---|---|---|---|---|---|",
+            *(f"| {r[0]} | {r[1]:.4f} | {r[2]:+.3f} | {r[3]:+.3f} | {r[4]:+.3f} | "
+              f"{r[5]:+.3f} | {r[6]:+.3f} |" for r in shapes)],
+            [("mode_shapes", "Each mode's hook angles phi_1 and phi_2 (largest hook angle = 1), "
+              "nominal crane.")]),
+        Section("Moves while hoisting", [
+            "- trolley: the residual with follow (the length-scheduled ZV) in percent of the "
+            "residual with a ZV fixed at 1.5 m, at the worst final length: "
+            + ("-" if follow is None else f"{100 * follow:.0f} %")],
+            [("residual_while_hoisting", "Residual p-p (mm, log scale) of a 1.0 m trolley and "
+              "a 1.2 m bridge move while both cables hoist from 1.5 m to the final length: "
+              "unshaped, a ZV fixed at 1.5 m, and follow (scheduled along the hoist)."),
+             ("hoisting_schedule", "How scheduling times the impulses: the cable shortening "
+              "1.5 -> 0.7 m and the trolley mode rising (top); each acceleration pulse's ZV "
+              "impulses, fixed at 1.5 m and in the mode's phase along the hoist (bottom).")]),
+        Section("The thesis beside ours", thesis_table(res)),
+    ]  # fmt: skip

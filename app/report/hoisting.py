@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np  # noqa: E402
 
 from app.design.follow import axis_targets, follow_design, schedule  # noqa: E402
-from app.figures import plt
+from app.figures import plt, save
+from app.report.common import write_csv
 from app.report.drawings import Drawings
 from app.report.tasks import move_rows  # noqa: E402
 from plant import cable_length_at, nominal  # noqa: E402
@@ -73,8 +74,7 @@ def draw_residual_while_hoisting(path: Path, rows: list[list]) -> None:
                title=title)  # fmt: skip
         ax.grid(alpha=0.3, which="both")
     axes[0].legend()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    save(fig, path)
 
 
 def schedule_figure(path: Path, final: float = 0.7) -> None:
@@ -96,8 +96,13 @@ def schedule_figure(path: Path, final: float = 0.7) -> None:
     b.plot(t[::20], freq, "C3.-", label="trolley mode (Hz)")
     b.set_ylabel("trolley mode (Hz)", color="C3")
     a1.grid(alpha=0.3)
+    data = [["cable length (m)", float(x), float(v)] for x, v in zip(t, lengths)]
+    data += [["trolley mode (Hz)", float(x), float(v)] for x, v in zip(t[::20], freq)]
     for k, (name, s) in enumerate(pulses.items()):
         ts, amps = sched(s)
+        data += [[f"{name}: ZV fixed at 1.5 m", float(s + x), float(a)]
+                 for x, a in zip(fixed.times, fixed.amplitudes)]  # fmt: skip
+        data += [[f"{name}: scheduled ZV", float(s + x), float(a)] for x, a in zip(ts, amps)]
         a2.vlines(s + fixed.times, k + 0.05, k + 0.05 + fixed.amplitudes, "C0", lw=3,
                   label="ZV fixed at 1.5 m" if k == 0 else None)  # fmt: skip
         a2.vlines(s + ts, k - 0.05, k - 0.05 - amps, "C3", lw=3,
@@ -105,5 +110,5 @@ def schedule_figure(path: Path, final: float = 0.7) -> None:
         a2.text(s, k + 0.65, name, fontsize=8)
     a2.set(xlabel="time (s)", ylabel="impulses (per pulse)", yticks=[])
     a2.legend(loc="upper right", fontsize=8)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    save(fig, path)
+    write_csv(path.with_suffix(".csv"), ["series", "t_s", "value"], data)

@@ -1,10 +1,8 @@
-"""The report's one-file HTML form (figures embedded), to hand to a colleague."""
+"""summary.md's markdown as HTML (the report's sections in report.html)."""
 
 from __future__ import annotations
 
-import base64
 import html
-from pathlib import Path
 
 
 def _inline(text: str) -> str:
@@ -46,22 +44,3 @@ def markdown_html(md: str) -> str:
             out.append(f"<p>{_inline(line)}</p>")
     flush()
     return "\n".join(out)
-
-
-def write_html(out: Path) -> Path:
-    """report.html: summary.md and every PNG of the report, embedded (data URIs)."""
-    body = markdown_html((out / "summary.md").read_text())
-    figures = []
-    for png in sorted(out.glob("*.png")):
-        data = base64.b64encode(png.read_bytes()).decode()
-        figures.append(f'<figure><img alt="{png.stem}" src="data:image/png;base64,{data}">'
-                       f"<figcaption>{png.name}</figcaption></figure>")  # fmt: skip
-    style = ("body{font-family:sans-serif;max-width:1400px;margin:2em auto;padding:0 1em}"
-             "table{border-collapse:collapse;font-size:13px}td,th{border:1px solid #ccc;"
-             "padding:2px 6px}img{max-width:100%}figure{margin:2em 0}")  # fmt: skip
-    page = (f"<!doctype html><html><head><meta charset='utf-8'><title>dualhoist report</title>"
-            f"<style>{style}</style></head><body>{body}<h2>Figures</h2>{''.join(figures)}"
-            "</body></html>")  # fmt: skip
-    path = out / "report.html"
-    path.write_text(page)
-    return path

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np  # noqa: E402
 
-from app.figures import plt
+from app.figures import plt, save
 from app.report.common import sweep, write_csv  # noqa: E402
 from app.report.drawings import Drawings
 from app.report.tasks import mode_rows  # noqa: E402
@@ -22,6 +22,8 @@ UNITS = {
     "width_ratio": "width ratio R_W = W1 / W2",
 }
 SHORT = {"payload_mass": "mass", "payload_width": "width W", "width_ratio": "R_W"}
+READABLE = {"payload_mass": "the payload mass", "payload_width": "the payload width W",
+            "width_ratio": "the width ratio R_W"}  # fmt: skip
 COLORS = {"swing": "tab:blue", "twist": "tab:orange", "roll": "tab:green"}
 
 
@@ -125,21 +127,21 @@ def _by_parameter(path: Path, sweeps: list, rows: list) -> None:
                 ax = axes[row, j]
                 ax.plot(x, [r[h] for r in s], "-", color=col, label=f"{mode} model")
                 ax.plot([r[2] for r in s if r[h + 2]], [r[h + 2] for r in s if r[h + 2]], "kx")
-        axes[0, j].set(ylabel="frequency (Hz)", title=f"{name}, {mass:g} kg")
+        axes[0, j].set(ylabel="frequency (Hz)", title=f"varying {READABLE[name]}, {mass:g} kg")
         axes[1, j].set(ylabel="hook 1 per impulse (deg)")
         axes[2, j].set(ylabel="hook 2 per impulse (deg)", xlabel=UNITS[name])
         for ax in axes[:, j]:
             ax.grid(alpha=0.3)
     axes[0, 0].legend(fontsize=6)
     axes[1, 0].legend(fontsize=6, title="x: identified", title_fontsize=6)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    save(fig, path)
 
 
 def _thesis_view(path: Path, sweeps: list, rows: list) -> None:
     """Thesis Figs. 4.14, 4.19, 4.22: each mode's hook displacement amplitude per impulse
     (m p-p: 2 L sin(angle)) against its frequency, an arrow for the parameter growing."""
     fig, axes = plt.subplots(2, 5, figsize=(18, 7), constrained_layout=True)
+    data = []
     for j, (name, mass, _) in enumerate(sweeps):
         sel = [r for r in rows if r[0] == name and r[1] == mass]
         for hook, h in ((0, 6), (1, 7)):
@@ -148,7 +150,13 @@ def _thesis_view(path: Path, sweeps: list, rows: list) -> None:
                 s = sorted((r for r in sel if r[3] == mode), key=lambda r: r[2])
                 f = np.array([r[4] for r in s])
                 amp = np.array([2 * r[12] * np.sin(np.radians(r[h])) for r in s])
-                ax.plot(f, amp, "o-", ms=3, color=COLORS[mode], label=mode)
+                data += [[name, mass, r[2], mode, hook + 1, fi, a] for r, fi, a in zip(s, f, amp)]
+                ax.plot(f, amp, "o-", ms=3, color=COLORS[mode], label=f"{mode}, model")
+                # where ISSI ran: its frequency and its SMA runs' per-impulse amplitude
+                ident = [r for r in s if r[5] and r[h + 2]]
+                ax.plot([r[5] for r in ident],
+                        [2 * r[12] * np.sin(np.radians(r[h + 2])) for r in ident], "kx",
+                        label="identified (ISSI)" if mode == NAMES[0] else None)  # fmt: skip
                 if len(f) >= 2:
                     ax.annotate("", xy=(f[-1], amp[-1]), xytext=(f[-2], amp[-2]),
                                 arrowprops={"arrowstyle": "->", "color": COLORS[mode]})  # fmt: skip
@@ -156,5 +164,7 @@ def _thesis_view(path: Path, sweeps: list, rows: list) -> None:
                    title=f"{SHORT[name]} growing, {mass:g} kg")  # fmt: skip
             ax.grid(alpha=0.3)
     axes[0, 0].legend(fontsize=7)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    save(fig, path)
+    header = ["parameter", "mass_kg", "value", "mode", "hook", "frequency_hz",
+              "amplitude_per_impulse_m_pp"]  # fmt: skip
+    write_csv(path.with_suffix(".csv"), header, data)

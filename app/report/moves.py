@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np  # noqa: E402
 
 from app.design.modes import design_targets
-from app.figures import plt
+from app.figures import plt, save
 from app.report.common import sweep, write_csv  # noqa: E402
 from app.report.drawings import Drawings
 from app.report.tasks import move_rows  # noqa: E402
@@ -127,13 +127,14 @@ def draw_residual_vs_distance(path: Path, rows: list[list]) -> None:
                 x = [r[4] for r in sel]
                 ax.plot(x, [r[5] for r in sel], style, color="tab:blue", label=f"hook 1 {setting}")
                 ax.plot(x, [r[6] for r in sel], style, color="tab:red", label=f"hook 2 {setting}")
-            ax.set(title=f"{axis} moves, {mass:g} kg, {damp}", ylabel="residual p-p (m)")
-            ax.grid(alpha=0.3)
+            # log: the shaped residuals are millimetres beside the unshaped decimetres
+            ax.set(title=f"{axis} moves, {mass:g} kg, {damp}", ylabel="residual p-p (m)",
+                   yscale="log")  # fmt: skip
+            ax.grid(alpha=0.3, which="both")
     for ax in axes[1]:
         ax.set_xlabel("move distance (m)")
     axes[0, 0].legend(fontsize=7)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    save(fig, path)
 
 
 def draw_l_shaped(path: Path, rows: list[list], trolley: list[float], shaper: str) -> dict:
@@ -161,6 +162,5 @@ def draw_l_shaped(path: Path, rows: list[list], trolley: list[float], shaper: st
     lines = axes[0, 0].lines
     drawn = {"xlabel": axes[1, 0].get_xlabel(),
              "lines_x": [[float(x) for x in ln.get_xdata()] for ln in lines]}  # fmt: skip
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    save(fig, path)
     return drawn

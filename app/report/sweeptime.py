@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np  # noqa: E402
 
-from app.figures import plt
+from app.figures import plt, save
 from app.report.common import write_csv  # noqa: E402
 
 ISO_LINEAR = 54.0  # Hz/min per (f_r eta)^2
@@ -52,7 +52,6 @@ def sweep_time(out: Path) -> dict:
         ax.grid(alpha=0.3, which="both")
     axes[0].set_ylabel("sweep time (min)")
     axes[0].legend(fontsize=8)
-    fig.savefig(out / "sweep_time.png", dpi=100)
-    plt.close(fig)
+    save(fig, out / "sweep_time.png")
     times = [t for r in rows for t in r[2:]]
     return {"longest_min": max(times), "shortest_min": min(times)}
