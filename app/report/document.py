@@ -53,24 +53,41 @@ def modal_coupling(out: Path, quick: bool, engine: Engine, drawings: Drawings) -
     write_csv(out / "modal_coupling.csv",
               ["case", "cable_length_1_m", "cable_length_2_m", "release_deg", "mode",
                "frequency_hz", "max_other_over_own"], rows)  # fmt: skip
-    released = [(r["t"], r["eta"]) for r in (done[0], done[4])]  # mode 1, each case
+    released = [(label, l1, l2, k, f, r["t"], r["phi"])
+                for (label, l1, l2, _, k, f), r in zip(cases, done)]  # fmt: skip
     drawings.draw("modal_coupling", draw_modal_coupling, released, name="modal_coupling.png")
     return {"max_coupling": max(r[6] for r in rows)}
 
 
+WINDOW_S = 15.0  # the coupling figure's windows: the first and the last seconds
+
+
 def draw_modal_coupling(path: Path, released: list[tuple]) -> None:
-    """The modal coordinates after mode 1's release, each case (data in, PNG at path)."""
-    fig, axes = plt.subplots(1, 2, figsize=(12, 3.5), constrained_layout=True)
-    for ax, (label, l1, l2), (t, eta) in zip(axes, COUPLING_CASES, released):
-        for k in range(4):
-            ax.plot(t, eta[:, k], lw=0.8, label=f"mode {k + 1}")
-        ax.set(
-            xlabel="time (s)",
-            ylabel="modal coordinate (kg^0.5 m)",
-            title=f"{label} ({l1:g} / {l2:g} m): mode 1 released at {RELEASE_DEG:g} deg",
-        )
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=7)
+    """Each bridge mode released alone, each case: the hook angles phi_1 and phi_2 in a window
+    at the release and one at the end of the record (a coupled mode would change the
+    pattern between them), as the thesis shows them (data in, PNG at path)."""
+    # the trolley mode swings theta only: no phi to show (its window would be all zeros)
+    released = [r for r in released if np.abs(r[6]).max() > 1e-6]
+    cases = list(dict.fromkeys((label, l1, l2) for label, l1, l2, *_ in released))
+    rows = sorted({r[3] for r in released})
+    n = len(rows)
+    fig, axes = plt.subplots(n, 2 * len(cases), figsize=(16, 2.2 * n), sharey="row",
+                             constrained_layout=True, squeeze=False)  # fmt: skip
+    for label, l1, l2, k, f, t, phi in released:
+        col, row = 2 * cases.index((label, l1, l2)), rows.index(k)
+        for j, (lo, hi) in enumerate(((0.0, WINDOW_S), (t[-1] - WINDOW_S, t[-1]))):
+            ax = axes[row, col + j]
+            sel = (t >= lo) & (t <= hi)
+            ax.plot(t[sel], phi[0, sel], "C0-", lw=0.8, label="phi_1")
+            ax.plot(t[sel], phi[1, sel], "C3--", lw=0.8, label="phi_2")
+            ax.set_title(f"{label} ({l1:g} / {l2:g} m), mode {k + 1} ({f:.3f} Hz), "
+                         f"{'first' if j == 0 else 'last'} {WINDOW_S:g} s", fontsize=8)  # fmt: skip
+            ax.grid(alpha=0.3)
+            if col + j == 0:
+                ax.set_ylabel("hook angle (deg)")
+            if row == n - 1:
+                ax.set_xlabel("time (s)")
+    axes[0, 0].legend(fontsize=7)
     save(fig, path)
 
 
@@ -165,10 +182,10 @@ def report_sections(res: dict, shapes: list[list]) -> list[Section]:
             f"- over 0.3-1.5 Hz, modes at 0.3-1.5 Hz with zeta 0.01-0.1: "
             f"{st['shortest_min']:.1f} min to {st['longest_min'] / 60:.1f} h; ISSI's three "
             "40 s records: 2 min"],
-            [("sweep_time", "Swept-sine test time (min, log scale) over 0.3-1.5 Hz at the "
-              "maximum linear and logarithmic sweep rates ISO 7626-2 recommends, against the "
-              "frequency of the slowest mode, for damping ratios 0.01-0.1; dashed: ISSI's "
-              "three 40 s records (thesis Fig. 1.6).")]),
+            [("sweep_time", "Swept-sine test time (min, log scale, along x) over 0.3-1.5 Hz "
+              "at the maximum linear and logarithmic sweep rates ISO 7626-2 recommends, for "
+              "a slowest mode at the frequency up y and damping ratios 0.01-0.1; dashed: "
+              "ISSI's three 40 s records (thesis Fig. 1.6).")]),
         Section("The thesis' moves in time (chs. 2 and 4)", [
             "- the moves the thesis draws, simulated on the nominal crane: a model, where "
             "Figs. 4.1 and 4.4-4.6 show the real crane"],
@@ -203,8 +220,10 @@ def report_sections(res: dict, shapes: list[list]) -> list[Section]:
             "- largest other-mode amplitude after a single-mode release: "
             f"{100 * res['coupling']['max_coupling']:.2f} % of the released mode (a linear "
             "model's modes would not couple; the nonlinear plant's do, a little, at 3 deg)"],
-            [("modal_coupling", "Modal coordinates after mode 1 is released with its largest "
-              "hook angle at 3 deg, equal (1.5 / 1.5 m) and unequal (1.5 / 1.0 m) cables.")]),
+            [("modal_coupling", "Each bridge mode released alone with its largest hook angle "
+              "at 3 deg, equal (1.5 / 1.5 m) and unequal (1.5 / 1.0 m) cables: the hook angles "
+              "phi_1 and phi_2 (deg) in the first and the last 15 s of the record (100 s with "
+              "--quick, 300 s in full), as the thesis shows them per case.")]),
         Section("Modes vs parameters (ch. 4)", [
             f"- identification (ISSI) at {md['identified_points']} points; largest frequency "
             "difference from the modal analysis: " + ("-" if err is None else

@@ -39,18 +39,19 @@ def sweep_time(out: Path) -> dict:
     """sweep_time.png and .csv over F_R x ZETAS; returns the longest and shortest times."""
     rows = [[f, z, *sweep_minutes(f, z)] for z in ZETAS for f in F_R]
     write_csv(out / "sweep_time.csv", ["f_r_hz", "zeta", "linear_min", "log_min"], rows)
+    # as the thesis draws Fig. 1.6: the test time along x, the mode's frequency up y
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharey=True, constrained_layout=True)
     for ax, k, kind in ((axes[0], 2, "linear"), (axes[1], 3, "logarithmic")):
         for z in ZETAS:
-            ax.semilogy(F_R, [r[k] for r in rows if r[1] == z], "o-", ms=3,
+            ax.semilogx([r[k] for r in rows if r[1] == z], F_R, "o-", ms=3,
                         label=f"zeta = {z:g}")  # fmt: skip
-        ax.axhline(ISSI_S / 60, color="k", ls="--", lw=1)
-        ax.annotate("ISSI: three 40 s records", (F_R[0], ISSI_S / 60), ha="left",
-                    va="bottom", fontsize=8)  # fmt: skip
+        ax.axvline(ISSI_S / 60, color="k", ls="--", lw=1)
+        ax.annotate(" ISSI: three 40 s records", (ISSI_S / 60, F_R[-1]), ha="left",
+                    va="top", fontsize=8)  # fmt: skip
         ax.set(title=f"{kind} sweep over {BAND_HZ[0]:g}-{BAND_HZ[1]:g} Hz (ISO 7626-2 rates)",
-               xlabel="mode frequency f_r (Hz)")  # fmt: skip
+               xlabel="sweep time (min)")  # fmt: skip
         ax.grid(alpha=0.3, which="both")
-    axes[0].set_ylabel("sweep time (min)")
+    axes[0].set_ylabel("mode frequency f_r (Hz)")
     axes[0].legend(fontsize=8)
     save(fig, out / "sweep_time.png")
     times = [t for r in rows for t in r[2:]]

@@ -56,8 +56,10 @@ def coupling_rows(_: object, chunk: list[tuple[int, dict]]) -> list[dict]:
                           state=displaced_state(c, w), record_every=5)  # fmt: skip
         eta = modal_coordinates(c, tr.com, tr.quat)
         amp = np.abs(eta).max(axis=0)
+        seen = tr.angles(c.suspension_height)  # the hook angles a camera would see
+        phi = np.degrees(np.vstack([seen["phi_1"], seen["phi_2"]]))
         out.append({"index": i, "ratio": float(np.delete(amp, p["mode"]).max() / amp[p["mode"]]),
-                    "t": tr.t, "eta": eta})  # fmt: skip
+                    "t": tr.t, "eta": eta, "phi": phi})  # fmt: skip
     return out
 
 
