@@ -189,3 +189,42 @@ def test_a_search_fed_noise_keeps_at_most_six_modes_and_stops():
         assert shaper is None or shaper.n <= 2**6
     assert issi.stopped is not None and "at most 6 are believed" in issi.stopped
     assert len(issi.iterations) < 6
+
+
+def test_the_tfest_like_baseline_misidentifies_at_the_thesis_noise_where_issi_does_not():
+    """The thesis' negative result (ch. 2, Figs. 2.1-2.2): a plain transfer-function fit
+    finds the three bridge modes on a clean record (within 1 %), but at 4 deg noise with
+    15 dropouts it misses at least one of them, on most of seeds 0-9, reporting modes
+    that are not there; ISSI finds all three on every one of those seeds."""
+    from app.sysid.tf_fit import tf_baseline
+    from plant import axis_modes
+
+    c = nominal()
+    truth = [m.frequency_hz for m in axis_modes(c, "bridge")]
+
+    def misses(found: list[float]) -> list[float]:
+        return [f for f in truth if not any(abs(g - f) / f < 0.01 for g in found)]
+
+    clean = [m["frequency_hz"] for m in tf_baseline(c, Camera())]
+    assert misses(clean) == []
+    wrong = 0
+    for seed in range(10):
+        cam = Camera(noise_peak_deg=4.0, dropouts=15, seed=seed)
+        fit = [m["frequency_hz"] for m in tf_baseline(c, cam)]
+        wrong += bool(misses(fit))
+        issi = identify_frequencies(c, "bridge", cam, "parametric").to_dict()
+        assert misses([m["frequency_hz"] for m in issi["modes"]]) == [], seed
+    assert wrong >= 6, wrong
+
+
+def test_identify_prints_the_tf_baseline_beside_issi_and_refuses_it_for_records():
+    p = subprocess.run([sys.executable, "-m", "app.cli", "identify", "--noise-peak", "4",
+                        "--dropouts", "15", "--seed", "2", "--tf-baseline", "--json"],
+                       capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert p.returncode == 0, p.stderr
+    out = json.loads(p.stdout)
+    assert out["tf_baseline"] and len(out["modes"]) == 3
+    bad = subprocess.run([sys.executable, "-m", "app.cli", "identify", "--csv", "x.csv",
+                          "--tf-baseline"], capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert bad.returncode == 2 and "--tf-baseline" in bad.stderr
+    assert len(bad.stderr.strip().splitlines()) == 1

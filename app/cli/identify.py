@@ -79,6 +79,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--columns", metavar="A,B", help="angle columns of the CSV files (default phi_1,phi_2)"
     )
+    p.add_argument(
+        "--tf-baseline", action="store_true",
+        help="also fit a transfer function to the reference move (6 poles, output error, as"
+        " MATLAB's tfest: the thesis' baseline) and print its modes beside ISSI's",
+    )  # fmt: skip
     blas_arg(p)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=run)
@@ -104,6 +109,8 @@ def _simulated(args: argparse.Namespace) -> dict:
     from app.sysid.procedure import identify_frequencies
     from plant import modes
 
+    if args.tf_baseline and args.axis != "bridge":
+        raise ValueError("--tf-baseline fits the bridge's three modes: give --axis bridge")
     if args.columns is not None:
         raise ValueError("--columns names the columns of --csv files; give --csv too")
     if args.noise_snr is not None and args.noise_peak is not None:
@@ -135,6 +142,10 @@ def _simulated(args: argparse.Namespace) -> dict:
     out["columns"] = ["phi_1", "phi_2"] if args.axis == "bridge" else ["theta_1", "theta_2"]
     out["elapsed_s"] = time.perf_counter() - t0
     out["modal_analysis_hz"] = [m.frequency_hz for m in modes(cfg)]
+    if args.tf_baseline:
+        from app.sysid.tf_fit import tf_baseline
+
+        out["tf_baseline"] = tf_baseline(cfg, cam, args.record)
     return out
 
 
@@ -147,7 +158,8 @@ def _from_csv(args: argparse.Namespace) -> dict:
     from app.sysid.records import identify_records, parse_columns
 
     simulated = {"--noise-snr": args.noise_snr, "--noise-peak": args.noise_peak,
-                 "--move": args.move, "--set": getattr(args, "set", None) or None}  # fmt: skip
+                 "--move": args.move, "--set": getattr(args, "set", None) or None,
+                 "--tf-baseline": args.tf_baseline or None}  # fmt: skip
     given = [k for k, v in simulated.items() if v is not None]
     if given or args.dropouts or args.amplitudes:
         given += ["--dropouts"] * bool(args.dropouts) + ["--amplitudes"] * args.amplitudes
@@ -201,6 +213,9 @@ def _print(out: dict, args: argparse.Namespace) -> None:
         print(
             "  modal analysis: " + ", ".join(f"{f:.4f}" for f in out["modal_analysis_hz"]) + " Hz"
         )
+    if "tf_baseline" in out:
+        fit = ", ".join(f"{m['frequency_hz']:.4f}" for m in out["tf_baseline"]) or "none"
+        print(f"  transfer-function fit (6 poles, output error, as tfest): {fit} Hz")
     print(f"next run's shaper (suppresses the modes found): {out['next_shaper']}")
     if out.get("stopped"):
         print(f"the search {out['stopped']}")

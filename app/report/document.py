@@ -28,7 +28,7 @@ from app.report.sweeptime import sweep_time  # noqa: E402
 from app.report.tasks import coupling_rows  # noqa: E402
 from app.report.thesis import thesis_table  # noqa: E402
 from app.sweep.engine import Engine  # noqa: E402
-from plant import modes, nominal  # noqa: E402
+from plant import axis_modes, modes, nominal  # noqa: E402
 from plant.modal import modal_basis  # noqa: E402
 
 COUPLING_CASES = (("equal cables", 1.5, 1.5), ("unequal cables", 1.5, 1.0))  # thesis, m
@@ -89,6 +89,34 @@ def draw_modal_coupling(path: Path, released: list[tuple]) -> None:
                 ax.set_xlabel("time (s)")
     axes[0, 0].legend(fontsize=7)
     save(fig, path)
+
+
+def negative_result(out: Path, quick: bool) -> list[list]:
+    """Thesis Figs. 2.1-2.2: at 4 deg noise and 15 dropouts, a transfer-function fit
+    misidentifies bridge modes where ISSI does not; per seed, both answers and what each
+    missed (no mode within 1 %). Written to negative_result.csv."""
+    from app.sysid.camera import Camera
+    from app.sysid.procedure import identify_frequencies
+    from app.sysid.tf_fit import tf_baseline
+
+    c = nominal()
+    truth = [m.frequency_hz for m in axis_modes(c, "bridge")]
+
+    def text(fs: list[float]) -> str:
+        return ", ".join(f"{f:.3f}" for f in fs)
+
+    def missed(fs: list[float]) -> str:
+        return text([f for f in truth if not any(abs(g - f) / f < 0.01 for g in fs)])
+
+    rows = []
+    for seed in range(5 if quick else 10):
+        cam = Camera(noise_peak_deg=4.0, dropouts=15, seed=seed)
+        fit = [m["frequency_hz"] for m in tf_baseline(c, cam)]
+        issi = [m["frequency_hz"] for m in identify_frequencies(c, "bridge", cam).modes]
+        rows.append([seed, text(fit), text(issi), missed(fit), missed(issi)])
+    header = ["seed", "tf_fit_hz", "issi_hz", "tf_fit_missed_hz", "issi_missed_hz"]
+    write_csv(out / "negative_result.csv", header, rows)
+    return rows
 
 
 def mode_shapes(out: Path, drawings: Drawings) -> list[list]:
@@ -155,6 +183,7 @@ def build_report(
             out, quick, lambda label, task, points: sweep(engine, label, task, points), drawings
         )
         shapes = mode_shapes(out, drawings)
+        res["negative"] = negative_result(out, quick)
         drawn = drawings.finish()
     res["time_hooks"], res["sweep_time"] = drawn["time"], drawn["sweep_time"]
     res["shaper_factors"] = drawn["shaper_factors"]
@@ -262,5 +291,17 @@ def report_sections(res: dict, shapes: list[list]) -> list[Section]:
              ("hoisting_schedule", "How scheduling times the impulses: the cable shortening "
               "1.5 -> 0.7 m and the trolley mode rising (top); each acceleration pulse's ZV "
               "impulses, fixed at 1.5 m and in the mode's phase along the hoist (bottom).")]),
+        Section("The thesis' negative result: a plain transfer-function fit (ch. 2)", [
+            "- at the thesis' noise (4 deg peak, 15 dropouts per record), seeds "
+            f"0-{len(res['negative']) - 1}: the transfer-function fit (6 poles, output error, "
+            "as MATLAB's tfest) misses a bridge mode on "
+            f"{sum(bool(r[3]) for r in res['negative'])} of {len(res['negative'])} records; "
+            f"ISSI on {sum(bool(r[4]) for r in res['negative'])}",
+            "",
+            "| seed | transfer-function fit (Hz) | ISSI (Hz) | fit misses (Hz) | ISSI misses "
+            "(Hz) |",
+            "|---|---|---|---|---|",
+            *(f"| {r[0]} | {r[1]} | {r[2]} | {r[3] or '-'} | {r[4] or '-'} |"
+              for r in res["negative"])]),
         Section("The thesis beside ours", thesis_table(res)),
     ]  # fmt: skip
