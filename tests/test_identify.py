@@ -228,3 +228,10 @@ def test_identify_prints_the_tf_baseline_beside_issi_and_refuses_it_for_records(
                           "--tf-baseline"], capture_output=True, text=True, timeout=60)  # fmt: skip
     assert bad.returncode == 2 and "--tf-baseline" in bad.stderr
     assert len(bad.stderr.strip().splitlines()) == 1
+    # the FFT baseline at the same noise: it says how many runs it took, and why it stopped
+    fft = subprocess.run([sys.executable, "-m", "app.cli", "identify", "--noise-peak", "4",
+                          "--dropouts", "15", "--seed", "2", "--estimator", "fft"],
+                         capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert fft.returncode == 0, fft.stderr
+    runs = int(fft.stdout.split(" runs (")[0].rsplit(" ", 1)[1])
+    assert 1 <= runs <= 6 and f"stopped after run {runs}:" in fft.stdout
