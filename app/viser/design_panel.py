@@ -31,6 +31,7 @@ from app.design.service import (
 from app.infra.storage import Store
 from app.live.runtime import Runtime
 from app.sysid.live import LiveRuns
+from app.viser import robustness_plot as rob
 from app.viser import sensitivity_plot as sens
 from app.viser.drive_panel import line_plot
 from app.viser.recommend_panel import RecommendSection
@@ -51,30 +52,10 @@ CODE_FORMATS = {"Structured Text (st)": "st", "C99 (c)": "c", "JSON table": "jso
                 "CSV table": "csv"}  # fmt: skip
 
 
-ROB_TITLE = "V at each mode (%) as the parameter varies"
-ROB_UNITS = {"payload_mass": "payload mass (kg)", "cable_length": "cable length (m)"}
-ROB_COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728")
-
-
-def rob_series(param: str, names: list[str]) -> tuple[dict, ...]:
-    """The Robustness plot's series: x, V at each mode (named as at the crane now; the
-    rows keep frequency order across the range), and the V_tol line."""
-    modes = [{"label": f"{names[k] if k < len(names) else f'mode {k + 1}'} V %",
-              "stroke": ROB_COLORS[k], **({} if k < len(names) else
-                                          {"class": sens.UNUSED, "show": False})}
-             for k in range(MAX_MODES)]  # fmt: skip
-    v_tol = {"label": "V_tol %", "stroke": "#9467bd", "dash": [3, 3], "width": 1}
-    return ({"label": ROB_UNITS[param]}, *modes, v_tol)
-
-
 def vtol_pct(req: DesignRequest) -> float:
     """The request's V_tol in %, for a type that takes one; else the 5 % of the field."""
     takes_vtol = any(p.name == "vtol" for p in SHAPER_TYPES[req.type].params)
     return 100 * float((getattr(req, "vtol", None) if takes_vtol else None) or 0.05)
-
-
-def rob_axes(param: str) -> tuple[dict, ...]:
-    return ({"label": ROB_UNITS[param]}, {"label": "residual vibration V (%)"})
 
 
 class DesignPanel:
@@ -183,8 +164,8 @@ class DesignPanel:
             self.rob_run = gui.add_button("Compute")
             self.rob_plot = gui.add_uplot(
                 data=(np.arange(2.0), *[np.zeros(2)] * (MAX_MODES + 1)),
-                series=rob_series(self.rob_param.value, []), title=ROB_TITLE,
-                axes=rob_axes(self.rob_param.value), scales={"x": {"time": False}},
+                series=rob.series(self.rob_param.value, []), title=rob.TITLE,
+                axes=rob.axes(self.rob_param.value), scales={"x": {"time": False}},
                 padding=sens.PADDING, aspect=1.5,
             )  # fmt: skip
             self.rob_map = gui.add_image(np.full((8, 8, 3), 255, np.uint8), label="map",
@@ -627,8 +608,8 @@ class DesignPanel:
         ]
         param = self.rob_param.value
         names = [n.rsplit(" ", 2)[0] for n, _ in self._axis_modes()]  # as at the crane now
-        self.rob_plot.series = rob_series(param, names)
-        self.rob_plot.axes = rob_axes(param)
+        self.rob_plot.series = rob.series(param, names)
+        self.rob_plot.axes = rob.axes(param)
         vtol = vtol_pct(self.request())
         self.rob_plot.data = (x, *ys, np.full_like(x, vtol))
 
