@@ -270,9 +270,9 @@ def table_rows(out) -> dict[str, list[str]]:
 def test_the_thesis_table_has_25_rows_and_five_of_them_hold_when_recomputed_here(quick):
     """At least 25 thesis numbers beside ours, each with a verdict at its tolerance (an
     experiment's row says a model cannot match it). Five recomputed here, each another
-    way: the trolley mode as a 1.5 m pendulum, Fig. 4.1's move simulated again, the
-    trapezoid's peak from its transform, a UM-ZV at 3f from its three phases, and the
-    decay time from the envelope."""
+    way: the trolley mode as a 1.5 m pendulum, Fig. 4.1's and Figs. 4.4-4.6's moves
+    simulated again, the trapezoid's peak from its transform, and a UM-ZV at 3f from its
+    three phases."""
     from plant import simulate_move
 
     out, _ = quick
@@ -292,6 +292,9 @@ def test_the_thesis_table_has_25_rows_and_five_of_them_hold_when_recomputed_here
     phases = 2 * np.pi * 3 * np.array([0.0, 1 / 6, 1 / 3])  # UM-ZV's times at 3f, in periods
     v3 = abs(np.sum(np.array([1.0, -1.0, 1.0]) * np.exp(1j * phases)))
     assert ours["UM-ZV at f: V at 3f (%)"] == pytest.approx(100 * v3, rel=1e-3)
-    decay = np.log(14 / 2) / (0.065 * 2 * np.pi * 0.39)
-    assert ours["swing decay from 14 to 2 cm at zeta 0.065 (s)"] == pytest.approx(decay, rel=1e-3)
+    bridge = simulate_move(nominal(), bridge=0.9, duration=40.0).residual_pp_m
+    for h in (1, 2):
+        assert ours[f"bridge 0.9 m move, residual p-p, hook {h} (m)"] == pytest.approx(
+            bridge[f"hook{h}"]["total"], rel=1e-3
+        )
     assert rows["CBO study: completion time shaped (s)"][5].startswith("experiment:")

@@ -11,7 +11,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from plant import axis_modes, nominal
+from plant import axis_modes, modes, nominal
+from plant.mode_names import name_modes
+from plant.presets import preset
 from shapers import TargetMode, residual_vibration, sma_shaper, umzv_shaper
 
 
@@ -52,7 +54,8 @@ ROWS = (
     Row("L-shaped unshaped RA_total, hook 2, SD (m)", 0.15, 0.25, "Fig. 4.10"),
     Row("twist per impulse at R_W = 1 (deg)", 0.0, 1e-6, "ch. 4", relative=False),
     Row("modal coupling after a single-mode release (%)", 0.0, 0.5, "ch. 4", relative=False),
-    Row("swing decay from 14 to 2 cm at zeta 0.065 (s)", 12.0, 0.05, "sec. 5.3"),
+    Row("study crane (calibrated preset): swing decay from 14 to 2 cm (s)", 12.0, 0.05,
+        "sec. 5.3"),
     Row("study crane swing damping ratio, logarithmic decrement", 0.065, 0.0, "sec. 5.3",
         experiment=True),
     Row("study crane second bridge mode damping ratio", 0.03, 0.0, "sec. 5.3",
@@ -68,7 +71,10 @@ def closed_forms() -> dict[str, float]:
     """The rows the report computes here, not in a sweep: shapers' V and the decay."""
     # Table 2.1 at the thesis' rounded frequencies: amplify 0.45, suppress 0.38 and 0.79
     sma = sma_shaper([TargetMode(0.38), TargetMode(0.79)], TargetMode(0.45, bound=0.65))
-    w = 2 * math.pi * 0.39  # the study crane's swing, Hz -> rad/s
+    # the study crane as calibrated to the thesis' measurements: its swing mode's own
+    # frequency and damping from the modal analysis, not the thesis' numbers again
+    swing = name_modes(modes(preset("study-measured")))["swing"]
+    w = 2 * math.pi * swing.frequency_hz
     return {
         "SMA of Table 2.1: V at the amplified 0.45 Hz (%)": 100 * float(
             residual_vibration(sma, 0.45)),
@@ -76,7 +82,8 @@ def closed_forms() -> dict[str, float]:
             max(residual_vibration(sma, [0.38, 0.79]))),
         "UM-ZV at f: V at 3f (%)": 100 * float(residual_vibration(umzv_shaper(0.4), 1.2)),
         # t = ln(A0 / A) / (zeta w), the envelope of a damped swing
-        "swing decay from 14 to 2 cm at zeta 0.065 (s)": math.log(14 / 2) / (0.065 * w),
+        "study crane (calibrated preset): swing decay from 14 to 2 cm (s)": (
+            math.log(14 / 2) / (swing.damping_ratio * w)),
     }  # fmt: skip
 
 

@@ -62,6 +62,11 @@ def compare_series(out: dict | None) -> tuple[dict, ...]:
     )  # fmt: skip
 
 
+def v_top(out: dict) -> float:
+    """The comparison's V axis ends at Y_TOP V_tol (%): above, every candidate is out."""
+    return Y_TOP * 100 * out["vtol"]
+
+
 def compare_rows(out: dict) -> tuple[np.ndarray, ...]:
     """Each candidate's V (%) from below the lowest band to above the highest, at each
     frequency with the damping of the nearest band's mode (as worst V is taken)."""
@@ -81,7 +86,7 @@ def compare_rows(out: dict) -> tuple[np.ndarray, ...]:
             at = nearest == j
             v[at] = residual_vibration(seq, f[at], float(z))
         ys.append(100 * v)
-    top = Y_TOP * 100 * out["vtol"]
+    top = v_top(out)
     shade = np.zeros_like(f)
     for lo, hi in bands:
         shade[(f >= lo) & (f <= hi)] = top
@@ -149,10 +154,8 @@ class RecommendSection:
         self.result = {**out, "axis": axis}
         rows = compare_rows(out)
         # the x bounds as such: the page would keep them relative to the old data's span
-        # V up to a few V_tol: where the candidates differ (above, they are all out)
-        y_top = Y_TOP * 100 * out["vtol"]
         self.plot.scales = {"x": {"time": False, "range": [rows[0][0], rows[0][-1]]},
-                            "y": {"auto": False, "range": [0, y_top]}}  # fmt: skip
+                            "y": {"auto": False, "range": [0, v_top(out)]}}  # fmt: skip
         self.plot.series = compare_series(out)
         self.plot.data = rows
         self.apply_any.options = tuple(
