@@ -382,6 +382,12 @@ def to_spec(
 
 
 def _parse_move(rest: str) -> ImpulseSequence:
+    got = _move_params(rest)
+    return trapezoid_shaper(got["distance"], got["accel"], got["v_max"])
+
+
+def _move_params(rest: str) -> dict[str, float]:
+    """A trapezoid factor's KEY=VALUE parts, checked, defaults filled in."""
     vals: dict[str, float] = {}
     for part in rest.split(":") if rest else []:
         k, sep, v = part.partition("=")
@@ -394,8 +400,7 @@ def _parse_move(rest: str) -> ImpulseSequence:
             raise ValueError(f"{k}: trapezoid takes {', '.join(names)}")
     if "distance" not in vals:
         raise ValueError("trapezoid needs distance: trapezoid:distance=M[:accel=A][:v_max=V]")
-    got = {p.name: p.check(vals.get(p.name)) for p in MOVE_PARAMS}
-    return trapezoid_shaper(got["distance"], got["accel"], got["v_max"])
+    return {p.name: p.check(vals.get(p.name)) for p in MOVE_PARAMS}
 
 
 MAX_SPEC_CHARS = 4000
@@ -447,11 +452,8 @@ def spec_design(spec: str | None) -> list[dict] | None:
         for factor in spec.split("*"):
             name, _, rest = factor.strip().partition(":")
             if name.strip().lower() == "trapezoid":
-                _parse_move(rest)  # checked, not designed
-                vals = dict(part.split("=", 1) for part in rest.split(":"))
-                params = {k.strip().lower(): float(v) for k, v in vals.items()}
                 out.append({"type": "trapezoid", "label": "trapezoid", "modes": [],
-                            "params": params})  # fmt: skip
+                            "params": _move_params(rest)})  # fmt: skip
                 continue
             st, modes, params = parse_design(factor)
             out.append({

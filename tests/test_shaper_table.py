@@ -168,3 +168,27 @@ def test_sma_truly_infeasible_says_the_largest_va():
         sma_design(
             [TargetMode(f) for f in BRIDGE], TargetMode(0.4538, bound=15.5)
         )  # > 15 unit impulses
+
+
+@pytest.mark.parametrize("spec", ["zv:0.41", "si:0.34-0.42@0.065:vtol=0.04",
+                                  "sma:+0.45,0.38,0.79:va=0.65", "zv:0.38*ei:0.79:vtol=0.1",
+                                  "trapezoid:distance=1.2:accel=0.5"])  # fmt: skip
+def test_spec_design_reads_back_what_installs_the_same_impulses(spec):
+    """GET /api/shapers' `design`: a spec read back factor by factor, without designing.
+    Written again from those parts (to_spec, or trapezoid's KEY=VALUE) it designs the
+    very impulses of the spec; a label that is no spec reads back as None."""
+    from shapers import parse_spec, spec_design, to_spec
+    from shapers.target import TargetMode
+
+    parts = []
+    for d in spec_design(spec):
+        if d["type"] == "trapezoid":
+            parts.append("trapezoid:" + ":".join(f"{k}={v!r}" for k, v in d["params"].items()))
+            continue
+        modes = [TargetMode(m["frequency_hz"], m["damping_ratio"], m["role"], None,
+                            tuple(m["band_hz"]) if m["band_hz"] else None)
+                 for m in d["modes"]]  # fmt: skip
+        parts.append(to_spec(d["type"], modes, d["params"]))
+    a, b = parse_spec(spec), parse_spec("*".join(parts))
+    assert list(a.times) == list(b.times) and list(a.amplitudes) == list(b.amplitudes)
+    assert spec_design("custom") is None and spec_design("recommended si") is None
