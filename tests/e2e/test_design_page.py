@@ -270,11 +270,17 @@ def test_the_overlay_is_an_unshaped_runs_spectrum_peaking_at_a_plant_mode(server
                                      for x, a, b in zip(t, ang["phi_1"], ang["phi_2"]))  # fmt: skip
     page = design_page
     page.get_by_role("tab", name="Identify").click()
-    page.get_by_text("Records from a real crane").click()
-    with page.expect_file_chooser() as chooser:
-        page.get_by_role("button", name="Add a record (CSV)").click()
-    chooser.value.set_files(files=[{"name": "unshaped.csv", "mimeType": "text/csv",
-                                    "buffer": csv.encode()}])  # fmt: skip
+    folder = page.get_by_text("Records from a real crane")
+    folder.wait_for(timeout=30000)  # the tab drawn, its folders with it
+    button = page.get_by_role("button", name="Add a record (CSV)")
+    if not button.is_visible():  # the folder opens on a click (a second one would close it)
+        folder.click()
+    button.wait_for(timeout=30000)
+    # the button's own hidden file input (viser names it after the button): no wait on a
+    # file-chooser event, which a loaded page has been seen to miss
+    page.locator(f"#file_upload_{button.get_attribute('id')}").set_input_files(
+        files=[{"name": "unshaped.csv", "mimeType": "text/csv", "buffer": csv.encode()}]
+    )
     try:
         page.get_by_text("(unshaped.csv)").wait_for(timeout=60000)
         page.get_by_role("tab", name="Design").click()
