@@ -22,6 +22,7 @@ def build_parser() -> OneLineParser:
     from app.cli import serve as serve_cli
     from app.cli import study as study_cli
     from app.cli import sweep as sweep_cli
+    from app.cli import virtual_plc as plc_cli
 
     plant_cli.add_parsers(sub)
     calibrate_cli.add_parser(sub)
@@ -30,6 +31,7 @@ def build_parser() -> OneLineParser:
     identify_cli.add_parser(sub)
     report_cli.add_parser(sub)
     sweep_cli.add_parser(sub)
+    plc_cli.add_parser(sub)
     return p
 
 

@@ -52,6 +52,28 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         default=None,
         help="token every client must show (default $DUALHOIST_TOKEN; generated off loopback)",
     )
+    g = p.add_argument_group(
+        "OPC UA", "the live crane as an OPC UA server (off by default; see README, OPC UA)"
+    )
+    g.add_argument(
+        "--opcua",
+        nargs="?",
+        type=int,
+        const=4840,
+        default=None,
+        metavar="PORT",
+        help="serve the crane over OPC UA on PORT (default 4840) at opc.tcp://HOST:PORT/dualhoist/",
+    )
+    g.add_argument(
+        "--opcua-user",
+        default=None,
+        metavar="NAME",
+        help="require this user (password in $DUALHOIST_OPCUA_PASSWORD); needed off loopback",
+    )
+    g.add_argument("--opcua-cert", default=None, metavar="FILE",
+                   help="server certificate (PEM/DER): encrypt with Basic256Sha256")  # fmt: skip
+    g.add_argument("--opcua-key", default=None, metavar="FILE",
+                   help="the certificate's private key")  # fmt: skip
     p.set_defaults(func=run)
 
 
@@ -103,6 +125,13 @@ def run(args: argparse.Namespace) -> int:
         access = policy_for(args.host, args.token or os.environ.get(TOKEN_ENV), args.allow_origin)
     except ValueError as exc:
         raise ValueError(f"--allow-origin: {exc}") from None
+    opc_creds = None
+    if args.opcua is not None:  # refused before anything binds: no half-started server
+        from app.opcua.security import credentials_for
+
+        if not 0 < args.opcua <= 65535:
+            raise ValueError("--opcua: the port must be 1-65535")
+        opc_creds = credentials_for(args.host, args.opcua_user, args.opcua_cert, args.opcua_key)
     # the same access policy gates viser's port (app.viser.origin_gate): host, origin, token
     viser_host = args.host
     sock = listen_socket(args.host, args.api_port)  # a bad host or busy port fails first
@@ -121,6 +150,16 @@ def run(args: argparse.Namespace) -> int:
         build_mode_map=lambda c: maps.call(ModeMap.build, c, wait=True),
     )
     rt.start()
+    opc = None
+    if opc_creds is not None:  # before the scene and the API: a busy port stops it cleanly
+        from app.opcua.crane_server import CraneOpcServer
+
+        opc = CraneOpcServer(rt, args.host, args.opcua, opc_creds)
+        try:
+            opc.start()
+        except ValueError:
+            rt.stop()
+            raise
     sysid = LiveRuns(rt)  # one identification slot for the panel and the API
     study = StudySlot(rt, store)  # one study session for the panel and the API
     designs = DesignRunner()  # one pool of design children for REST and the Design tab
@@ -152,9 +191,13 @@ def run(args: argparse.Namespace) -> int:
             "?token=TOKEN, or the cookie a ?token= page load sets)",
             flush=True,
         )
+    if opc is not None:
+        print(f"dualhoist OPC UA:             {opc.url}", flush=True)
     try:
         server.run(sockets=[sock])
     finally:
+        if opc is not None:
+            opc.stop()
         vis.stop()
         rt.stop()
     return 0

@@ -1,0 +1,224 @@
+"""`dualhoist virtual-plc`: the simulated crane behind the interface a crane PLC offers
+a supervisory system, to develop and test against before a real one.
+
+In: a speed setpoint per axis (m/s; hoists: the cable's rate, + = longer) and a
+watchdog counter the client must change at least every WATCHDOG_S. Out: each axis'
+actual position and speed, the payload's angles (rad: exact, or with Gaussian noise of
+--noise-deg per sample, as an angle sensor's), the cable lengths, the load each hoist
+carries (tension / g, as a load cell reads it), and the PLC's status.
+
+Each axis is a drive: it follows its setpoint within its acceleration, speed and travel
+limits (plant.drives.AxisServo, the same law as the live crane's). On watchdog loss
+every axis stops at full deceleration and the PLC latches "watchdog" (setpoints are
+ignored) until a Reset, as a drive's fault does. A slack cable or numerical fault
+latches the same way, with its name.
+"""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+
+import numpy as np
+
+from app.opcua.names import ANGLES, CATEGORY, DEVICES, angle_node
+from app.opcua.security import OpcCredentials
+from app.opcua.server_thread import OpcServerThread
+from plant import CraneConfig, Simulator
+from plant.drives import crane_servos
+
+WATCHDOG_S = 0.3  # the counter must change this often, or the PLC stops the crane
+PLC_UPDATE_HZ = 100.0  # inputs read and outputs written per second
+RATE_HZ = 1000.0  # plant steps per second
+G = 9.80665
+DRIVE_INDEX = {"bridge": 0, "trolley_1": 2, "trolley_2": 3, "hoist_1": 4, "hoist_2": 5}
+
+
+class PlantDrives:
+    """The crane and its five drives, stepped on the wall clock in a thread of its own;
+    `command()` sets the setpoints, `state()` reads a consistent copy."""
+
+    def __init__(self, config: CraneConfig, rate_hz: float = RATE_HZ) -> None:
+        self._sim = Simulator(config)
+        self._servos = crane_servos(config, self._sim.dp)
+        self._h = 1.0 / rate_hz
+        self._rate = rate_hz
+        self._lock = threading.Lock()
+        self._setpoints = dict.fromkeys(DRIVE_INDEX, 0.0)
+        self._stopping = False  # full deceleration to rest, setpoints ignored
+        self._status = "ok"
+        self._running = False
+        self._thread: threading.Thread | None = None
+
+    def command(self, setpoints: dict[str, float]) -> None:
+        """New setpoints (m/s), bounded by each drive's speed; a non-finite one is 0."""
+        with self._lock:
+            for ch, v in setpoints.items():
+                vmax = self._servos[ch].max_velocity
+                v = float(v) if math.isfinite(v) else 0.0
+                self._setpoints[ch] = max(-vmax, min(vmax, v))
+
+    def stop_all(self, why: str) -> None:
+        """Stop every axis at full deceleration and latch `why` (until reset)."""
+        with self._lock:
+            self._stopping = True
+            if self._status == "ok":
+                self._status = why
+
+    def reset(self) -> None:
+        """Clear a latched stop once the crane is at rest (a plant fault stays)."""
+        with self._lock:
+            if self._sim.status == "ok":
+                self._stopping, self._status = False, "ok"
+                self._setpoints = dict.fromkeys(DRIVE_INDEX, 0.0)
+
+    def state(self) -> dict:
+        with self._lock:
+            sim = self._sim
+            pose = sim.pose()
+            return {
+                "time": sim.t,
+                "dp": sim.dp.copy(),
+                "dv": sim.dv.copy(),
+                "angles": {k: float(pose.angles[k]) for k in ANGLES},
+                "tensions": np.array(sim.tensions, float),
+                "status": self._status,
+            }
+
+    def start(self) -> None:
+        self._running = True
+        self._thread = threading.Thread(target=self._loop, name="plc-plant", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._running = False
+        if self._thread is not None:
+            self._thread.join(timeout=2)
+
+    def _steps(self, n: int) -> None:
+        sim, h = self._sim, self._h
+        a = np.zeros(6)
+        for _ in range(n):
+            for ch, i in DRIVE_INDEX.items():
+                target = 0.0 if self._stopping else self._setpoints[ch]
+                a[i] = self._servos[ch].accel_at(target, h, float(sim.dp[i]), float(sim.dv[i]))
+            a[1] = a[0]  # one rigid bridge
+            if sim.step(a, h) != "ok":
+                self._stopping, self._status = True, sim.status
+                return
+
+    def _loop(self) -> None:
+        t0, done = time.monotonic(), 0
+        while self._running:
+            due = int((time.monotonic() - t0) * self._rate) - done
+            if due > self._rate * 0.25:  # a quarter second behind: skip it, as the live loop
+                t0, done, due = time.monotonic(), 0, 0
+            if due > 0:
+                with self._lock:
+                    self._steps(due)
+                done += due
+            time.sleep(0.002)
+
+
+class VirtualPlc(OpcServerThread):
+    """The PLC's OPC UA face over PlantDrives, with the communication watchdog."""
+
+    NAME = "dualhoist virtual PLC"
+    UPDATE_HZ = PLC_UPDATE_HZ
+    FLAG = "--port"
+
+    def __init__(
+        self,
+        config: CraneConfig,
+        host: str,
+        port: int,
+        creds: OpcCredentials | None = None,
+        watchdog_s: float = WATCHDOG_S,
+        noise_deg: float = 0.0,
+        seed: int | None = None,
+    ) -> None:
+        if not 0.05 <= watchdog_s <= 10:
+            raise ValueError(f"--watchdog-s must be within 0.05-10 s, got {watchdog_s:g}")
+        if not 0 <= noise_deg <= 5:
+            raise ValueError(f"--noise-deg must be within 0-5 degrees, got {noise_deg:g}")
+        super().__init__(host, port, creds)
+        self.plant = PlantDrives(config)
+        self.watchdog_s = float(watchdog_s)
+        self._noise = math.radians(noise_deg)
+        self._rng = np.random.default_rng(seed)
+        self._counter: object = 0
+        self._counter_seen = 0.0  # monotonic time the counter last changed
+        self._armed = False  # the watchdog runs from the counter's first change
+        self._tripped = False
+
+    def start(self, timeout: float = 30.0) -> None:
+        self.plant.start()
+        try:
+            super().start(timeout)
+        except ValueError:
+            self.plant.stop()
+            raise
+
+    def stop(self) -> None:
+        super().stop()
+        self.plant.stop()
+
+    async def _build(self, idx: int) -> None:
+        from asyncua import ua
+
+        plc = await self._object(self._server.nodes.objects, "PLC", "PLC")
+        for dev, (_ch, category) in DEVICES.items():
+            d = await self._object(plc, dev, dev)
+            await self._var(d, f"{dev}.MotionDeviceCategory", CATEGORY[category])
+            await self._var(d, f"{dev}.SpeedSetpoint", 0.0, writable=True)
+            await self._var(d, f"{dev}.ActualPosition", 0.0)
+            await self._var(d, f"{dev}.ActualSpeed", 0.0)
+            if category == "HOIST":
+                await self._var(d, f"{dev}.ActualLoad.Mass", 0.0)
+        load = await self._object(plc, "Load", "Load")
+        for name in ANGLES:
+            await self._var(load, angle_node(name), 0.0)
+        await self._var(load, "Load.CableLengths", [0.0, 0.0], ua.VariantType.Double)
+        wd = await self._object(plc, "Watchdog", "Watchdog")
+        await self._var(wd, "Watchdog.Counter", 0, ua.VariantType.UInt32, writable=True)
+        await self._var(wd, "Watchdog.TimeS", self.watchdog_s)
+        await self._var(wd, "Watchdog.Tripped", False)
+        await self._var(plc, "PLC.Status", "ok")
+        await self._var(plc, "PLC.Time", 0.0)
+        await self._add_method(plc, "PLC.Reset", self._reset, [], [], lambda why: None)
+
+    def _reset(self) -> None:
+        self._tripped, self._armed = False, False
+        self.plant.reset()
+
+    async def _take_writes(self) -> None:
+        now = time.monotonic()
+        counter = self._read("Watchdog.Counter")
+        if counter != self._counter:
+            self._counter, self._counter_seen, self._armed = counter, now, True
+        elif self._armed and not self._tripped and now - self._counter_seen > self.watchdog_s:
+            self._tripped = True  # the supervisor went silent: stop, as a drive does
+            self.plant.stop_all("watchdog")
+        setpoints = {}
+        for dev, (ch, _) in DEVICES.items():
+            v = self._read(f"{dev}.SpeedSetpoint")
+            setpoints[ch] = float(v) if isinstance(v, int | float) else 0.0
+        self.plant.command(setpoints)
+
+    def _refresh(self) -> None:
+        s = self.plant.state()
+        v = self._values
+        for dev, (ch, category) in DEVICES.items():
+            i = DRIVE_INDEX[ch]
+            v[f"{dev}.ActualPosition"] = float(s["dp"][i])
+            v[f"{dev}.ActualSpeed"] = float(s["dv"][i])
+            if category == "HOIST":
+                v[f"{dev}.ActualLoad.Mass"] = float(s["tensions"][i - 4]) / G
+        for name in ANGLES:
+            noise = self._rng.normal(0.0, self._noise) if self._noise else 0.0
+            v[angle_node(name)] = s["angles"][name] + noise
+        v["Load.CableLengths"] = [float(s["dp"][4]), float(s["dp"][5])]
+        v["Watchdog.Tripped"] = self._tripped
+        v["PLC.Status"] = s["status"]
+        v["PLC.Time"] = float(s["time"])
