@@ -340,3 +340,14 @@ def test_a_silent_supervisor_trips_the_plc_watchdog(plc, tmp_path):
     assert latched_speed == 0.0
     assert moving > 0.1  # after Reset, the setpoint drives again
     assert math.isfinite(stopped)
+
+
+def test_a_busy_opcua_port_is_one_clear_error():
+    with socket.socket() as held:
+        held.bind(("127.0.0.1", 0))
+        held.listen()
+        port = held.getsockname()[1]
+        plc = VirtualPlc(nominal(), "127.0.0.1", port)
+        with pytest.raises(ValueError, match=f"--port {port}: Address already in use"):
+            plc.start()
+    assert not plc.plant.running  # nothing left stepping behind the refusal

@@ -48,6 +48,7 @@ class OpcServerThread:
 
     # -- lifetime ---------------------------------------------------------------------
     def start(self, timeout: float = 30.0) -> None:
+        self._check_port()
         self._thread = threading.Thread(target=self._thread_main, name=f"{self.NAME}-opcua",
                                         daemon=True)  # fmt: skip
         self._thread.start()
@@ -55,6 +56,18 @@ class OpcServerThread:
             raise ValueError(f"{self.FLAG}: the OPC UA server did not start in {timeout:g} s")
         if self._error is not None:
             raise ValueError(f"{self.FLAG} {self._port}: {self._error}") from None
+
+    def _check_port(self) -> None:
+        """A busy port or a bad host in one line, before asyncua logs a traceback."""
+        import socket
+
+        try:
+            family = socket.getaddrinfo(self._host, self._port, type=socket.SOCK_STREAM)[0][0]
+            with socket.socket(family, socket.SOCK_STREAM) as s:
+                s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+                s.bind((self._host, self._port))
+        except OSError as exc:
+            raise ValueError(f"{self.FLAG} {self._port}: {exc.strerror or exc}") from None
 
     def stop(self) -> None:
         if self._loop is not None and self._stop is not None:

@@ -96,6 +96,11 @@ class PlantDrives:
         if self._thread is not None:
             self._thread.join(timeout=2)
 
+    @property
+    def running(self) -> bool:
+        """The plant's thread steps it."""
+        return self._thread is not None and self._thread.is_alive()
+
     def _steps(self, n: int) -> None:
         sim, h = self._sim, self._h
         a = np.zeros(6)
