@@ -273,6 +273,15 @@ def sma_design(
             f"SMA infeasible: V_a = {va:.3g} at {amplify.frequency_hz:g} Hz is no amplification "
             "(the suppressed modes already cancel it); give V_a > 0"
         )
+    for m in suppress:  # V <= V_j and V >= V_a at one mode: proven without a search
+        same = np.isclose(m.frequency_hz, amplify.frequency_hz, rtol=1e-12, atol=0) and (
+            m.damping_ratio == amplify.damping_ratio
+        )
+        if same and m.bound < va - FEAS_TOL:
+            raise ValueError(
+                f"SMA infeasible: {amplify.frequency_hz:g} Hz is both suppressed (V <= "
+                f"{m.bound:.3g}) and amplified (V >= {va:.3g}); amplify another mode"
+            )
     n_zero = sum(m.bound == 0 for m in suppress)
     # each zero-vibration mode costs two equations; n unit impulses reach at most V = n
     n_min = max(2 * n_zero + 1, int(np.ceil(va - FEAS_TOL)) | 1, 3)

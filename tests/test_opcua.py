@@ -27,6 +27,8 @@ from app.opcua.security import PASSWORD_ENV  # noqa: E402
 from app.opcua.virtual_plc import VirtualPlc  # noqa: E402
 from plant import nominal  # noqa: E402
 
+# one worker runs the module: its servers start once, not once per xdist worker
+pytestmark = pytest.mark.xdist_group("opcua")
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 USER, PASSWORD = "operator", "s3cret-for-tests"
 

@@ -112,6 +112,16 @@ def test_sma_relaxed_vj_allows_residual_up_to_bound():
     assert v[0] <= 0.05 + 1e-6 and v[1] <= 0.05 + 1e-6 and v[2] >= 0.65 - 1e-6
 
 
+def test_sma_refuses_a_mode_both_suppressed_and_amplified_at_once():
+    # V(f) is one number: V <= 0.05 and V >= 0.5 at the same mode cannot both hold, so
+    # no search is needed to say so (the search took 9 s to give up)
+    with pytest.raises(ValueError, match="both suppressed .* and amplified"):
+        sma_design([TargetMode(0.38, bound=0.05), TargetMode(0.79)], TargetMode(0.38, bound=0.5))
+    # the same frequency at another damping is another mode: searched, and designed
+    r = sma_design([TargetMode(0.38, 0.0, bound=0.05)], TargetMode(0.38, 0.2, bound=0.06))
+    assert r.shaper.n >= 3
+
+
 def test_sma_infeasible_raises():
     with pytest.raises(ValueError, match="infeasible|beyond"):
         sma_design(

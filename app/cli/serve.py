@@ -74,6 +74,21 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="server certificate (PEM/DER): encrypt with Basic256Sha256")  # fmt: skip
     g.add_argument("--opcua-key", default=None, metavar="FILE",
                    help="the certificate's private key")  # fmt: skip
+    pl = p.add_argument_group(
+        "a crane behind OPC UA", "drive a PLC instead of the simulation (see README, OPC UA)"
+    )
+    pl.add_argument(
+        "--plant", default=None, metavar="URL",
+        help="the crane's PLC, opc.tcp://HOST:PORT[/path] (default: the simulation)",
+    )  # fmt: skip
+    pl.add_argument(
+        "--plant-map", default=None, metavar="FILE",
+        help="JSON: which PLC node is which (default: virtual-plc's names)",
+    )  # fmt: skip
+    pl.add_argument(
+        "--plant-user", default=None, metavar="NAME",
+        help="the PLC's user (password in $DUALHOIST_PLANT_PASSWORD)",
+    )  # fmt: skip
     p.set_defaults(func=run)
 
 
@@ -104,6 +119,26 @@ def listen_socket(host: str, port: int):
     return sock
 
 
+def _plant_link(args: argparse.Namespace):  # noqa: ANN202 - app.opcua.plc_link.PlcLink
+    """The link to --plant's PLC, connected and its nodes checked (ValueError if not)."""
+    if args.plant is None:
+        if args.plant_map or args.plant_user:
+            raise ValueError("--plant-map and --plant-user need --plant URL")
+        return None
+    import os
+
+    from app.opcua.mapping import load_map
+    from app.opcua.plc_link import PASSWORD_ENV, PlcLink
+
+    nodes = load_map(args.plant_map)
+    password = os.environ.get(PASSWORD_ENV)
+    if args.plant_user is not None and password is None:
+        raise ValueError(f"--plant-user {args.plant_user}: set the password in ${PASSWORD_ENV}")
+    link = PlcLink(args.plant, nodes, args.plant_user, password)
+    link.connect()
+    return link
+
+
 def run(args: argparse.Namespace) -> int:
     import os
 
@@ -132,6 +167,7 @@ def run(args: argparse.Namespace) -> int:
         if not 0 < args.opcua <= 65535:
             raise ValueError("--opcua: the port must be 1-65535")
         opc_creds = credentials_for(args.host, args.opcua_user, args.opcua_cert, args.opcua_key)
+    link = _plant_link(args)  # an unreachable PLC or a bad mapping: one line, before all
     # the same access policy gates viser's port (app.viser.origin_gate): host, origin, token
     viser_host = args.host
     sock = listen_socket(args.host, args.api_port)  # a bad host or busy port fails first
@@ -144,10 +180,16 @@ def run(args: argparse.Namespace) -> int:
               " process as aborted")  # fmt: skip
     # each configuration's mode map (modes over cable lengths) is built in a child
     maps = DesignRunner(budget_s=120.0, workers=1)
+    plant = None
+    if link is not None:
+        from app.opcua.external_plant import PlantBehindOpc
+
+        plant = PlantBehindOpc(link)
     rt = Runtime(
         preset(args.preset),
         rate_hz=args.rate,
         build_mode_map=lambda c: maps.call(ModeMap.build, c, wait=True),
+        plant=plant,
     )
     rt.start()
     opc = None
@@ -193,6 +235,8 @@ def run(args: argparse.Namespace) -> int:
         )
     if opc is not None:
         print(f"dualhoist OPC UA:             {opc.url}", flush=True)
+    if link is not None:
+        print(f"dualhoist crane behind:       {link.url} (not the simulation)", flush=True)
     try:
         server.run(sockets=[sock])
     finally:
@@ -200,4 +244,6 @@ def run(args: argparse.Namespace) -> int:
             opc.stop()
         vis.stop()
         rt.stop()
+        if link is not None:
+            link.close()
     return 0

@@ -208,13 +208,17 @@ class Runtime(PhysicsLoop, LiveFollow, TrialFace):
         rate_hz: float = 1000.0,
         build_mode_map: Callable[[CraneConfig], ModeMap] | None = None,
         clock: Callable[[], float] = time.monotonic,
+        plant: Callable[[CraneConfig], Simulator] | None = None,
     ) -> None:
         """build_mode_map: how to build a configuration's ModeMap (the server builds it
-        in a child process); without one the modes follow hoisting by exact analyses."""
+        in a child process); without one the modes follow hoisting by exact analyses.
+        plant: what a configuration is stepped on (the simulator by default; a crane
+        behind OPC UA offers the same surface, app.opcua.external_plant)."""
         lo, hi = RATE_HZ_RANGE
         if not lo <= rate_hz <= hi:
             raise ValueError(f"rate_hz must be within {lo:g}-{hi:g}")
         self._rate_hz = float(rate_hz)
+        self._new_plant = plant or Simulator
         self._h = 1.0 / self._rate_hz
         self._lock = threading.RLock()
         self._stepped = threading.Condition(self._lock)  # told after each run of ticks
@@ -481,7 +485,7 @@ class Runtime(PhysicsLoop, LiveFollow, TrialFace):
         """Everything a configuration needs, checked: ValueError names what is wrong."""
         try:
             with np.errstate(all="raise"):
-                sim = Simulator(c)
+                sim = self._new_plant(c)
                 ms = modes(c)
         except (ValueError, FloatingPointError, ArithmeticError, np.linalg.LinAlgError) as exc:
             raise ValueError(f"config: this crane has no sound equilibrium ({exc})") from None
@@ -490,9 +494,10 @@ class Runtime(PhysicsLoop, LiveFollow, TrialFace):
             raise ValueError("config: the modal analysis of this crane is not finite")
         if not (np.all(np.isfinite(sim.tensions)) and np.all(sim.tensions > 0)):
             raise ValueError("config: a cable would be slack at rest")
-        trial = copy.deepcopy(sim)  # one step at rest must stay at rest (no overflow or fault)
-        if trial.step(np.zeros(6), self._h) != "ok" or not np.all(np.isfinite(trial.y)):
-            raise ValueError("config: the simulation of this crane faults at rest")
+        if isinstance(sim, Simulator):  # one step at rest must stay at rest (no fault)
+            trial = copy.deepcopy(sim)
+            if trial.step(np.zeros(6), self._h) != "ok" or not np.all(np.isfinite(trial.y)):
+                raise ValueError("config: the simulation of this crane faults at rest")
         servos = crane_servos(c, sim.dp)
         self._dry_run(servos)
         channels = {n: AxisChannel(n, servos[n], self._h, self._drive_state(i), i)
@@ -620,6 +625,8 @@ class Runtime(PhysicsLoop, LiveFollow, TrialFace):
         with self._lock:
             if not self.at_rest():
                 raise ConflictError("steadying the load needs the drives at rest")
+            if not isinstance(self._sim, Simulator):
+                raise ConflictError("a real crane's load is steadied by hand, not from here")
             self._locked("steady")
             dp = self._sim.dp
             here = self._config.replace(

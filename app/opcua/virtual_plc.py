@@ -83,6 +83,7 @@ class PlantDrives:
                 "dv": sim.dv.copy(),
                 "angles": {k: float(pose.angles[k]) for k in ANGLES},
                 "tensions": np.array(sim.tensions, float),
+                "body": sim.y.copy(),
                 "status": self._status,
             }
 
@@ -189,6 +190,10 @@ class VirtualPlc(OpcServerThread):
         await self._var(wd, "Watchdog.Counter", 0, ua.VariantType.UInt32, writable=True)
         await self._var(wd, "Watchdog.TimeS", self.watchdog_s)
         await self._var(wd, "Watchdog.Tripped", False)
+        # the payload body's state (position, quaternion w x y z, rates): a simulated
+        # crane's extra, so a supervisor's scene can show it exactly (no real PLC has it)
+        plant = await self._object(plc, "Plant", "Plant")
+        await self._var(plant, "Plant.BodyState", [0.0] * 13, ua.VariantType.Double)
         await self._var(plc, "PLC.Status", "ok")
         await self._var(plc, "PLC.Time", 0.0)
         await self._add_method(plc, "PLC.Reset", self._reset, [], [], lambda why: None)
@@ -224,6 +229,7 @@ class VirtualPlc(OpcServerThread):
             noise = self._rng.normal(0.0, self._noise) if self._noise else 0.0
             v[angle_node(name)] = s["angles"][name] + noise
         v["Load.CableLengths"] = [float(s["dp"][4]), float(s["dp"][5])]
+        v["Plant.BodyState"] = [float(x) for x in s["body"]]
         v["Watchdog.Tripped"] = self._tripped
         v["PLC.Status"] = s["status"]
         v["PLC.Time"] = float(s["time"])

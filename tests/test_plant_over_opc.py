@@ -1,0 +1,248 @@
+"""A crane behind OPC UA (issue 31): `serve --plant` driving `dualhoist virtual-plc`.
+Real processes on loopback: the same shaped move as on the simulation, a PLC killed
+mid-move, our side frozen, the link's round trip, and bad endpoints and mappings."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import os
+import signal
+import socket
+import statistics
+import subprocess
+import sys
+import time
+import urllib.request
+
+import pytest
+from serving import start_serve, stop_serve
+
+from app.opcua.mapping import CHANNELS, load_map, virtual_plc_map
+from app.opcua.plc_link import PlcLink
+from app.opcua.virtual_plc import VirtualPlc
+from plant import nominal
+
+# one worker runs the module: its servers start once, not once per xdist worker
+pytestmark = pytest.mark.xdist_group("plant-over-opc")
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+STEP_M = 1.2
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def rest(urls: dict, method: str, path: str, body: dict | None = None) -> dict:
+    data = None if body is None else json.dumps(body).encode()
+    req = urllib.request.Request(urls["api"] + path, data=data, method=method,
+                                 headers={"content-type": "application/json"})  # fmt: skip
+    with urllib.request.urlopen(req, timeout=10) as r:
+        return json.loads(r.read())
+
+
+def until(cond, timeout: float, what: str) -> float:
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        if cond():
+            return time.monotonic() - t0
+        time.sleep(0.01)
+    raise AssertionError(f"timed out after {timeout:g} s waiting for {what}")
+
+
+def start_plc(*extra: str) -> tuple[subprocess.Popen, str]:
+    port = free_port()
+    proc = subprocess.Popen([sys.executable, "-m", "app.cli", "virtual-plc", "--port", str(port),
+                             *extra], cwd=ROOT, stdout=subprocess.PIPE, text=True)  # fmt: skip
+    line = proc.stdout.readline()
+    assert "virtual PLC" in line, line
+    return proc, f"opc.tcp://127.0.0.1:{port}/dualhoist/"
+
+
+def residual_sway_m(urls: dict, shaped: bool) -> float:
+    """One fixed 1.2 m bridge step; then half the peak-to-peak of hook 1's x offset from
+    its cable top over 8 s once the bridge has stopped (both cranes alike)."""
+    rest(urls, "PUT", "/api/shapers/bridge", {"enabled": shaped})
+    rest(urls, "PUT", "/api/pendant", {"mode": "step", "step_x": STEP_M})
+    s0 = rest(urls, "GET", "/api/state")
+    x0, c0 = s0["trolleys"]["trolley1"][0], s0["axes"]["bridge"]["position"]
+    assert rest(urls, "POST", "/api/pendant/step", {"axis": "bridge", "direction": 1})["accepted"]
+
+    def stopped() -> bool:  # the commanded step over, and the crane (measured) at rest
+        s = rest(urls, "GET", "/api/state")
+        ax = s["axes"]["bridge"]
+        done = ax["velocity"] == 0.0 and ax["steps_waiting"] == 0 and ax["position"] > c0 + 1
+        return done and abs(s["trolleys"]["trolley1"][0] - x0 - STEP_M) < 5e-3
+
+    until(stopped, 30, "the step to end")
+    offsets = []
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < 8.0:
+        s = rest(urls, "GET", "/api/state")
+        offsets.append(s["hooks"]["hook1"][0] - s["trolleys"]["trolley1"][0])
+        time.sleep(0.04)
+    end = rest(urls, "GET", "/api/state")["trolleys"]["trolley1"][0]  # where the crane is
+    # the whole step on either crane; streamed speed setpoints leave the PLC's drive a
+    # fraction of a millimetre off the commanded end (its own position loop would close it)
+    assert end == pytest.approx(x0 + STEP_M, abs=2e-3)
+    return 0.5 * (max(offsets) - min(offsets))
+
+
+def sways(urls: dict) -> dict[str, float]:
+    shaped = residual_sway_m(urls, True)  # first: the unshaped one swings on for minutes
+    return {"shaped": shaped, "unshaped": residual_sway_m(urls, False)}
+
+
+def test_the_same_shaped_step_on_a_plc_sways_as_on_the_simulation(tmp_path):
+    sim, sim_urls = start_serve(tmp_path / "sim")
+    try:
+        on_sim = sways(sim_urls)
+    finally:
+        stop_serve(sim)
+    plc, url = start_plc()
+    try:
+        ext, ext_urls = start_serve(tmp_path / "plc", "--plant", url)
+        try:
+            assert rest(ext_urls, "GET", "/api/state")["status"] == "ok"
+            on_plc = sways(ext_urls)
+        finally:
+            stop_serve(ext)
+    finally:
+        plc.kill()
+        plc.wait()
+    # shaped, the step leaves next to no sway on either, the same within a millimetre
+    # (issue 31); unshaped, the PLC's crane swings as the simulation does: 19 cm, the same
+    # within 2 % (the link's 10 ms hold, its jitter and our 25 Hz sampling of the peaks)
+    assert on_sim["unshaped"] > 0.01 and on_sim["shaped"] < 0.1 * on_sim["unshaped"]
+    assert abs(on_plc["shaped"] - on_sim["shaped"]) <= 1e-3
+    assert on_plc["unshaped"] == pytest.approx(on_sim["unshaped"], rel=0.02)
+
+
+def test_a_plc_killed_mid_move_latches_our_side_within_half_a_second(tmp_path):
+    plc, url = start_plc()
+    ext, urls = start_serve(tmp_path / "plc", "--plant", url)
+    try:
+        rest(urls, "POST", "/api/pendant/press", {"axis": "bridge", "direction": 1, "hold_s": 5})
+        until(lambda: rest(urls, "GET", "/api/state")["axes"]["bridge"]["velocity"] > 0.2, 5,
+              "the bridge to move")  # fmt: skip
+        plc.kill()
+        killed = time.monotonic()
+        until(lambda: rest(urls, "GET", "/api/state")["status"] != "ok", 2, "our side to latch")
+        latched = time.monotonic() - killed
+        state = rest(urls, "GET", "/api/state")
+        health = rest(urls, "GET", "/api/health")
+    finally:
+        stop_serve(ext)
+        plc.wait()
+    assert latched <= 0.5
+    assert state["status"].startswith("link_lost") and url in state["status"]
+    assert state["pendant"]["held"] == []  # every hold dropped
+    assert state["axes"]["bridge"]["velocity"] == 0.0  # the setpoints stopped
+    assert "link_lost" in json.dumps(health)  # and the health check says why
+
+
+def test_a_frozen_supervisor_is_stopped_by_the_plc_watchdog(tmp_path):
+    from asyncua import Client, ua
+
+    plc, url = start_plc("--watchdog-s", "0.3")
+    ext, urls = start_serve(tmp_path / "plc", "--plant", url)
+    try:
+        rest(urls, "POST", "/api/pendant/press", {"axis": "bridge", "direction": 1, "hold_s": 30})
+
+        async def watch() -> tuple[float, bool]:
+            async with Client(url, timeout=10) as c:
+                idx = await c.get_namespace_index("urn:dualhoist:crane")
+                speed = c.get_node(ua.NodeId("Bridge.ActualSpeed", idx))
+                t0 = time.monotonic()
+                while await speed.read_value() < 0.3:  # full speed: 0.33 m/s
+                    assert time.monotonic() - t0 < 10, "the bridge never got going"
+                    await asyncio.sleep(0.01)
+                os.kill(ext.pid, signal.SIGSTOP)
+                frozen = time.monotonic()
+                while await speed.read_value() != 0.0:
+                    assert time.monotonic() - frozen < 5, "the PLC never stopped the crane"
+                    await asyncio.sleep(0.01)
+                stopped = time.monotonic() - frozen
+                tripped = await c.get_node(ua.NodeId("Watchdog.Tripped", idx)).read_value()
+                return stopped, tripped
+
+        stopped, tripped = asyncio.run(watch())
+    finally:
+        os.kill(ext.pid, signal.SIGCONT)
+        stop_serve(ext)
+        plc.kill()
+        plc.wait()
+    lim = nominal().limits
+    assert tripped is True
+    # the watchdog, one PLC read (10 ms), one of our exchanges (10 ms), then the stop
+    # from full speed at max_accel
+    assert stopped <= 0.3 + lim.max_velocity / lim.max_accel + 0.1
+
+
+def test_the_link_round_trip_is_under_50_ms():
+    plc = VirtualPlc(nominal(), "127.0.0.1", free_port(), watchdog_s=5.0)
+    plc.start()
+    link = PlcLink(plc.url, virtual_plc_map())
+    link.connect()
+    times = []
+    try:
+        for k in range(20):
+            v = 0.1 if k % 2 == 0 else 0.0
+            before = len(link.round_trips)
+            link.send({"bridge": v})
+            if v:
+                until(lambda b=before: len(link.round_trips) > b, 2, "the feedback")
+            else:
+                until(lambda: link.measured().speeds["bridge"] == 0.0, 2, "the stop")
+        times = list(link.round_trips)
+    finally:
+        link.close()
+        plc.stop()
+    assert len(times) == 10
+    assert statistics.median(times) < 0.050
+
+
+def test_an_unreachable_plc_or_a_bad_mapping_is_one_line_and_exit_2(tmp_path):
+    bad = tmp_path / "map.json"
+    bad.write_text(json.dumps({"setpoints": {"bridge": "X"}, "positions": {}, "speeds": {}}))
+    cases = [
+        (["--plant", f"opc.tcp://127.0.0.1:{free_port()}/dualhoist/"], "--plant opc.tcp://"),
+        (["--plant", "http://127.0.0.1:1/"], "opc.tcp://HOST:PORT"),
+        (["--plant", "opc.tcp://127.0.0.1:1/", "--plant-map", str(bad)], "setpoints must name"),
+        (["--plant-map", str(bad)], "need --plant"),
+    ]
+    for extra, says in cases:
+        t0 = time.monotonic()
+        r = subprocess.run([sys.executable, "-m", "app.cli", "serve", "--api-port", "0",
+                            "--viser-port", "0", "--data-dir", str(tmp_path / "d"), *extra],
+                           cwd=ROOT, capture_output=True, text=True, timeout=30)  # fmt: skip
+        lines = r.stderr.strip().splitlines()
+        assert r.returncode == 2, (extra, r.stderr)
+        assert len(lines) == 1 and says in lines[0], (extra, r.stderr)
+        assert time.monotonic() - t0 < 15  # never a hang
+
+
+def test_a_mapping_file_names_every_node_or_is_refused(tmp_path):
+    good = virtual_plc_map()
+    f = tmp_path / "plc.json"
+    mine = {"setpoints": good.setpoints, "positions": good.positions, "speeds": good.speeds,
+            "angles": {"phi_1": "Sensors.Phi"}, "watchdog": "Comm.Alive",
+            "hoist_lowering_positive": False}  # fmt: skip
+    f.write_text(json.dumps(mine))
+    m = load_map(f)
+    assert set(m.setpoints) == set(CHANNELS) and m.angles == {"phi_1": "Sensors.Phi"}
+    assert m.hoist_lowering_positive is False and m.body_state is None
+    for bad, says in [
+        ({"setpoints": good.setpoints}, "positions must name"),
+        ({**json.loads(f.read_text()), "colour": "red"}, "unknown field 'colour'"),
+        ({**json.loads(f.read_text()), "angles": {"spin": "X"}}, "angles may name"),
+        ({**json.loads(f.read_text()), "watchdog": ""}, "non-empty string"),
+    ]:
+        f.write_text(json.dumps(bad))
+        with pytest.raises(ValueError, match=says):
+            load_map(f)
+    f.write_text("{not json")
+    with pytest.raises(ValueError, match="not JSON"):
+        load_map(f)
