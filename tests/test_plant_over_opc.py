@@ -246,3 +246,30 @@ def test_a_mapping_file_names_every_node_or_is_refused(tmp_path):
     f.write_text("{not json")
     with pytest.raises(ValueError, match="not JSON"):
         load_map(f)
+
+
+def test_a_trial_on_a_crane_behind_opc_starts_where_its_course_starts():
+    """A simulated trial puts the crane at the course's start; a real crane cannot be
+    put anywhere, so a trial waits until it has been driven there."""
+    from app.live.runtime import Runtime
+    from app.live.trial_lock import ConflictError
+    from app.opcua.external_plant import PlantBehindOpc
+    from app.study.protocols import load_protocol, protocol_shapers, study_config
+
+    cfg = study_config(7.0)
+    off = cfg.replace(start_x=cfg.start_x + 1.0)  # where the real crane stands: 1 m on
+    plc = VirtualPlc(off, "127.0.0.1", free_port(), watchdog_s=5.0)
+    plc.start()
+    link = PlcLink(plc.url, virtual_plc_map())
+    link.connect()
+    try:
+        rt = Runtime(cfg, plant=PlantBehindOpc(link))
+        shapers = protocol_shapers(load_protocol("cbo"), cfg)
+        with pytest.raises(ConflictError, match="drive it to the course's start"):
+            rt.load_trial(cfg, shapers, True, "hold", 1.2)
+        rt.load_trial(off, shapers, True, "hold", 1.2)  # a course that starts where it is
+        assert rt.trial.state == "loaded"
+        assert rt.state().trolleys.trolley1[0] == pytest.approx(off.start_x, abs=1e-9)
+    finally:
+        link.close()
+        plc.stop()

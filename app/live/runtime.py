@@ -194,6 +194,20 @@ class _Crane:
     defaults: dict  # axis -> (sequence, spec) from this configuration's modes
 
 
+START_TOLERANCE_M = 0.05  # a real crane's trial starts this close to the course's start
+
+
+def _check_at_start(dp: np.ndarray, c: CraneConfig) -> None:
+    """A simulated trial puts the crane at the course's start; a real one (a crane behind
+    OPC UA) must have been driven there: ConflictError says where to."""
+    x, y = float(dp[0]), float(0.5 * (dp[2] + dp[3]))
+    if abs(x - c.start_x) > START_TOLERANCE_M or abs(y - c.start_y) > START_TOLERANCE_M:
+        raise ConflictError(
+            f"this crane is not simulated: drive it to the course's start first (bridge "
+            f"{c.start_x:.2f} m, trolleys' middle {c.start_y:.2f} m; it is at {x:.2f}, {y:.2f})"
+        )
+
+
 class Runtime(PhysicsLoop, LiveFollow, TrialFace):
     """The live crane. rate_hz physics steps per second of wall clock; `clock` is the
     wall clock the pendant's leases run on (tests give their own)."""
@@ -595,6 +609,8 @@ class Runtime(PhysicsLoop, LiveFollow, TrialFace):
                 raise ConflictError("a trial is loaded with the crane at rest")
             self._locked("trial")
             crane = self._build(c)  # everything checked: from here on nothing can refuse
+            if not isinstance(crane.sim, Simulator):
+                _check_at_start(crane.sim.dp, c)
             self._pendant.release()
             self._pendant.set_steps(step_x=step_x, step_y=step_y)
             self._pendant.set_mode(pendant_mode, source="study")

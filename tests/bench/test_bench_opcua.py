@@ -116,3 +116,30 @@ def test_bench_opcua_subscription_rate_and_server_cpu(tmp_path):
                f"{rate:.1f} notifications/s (goal >= 10: {verdict})")  # fmt: skip
     readme_row("serve CPU idle, without / with --opcua (one core = 100 %)",
                f"{100 * base:.1f} % / {100 * with_opc:.1f} %")  # fmt: skip
+
+
+def test_bench_plant_link_round_trip():
+    """serve --plant's own link: a setpoint leaves on the next 10 ms exchange; time until
+    the PLC's measured speed, read back on the link, has moved."""
+    from app.opcua.mapping import virtual_plc_map
+    from app.opcua.plc_link import PlcLink
+
+    plc = VirtualPlc(nominal(), "127.0.0.1", _port(), watchdog_s=5.0)
+    plc.start()
+    link = PlcLink(plc.url, virtual_plc_map())
+    link.connect()
+    try:
+        for k in range(TRIALS):
+            link.send({"bridge": 0.1 if k % 2 == 0 else 0.0})
+            time.sleep(0.3)
+        times = list(link.round_trips)
+    finally:
+        link.close()
+        plc.stop()
+    p50, p90 = statistics.median(times), statistics.quantiles(times, n=10)[-1]
+    table("serve --plant link: setpoint sent -> measured speed moved",
+          ["starts", "p50", "p90", "goal p50"],
+          [[len(times), f"{1e3 * p50:.1f} ms", f"{1e3 * p90:.1f} ms", "50 ms"]])  # fmt: skip
+    verdict = "met" if p50 < 0.050 else "MISSED"
+    readme_row("serve --plant link, setpoint -> measured feedback (p50 / p90)",
+               f"{1e3 * p50:.1f} / {1e3 * p90:.1f} ms (goal p50 < 50 ms: {verdict})")  # fmt: skip
