@@ -273,3 +273,12 @@ def test_a_trial_on_a_crane_behind_opc_starts_where_its_course_starts():
     finally:
         link.close()
         plc.stop()
+
+
+def test_the_printed_map_is_a_template_load_map_reads_back(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "app.cli", "virtual-plc", "--print-map"],
+                       cwd=ROOT, capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert r.returncode == 0
+    f = tmp_path / "plc.json"
+    f.write_text(r.stdout)
+    assert load_map(f) == virtual_plc_map()  # every field, as the default mapping has it

@@ -37,6 +37,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--opcua-cert", default=None, metavar="FILE",
                    help="server certificate: encrypt with Basic256Sha256")  # fmt: skip
     p.add_argument("--opcua-key", default=None, metavar="FILE", help="its private key")
+    p.add_argument("--print-map", action="store_true",
+                   help="print the node mapping `serve --plant-map` reads for this PLC "
+                   "(a template for a real PLC's names) and exit")  # fmt: skip
     p.set_defaults(func=run)
 
 
@@ -47,6 +50,11 @@ def run(args: argparse.Namespace) -> int:
     from app.opcua.virtual_plc import WATCHDOG_S, VirtualPlc
     from plant import preset
 
+    if args.print_map:
+        from app.opcua.mapping import map_json, virtual_plc_map
+
+        print(map_json(virtual_plc_map()))
+        return 0
     if not 0 < args.port <= 65535:
         raise ValueError("--port must be 1-65535")
     creds = credentials_for(args.host, args.opcua_user, args.opcua_cert, args.opcua_key)

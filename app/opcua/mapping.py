@@ -56,6 +56,17 @@ def virtual_plc_map() -> NodeMap:
     )
 
 
+def map_json(m: NodeMap) -> str:
+    """The mapping as the JSON file load_map reads (a template for a real PLC's names)."""
+    out = {"namespace": m.namespace, "setpoints": m.setpoints, "positions": m.positions,
+           "speeds": m.speeds, "angles": m.angles}  # fmt: skip
+    for key in ("cable_lengths", "watchdog", "body_state", "reset"):
+        if getattr(m, key) is not None:
+            out[key] = getattr(m, key)
+    out["hoist_lowering_positive"] = m.hoist_lowering_positive
+    return json.dumps(out, indent=2)
+
+
 def load_map(path: str | Path | None) -> NodeMap:
     """A mapping file (JSON) or the default; ValueError names the bad field in one line."""
     if path is None:
