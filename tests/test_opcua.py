@@ -353,3 +353,33 @@ def test_a_busy_opcua_port_is_one_clear_error():
         with pytest.raises(ValueError, match=f"--port {port}: Address already in use"):
             plc.start()
     assert not plc.plant.running  # nothing left stepping behind the refusal
+
+
+def test_a_speed_setpoint_ramps_on_by_its_acceleration_for_a_bounded_time(plc):
+    """A setpoint written with its acceleration: the drive ramps on past it by
+    a x EXTRAPOLATE_MAX_S at most (not for ever, if the next setpoint never comes), and
+    a ramp down ends at rest rather than reversing."""
+    from app.opcua.virtual_plc import EXTRAPOLATE_MAX_S
+
+    async def main() -> tuple[float, float]:
+        async with Client(plc.url, timeout=10) as c:
+            sp, acc = await node(c, "Bridge.SpeedSetpoint"), await node(c, "Bridge.AccelSetpoint")
+            speed, counter = await node(c, "Bridge.ActualSpeed"), await node(c, "Watchdog.Counter")
+            await acc.write_value(ua.Variant(0.5, ua.VariantType.Double))
+            await sp.write_value(ua.Variant(0.1, ua.VariantType.Double))
+            for k in range(1, 16):  # 1.5 s: far past the ramp-on time
+                await counter.write_value(ua.Variant(k, ua.VariantType.UInt32))
+                await asyncio.sleep(0.1)
+            up = await speed.read_value()
+            await acc.write_value(ua.Variant(-1.0, ua.VariantType.Double))
+            await sp.write_value(ua.Variant(0.02, ua.VariantType.Double))
+            lowest = 1.0
+            for k in range(16, 31):
+                await counter.write_value(ua.Variant(k, ua.VariantType.UInt32))
+                lowest = min(lowest, await speed.read_value())
+                await asyncio.sleep(0.1)
+            return up, lowest
+
+    up, lowest = asyncio.run(main())
+    assert up == pytest.approx(0.1 + 0.5 * EXTRAPOLATE_MAX_S, abs=1e-9)
+    assert lowest == 0.0  # 0.02 m/s ramped down at 1 m/s^2 stops at rest, not below

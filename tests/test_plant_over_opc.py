@@ -146,7 +146,7 @@ def test_a_plc_killed_mid_move_latches_our_side_within_half_a_second(tmp_path):
 def test_a_frozen_supervisor_is_stopped_by_the_plc_watchdog(tmp_path):
     from asyncua import Client, ua
 
-    plc, url = start_plc("--watchdog-s", "0.3")
+    plc, url = start_plc()  # its default watchdog
     ext, urls = start_serve(tmp_path / "plc", "--plant", url)
     try:
         rest(urls, "POST", "/api/pendant/press", {"axis": "bridge", "direction": 1, "hold_s": 30})
@@ -166,9 +166,10 @@ def test_a_frozen_supervisor_is_stopped_by_the_plc_watchdog(tmp_path):
                     await asyncio.sleep(0.01)
                 stopped = time.monotonic() - frozen
                 tripped = await c.get_node(ua.NodeId("Watchdog.Tripped", idx)).read_value()
-                return stopped, tripped
+                watchdog = await c.get_node(ua.NodeId("Watchdog.TimeS", idx)).read_value()
+                return stopped, tripped, watchdog
 
-        stopped, tripped = asyncio.run(watch())
+        stopped, tripped, watchdog = asyncio.run(watch())
     finally:
         os.kill(ext.pid, signal.SIGCONT)
         stop_serve(ext)
@@ -178,7 +179,8 @@ def test_a_frozen_supervisor_is_stopped_by_the_plc_watchdog(tmp_path):
     assert tripped is True
     # the watchdog, one PLC read (10 ms), one of our exchanges (10 ms), then the stop
     # from full speed at max_accel
-    assert stopped <= 0.3 + lim.max_velocity / lim.max_accel + 0.1
+    assert stopped <= watchdog + lim.max_velocity / lim.max_accel + 0.1
+    assert stopped >= watchdog - 0.05  # the watchdog, not something sooner, stopped it
 
 
 def test_the_link_round_trip_is_under_50_ms():

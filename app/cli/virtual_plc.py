@@ -27,7 +27,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--preset", default="nominal", metavar="NAME",
                    help="nominal, study, study-measured or a saved preset")  # fmt: skip
     p.add_argument("--watchdog-s", type=float, default=None, metavar="S",
-                   help="the watchdog time (default 0.3 s; 0.05-10)")  # fmt: skip
+                   help="the watchdog time (default 1 s; 0.05-10)")  # fmt: skip
     p.add_argument("--noise-deg", type=float, default=0.0, metavar="DEG",
                    help="noise on the measured angles, deg (default 0: exact)")  # fmt: skip
     p.add_argument("--seed", type=int, default=None, help="the noise's seed")

@@ -6,7 +6,8 @@ shapers, follow-hoisting, studies and identification run unchanged:
 
 - the drive chain's accelerations are integrated into the commanded drive positions
   and speeds (`dp`, `dv`), exactly as the simulator integrates its kinematic drives,
-  and `dv` leaves as the speed setpoints, bounded by the crane's limits;
+  and `dv` leaves as the speed setpoints, bounded by the crane's limits, with the
+  acceleration beside it (a drive ramps on through a late setpoint);
 - what the scene, the plots and trials read (`pose()`, `y`, `tensions`) is the PLC's
   measured state: its trolley and bridge positions, cable lengths and angles (and, from
   a simulated PLC, the payload body itself);
@@ -85,7 +86,9 @@ class ExternalPlant:
             self.dv += row * h
         self.t += len(a) * h
         v = np.clip(self.dv, -self._vmax, self._vmax) + self._trim()
-        self.link.send({ch: float(v[i]) for ch, i in DRIVE_INDEX.items()})
+        last = a[-1] if len(a) else np.zeros(6)  # the ramp the drives are on now
+        self.link.send({ch: float(v[i]) for ch, i in DRIVE_INDEX.items()},
+                       {ch: float(last[i]) for ch, i in DRIVE_INDEX.items()})  # fmt: skip
         return len(a)
 
     def _trim(self) -> np.ndarray:

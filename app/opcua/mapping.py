@@ -11,20 +11,23 @@ from pathlib import Path
 from app.opcua.names import ANGLES, DEVICES, NAMESPACE_URI, angle_node
 
 CHANNELS = tuple(ch for ch, _ in DEVICES.values())
-_KEYS = {"namespace", "setpoints", "positions", "speeds", "angles", "cable_lengths",
+_KEYS = {"namespace", "setpoints", "accels", "positions", "speeds", "angles", "cable_lengths",
          "watchdog", "body_state", "reset", "hoist_lowering_positive"}  # fmt: skip
 
 
 @dataclass(frozen=True)
 class NodeMap:
     """NodeId strings in `namespace` (a URI); every channel needs a setpoint, a position
-    and a speed. angles: any of ANGLES (missing ones read 0); body_state: the payload
-    body's 13-vector (position, quaternion w x y z, rates), which only a simulated crane
-    has; watchdog: a counter we change every exchange; reset: a method on its parent
-    object that clears the PLC's latched stop."""
+    and a speed. accels: optional, every channel's commanded acceleration beside its
+    speed, so a drive ramps on between two late setpoints; angles: any of ANGLES
+    (missing ones read 0); body_state: the payload body's 13-vector (position,
+    quaternion w x y z, rates), which only a simulated crane has; watchdog: a counter
+    we change every exchange; reset: a method on its parent object that clears the
+    PLC's latched stop."""
 
     namespace: str = NAMESPACE_URI
     setpoints: dict[str, str] = field(default_factory=dict)
+    accels: dict[str, str] = field(default_factory=dict)  # acceleration feed-forward, m/s^2
     positions: dict[str, str] = field(default_factory=dict)
     speeds: dict[str, str] = field(default_factory=dict)
     angles: dict[str, str] = field(default_factory=dict)
@@ -46,6 +49,7 @@ def virtual_plc_map() -> NodeMap:
     dev = {ch: d for d, (ch, _) in DEVICES.items()}
     return NodeMap(
         setpoints={c: f"{dev[c]}.SpeedSetpoint" for c in CHANNELS},
+        accels={c: f"{dev[c]}.AccelSetpoint" for c in CHANNELS},
         positions={c: f"{dev[c]}.ActualPosition" for c in CHANNELS},
         speeds={c: f"{dev[c]}.ActualSpeed" for c in CHANNELS},
         angles={a: angle_node(a) for a in ANGLES},
@@ -58,8 +62,8 @@ def virtual_plc_map() -> NodeMap:
 
 def map_json(m: NodeMap) -> str:
     """The mapping as the JSON file load_map reads (a template for a real PLC's names)."""
-    out = {"namespace": m.namespace, "setpoints": m.setpoints, "positions": m.positions,
-           "speeds": m.speeds, "angles": m.angles}  # fmt: skip
+    out = {"namespace": m.namespace, "setpoints": m.setpoints, "accels": m.accels,
+           "positions": m.positions, "speeds": m.speeds, "angles": m.angles}  # fmt: skip
     for key in ("cable_lengths", "watchdog", "body_state", "reset"):
         if getattr(m, key) is not None:
             out[key] = getattr(m, key)
@@ -88,12 +92,22 @@ def load_map(path: str | Path | None) -> NodeMap:
         given = raw.get(key)
         if not isinstance(given, dict) or set(given) != set(CHANNELS):
             raise ValueError(f"{where}: {key} must name a node for each of {', '.join(CHANNELS)}")
+    accels = raw.get("accels", {})
+    if not isinstance(accels, dict) or (accels and set(accels) != set(CHANNELS)):
+        raise ValueError(f"{where}: accels, if given, must name a node for each of "
+                         f"{', '.join(CHANNELS)}")  # fmt: skip
     angles = raw.get("angles", {})
     if not isinstance(angles, dict) or not set(angles) <= set(ANGLES):
         raise ValueError(f"{where}: angles may name {', '.join(ANGLES)} only")
-    names = [*raw["setpoints"].values(), *raw["positions"].values(), *raw["speeds"].values(),
-             *angles.values()] + [raw[k] for k in ("cable_lengths", "watchdog", "body_state",
-                                                   "reset", "namespace") if k in raw]  # fmt: skip
+    singles = ("cable_lengths", "watchdog", "body_state", "reset", "namespace")
+    names = [
+        *raw["setpoints"].values(),
+        *raw["positions"].values(),
+        *raw["speeds"].values(),
+        *accels.values(),
+        *angles.values(),
+        *(raw[k] for k in singles if k in raw),
+    ]
     bad = next((n for n in names if not isinstance(n, str) or not n.strip() or len(n) > 200), 0)
     if bad != 0:
         raise ValueError(f"{where}: a node name is a non-empty string of at most 200, got {bad!r}")
@@ -103,6 +117,7 @@ def load_map(path: str | Path | None) -> NodeMap:
     return NodeMap(
         namespace=raw.get("namespace", NAMESPACE_URI),
         setpoints=dict(raw["setpoints"]),
+        accels=dict(accels),
         positions=dict(raw["positions"]),
         speeds=dict(raw["speeds"]),
         angles=dict(angles),

@@ -19,7 +19,9 @@ from dataclasses import dataclass, field
 from app.opcua.mapping import CHANNELS, NodeMap
 
 LINK_PERIOD_S = 0.01  # one exchange (write + read) every 10 ms
-LINK_TIMEOUT_S = 0.3  # no good exchange for this long: the link is lost
+# a request unanswered for this long: the link is lost. It counts the PLC's silence, not
+# our own stalls: a process the machine did not run for a moment sent nothing to wait on
+LINK_TIMEOUT_S = 0.5
 CONNECT_TIMEOUT_S = 5.0  # an unreachable endpoint fails in this long, never hangs
 PASSWORD_ENV = "DUALHOIST_PLANT_PASSWORD"  # the PLC's password, for --plant-user
 
@@ -48,6 +50,8 @@ class PlcLink:
         self._user, self._password = user, password
         self._lock = threading.Lock()
         self._setpoints = dict.fromkeys(CHANNELS, 0.0)
+        self._accels = dict.fromkeys(CHANNELS, 0.0)
+        self._pending = 0.0  # time.monotonic() the unanswered request left, 0: none
         self._measured: Measured | None = None
         self._last_ok = 0.0
         self._failure = ""  # why the link ended ('link_lost: URL: cause'), '' while up
@@ -62,13 +66,16 @@ class PlcLink:
         self._sent_at: dict[str, float] = {}
 
     # -- the physics thread's side ----------------------------------------------------
-    def send(self, setpoints: dict[str, float]) -> None:
+    def send(self, setpoints: dict[str, float], accels: dict[str, float] | None = None) -> None:
+        """Speeds (m/s) and, where mapped, their accelerations (m/s^2) for the next
+        exchange."""
         now = time.monotonic()
         with self._lock:
             for ch, v in setpoints.items():
                 if self._setpoints[ch] == 0.0 and v != 0.0:
                     self._sent_at.setdefault(ch, now)  # a start: time it to the feedback
                 self._setpoints[ch] = v
+                self._accels[ch] = 0.0 if accels is None else accels.get(ch, 0.0)
 
     def measured(self) -> Measured | None:
         return self._measured
@@ -77,9 +84,10 @@ class PlcLink:
         """'' while the link answers, else why it is lost ('link_lost: ...')."""
         if self._failure:
             return self._failure
-        age = time.monotonic() - self._last_ok
+        pending = self._pending
+        age = time.monotonic() - pending if pending else 0.0
         if age > LINK_TIMEOUT_S:
-            return f"link_lost: no answer from {self.url} for {age:.2f} s"
+            return f"link_lost: {self.url}: no answer for {age:.2f} s"
         return ""
 
     # -- lifetime ---------------------------------------------------------------------
@@ -160,8 +168,8 @@ class PlcLink:
                 await n.read_value()
             except Exception:  # noqa: BLE001 - asyncua raises a status per bad node
                 raise ValueError(f"the PLC has no readable node {name!r}") from None
-        writes = [node(m.setpoints[c]) for c in CHANNELS]
-        wnames = [m.setpoints[c] for c in CHANNELS]
+        wnames = [m.setpoints[c] for c in CHANNELS] + [m.accels[c] for c in m.accels]
+        writes = [node(n) for n in wnames]
         if m.watchdog:
             writes.append(node(m.watchdog))
             wnames.append(m.watchdog)
@@ -186,15 +194,17 @@ class PlcLink:
         while self._running:
             t0 = time.monotonic()
             with self._lock:
-                sp = dict(self._setpoints)
+                sp, acc = dict(self._setpoints), dict(self._accels)
             flip = {c: sign if c.startswith("hoist") else 1.0 for c in CHANNELS}
-            values = [ua.DataValue(ua.Variant(sp[c] * flip[c], ua.VariantType.Double))
-                      for c in CHANNELS]  # fmt: skip
+            out = [sp[c] * flip[c] for c in CHANNELS] + [acc[c] * flip[c] for c in m.accels]
+            values = [ua.DataValue(ua.Variant(x, ua.VariantType.Double)) for x in out]
             if m.watchdog:
                 counter = (counter + 1) % 2**32
                 values.append(ua.DataValue(ua.Variant(counter, ua.VariantType.UInt32)))
+            self._pending = time.monotonic()
             await client.write_values(writes, values)
             await self._read_into(client, reads, sign)
+            self._pending = 0.0
             self._last_ok = time.monotonic()
             await asyncio.sleep(max(0.0, LINK_PERIOD_S - (time.monotonic() - t0)))
 

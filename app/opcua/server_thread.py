@@ -151,6 +151,13 @@ class OpcServerThread:
         self._values[path] = value
         return node
 
+    def _read_stamped(self, path: str) -> tuple[object, float | None]:
+        """A node's value and when a client wrote it (epoch s; None if not stamped)."""
+        node, _ = self._nodes[path]
+        dv = self._server.read_attribute_value(node.nodeid)
+        stamp = dv.ServerTimestamp or dv.SourceTimestamp
+        return dv.Value.Value, None if stamp is None else stamp.timestamp()
+
     def _read(self, path: str) -> object:
         """A node's value as a client last wrote it (local: no round trip)."""
         node, _ = self._nodes[path]

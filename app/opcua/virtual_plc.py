@@ -1,8 +1,10 @@
 """`dualhoist virtual-plc`: the simulated crane behind the interface a crane PLC offers
 a supervisory system, to develop and test against before a real one.
 
-In: a speed setpoint per axis (m/s; hoists: the cable's rate, + = longer) and a
-watchdog counter the client must change at least every WATCHDOG_S. Out: each axis'
+In: a speed setpoint per axis (m/s; hoists: the cable's rate, + = longer), optionally
+its acceleration (m/s^2: between two setpoints the drive ramps on, for at most
+EXTRAPOLATE_MAX_S, so a late one does not hold the speed), and a watchdog counter the
+client must change at least every WATCHDOG_S. Out: each axis'
 actual position and speed, the payload's angles (rad: exact, or with Gaussian noise of
 --noise-deg per sample, as an angle sensor's), the cable lengths, the load each hoist
 carries (tension / g, as a load cell reads it), and the PLC's status.
@@ -28,7 +30,13 @@ from app.opcua.server_thread import OpcServerThread
 from plant import CraneConfig, Simulator
 from plant.drives import crane_servos
 
-WATCHDOG_S = 0.3  # the counter must change this often, or the PLC stops the crane
+# the counter must change this often, or the PLC stops the crane: 1 s, a usual setting
+# for a supervisor's link (on a loaded 2-core machine a Python supervisor can pause for
+# tenths of a second without being gone)
+WATCHDOG_S = 1.0
+# a speed setpoint comes with its acceleration: between two exchanges the drive ramps on
+# from the last one for at most this long (a late setpoint does not hold the speed)
+EXTRAPOLATE_MAX_S = 0.1
 PLC_UPDATE_HZ = 100.0  # inputs read and outputs written per second
 RATE_HZ = 1000.0  # plant steps per second
 G = 9.80665
@@ -46,18 +54,24 @@ class PlantDrives:
         self._rate = rate_hz
         self._lock = threading.Lock()
         self._setpoints = dict.fromkeys(DRIVE_INDEX, 0.0)
+        self._accels = dict.fromkeys(DRIVE_INDEX, 0.0)
+        self._stamps = dict.fromkeys(DRIVE_INDEX, 0.0)  # epoch s each setpoint was written
         self._stopping = False  # full deceleration to rest, setpoints ignored
         self._status = "ok"
         self._running = False
         self._thread: threading.Thread | None = None
 
-    def command(self, setpoints: dict[str, float]) -> None:
-        """New setpoints (m/s), bounded by each drive's speed; a non-finite one is 0."""
+    def command(self, setpoints: dict[str, tuple[float, float, float]]) -> None:
+        """New setpoints per channel: (speed m/s, its acceleration m/s^2, the epoch time
+        it was written), bounded by the drive's limits; a non-finite value is 0."""
         with self._lock:
-            for ch, v in setpoints.items():
-                vmax = self._servos[ch].max_velocity
+            for ch, (v, a, stamp) in setpoints.items():
+                servo = self._servos[ch]
                 v = float(v) if math.isfinite(v) else 0.0
-                self._setpoints[ch] = max(-vmax, min(vmax, v))
+                a = float(a) if math.isfinite(a) else 0.0
+                self._setpoints[ch] = max(-servo.max_velocity, min(servo.max_velocity, v))
+                self._accels[ch] = max(-servo.max_accel, min(servo.max_accel, a))
+                self._stamps[ch] = stamp
 
     def stop_all(self, why: str) -> None:
         """Stop every axis at full deceleration and latch `why` (until reset)."""
@@ -72,6 +86,7 @@ class PlantDrives:
             if self._sim.status == "ok":
                 self._stopping, self._status = False, "ok"
                 self._setpoints = dict.fromkeys(DRIVE_INDEX, 0.0)
+                self._accels = dict.fromkeys(DRIVE_INDEX, 0.0)
 
     def state(self) -> dict:
         with self._lock:
@@ -105,9 +120,18 @@ class PlantDrives:
     def _steps(self, n: int) -> None:
         sim, h = self._sim, self._h
         a = np.zeros(6)
-        for _ in range(n):
+        now = time.time()
+        for k in range(n):
             for ch, i in DRIVE_INDEX.items():
-                target = 0.0 if self._stopping else self._setpoints[ch]
+                if self._stopping:
+                    target = 0.0
+                else:  # the setpoint, ramped on by its acceleration since it was written
+                    age = min(max(now - self._stamps[ch] - (n - 1 - k) * h, 0.0),
+                              EXTRAPOLATE_MAX_S)  # fmt: skip
+                    v0 = self._setpoints[ch]
+                    target = v0 + self._accels[ch] * age
+                    if v0 * target < 0:  # a ramp down ends at rest, never reverses
+                        target = 0.0
                 a[i] = self._servos[ch].accel_at(target, h, float(sim.dp[i]), float(sim.dv[i]))
             a[1] = a[0]  # one rigid bridge
             if sim.step(a, h) != "ok":
@@ -178,6 +202,7 @@ class VirtualPlc(OpcServerThread):
             d = await self._object(plc, dev, dev)
             await self._var(d, f"{dev}.MotionDeviceCategory", CATEGORY[category])
             await self._var(d, f"{dev}.SpeedSetpoint", 0.0, writable=True)
+            await self._var(d, f"{dev}.AccelSetpoint", 0.0, writable=True)
             await self._var(d, f"{dev}.ActualPosition", 0.0)
             await self._var(d, f"{dev}.ActualSpeed", 0.0)
             if category == "HOIST":
@@ -212,8 +237,11 @@ class VirtualPlc(OpcServerThread):
             self.plant.stop_all("watchdog")
         setpoints = {}
         for dev, (ch, _) in DEVICES.items():
-            v = self._read(f"{dev}.SpeedSetpoint")
-            setpoints[ch] = float(v) if isinstance(v, int | float) else 0.0
+            v, stamp = self._read_stamped(f"{dev}.SpeedSetpoint")
+            a = self._read(f"{dev}.AccelSetpoint")
+            setpoints[ch] = (float(v) if isinstance(v, int | float) else 0.0,
+                             float(a) if isinstance(a, int | float) else 0.0,
+                             time.time() if stamp is None else stamp)  # fmt: skip
         self.plant.command(setpoints)
 
     def _refresh(self) -> None:
