@@ -222,7 +222,7 @@ class Runtime(PhysicsLoop, LiveFollow, TrialFace):
         rate_hz: float = 1000.0,
         build_mode_map: Callable[[CraneConfig], ModeMap] | None = None,
         clock: Callable[[], float] = time.monotonic,
-        plant: Callable[[CraneConfig], Simulator] | None = None,
+        plant: Callable[[CraneConfig], object] | None = None,
     ) -> None:
         """build_mode_map: how to build a configuration's ModeMap (the server builds it
         in a child process); without one the modes follow hoisting by exact analyses.
