@@ -284,3 +284,39 @@ def test_the_printed_map_is_a_template_load_map_reads_back(tmp_path):
     f = tmp_path / "plc.json"
     f.write_text(r.stdout)
     assert load_map(f) == virtual_plc_map()  # every field, as the default mapping has it
+
+
+def test_a_new_serve_takes_over_a_plc_its_last_run_left_tripped(tmp_path):
+    """Quitting `serve --plant` silences the link, so the PLC's watchdog trips and
+    latches; the next `serve --plant` clears that as it takes over, and drives."""
+    from asyncua import Client, ua
+
+    plc, url = start_plc()
+    try:
+        first, _ = start_serve(tmp_path / "a", "--plant", url)
+        stop_serve(first)
+
+        async def tripped() -> bool:
+            async with Client(url, timeout=10) as c:
+                idx = await c.get_namespace_index("urn:dualhoist:crane")
+                node = c.get_node(ua.NodeId("Watchdog.Tripped", idx))
+                t0 = time.monotonic()
+                while not await node.read_value():
+                    if time.monotonic() - t0 > 5:
+                        return False
+                    await asyncio.sleep(0.05)
+                return True
+
+        assert asyncio.run(tripped())  # the PLC latched when the first run went silent
+        ext, urls = start_serve(tmp_path / "b", "--plant", url)
+        try:
+            x0 = rest(urls, "GET", "/api/state")["trolleys"]["trolley1"][0]
+            rest(urls, "POST", "/api/pendant/press", {"axis": "bridge", "direction": 1,
+                                                      "hold_s": 2})  # fmt: skip
+            until(lambda: rest(urls, "GET", "/api/state")["trolleys"]["trolley1"][0] > x0 + 0.05,
+                  10, "the measured crane to move")  # fmt: skip
+        finally:
+            stop_serve(ext)
+    finally:
+        plc.kill()
+        plc.wait()

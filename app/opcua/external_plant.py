@@ -152,14 +152,22 @@ def _rotation(beta: float, gamma: float, psi: float) -> np.ndarray:
 
 class PlantBehindOpc:
     """The runtime's plant factory for `serve --plant`: every configuration (a new one, a
-    trial's, a reset) gets a view on the one link. A view built after the link was lost
-    reconnects first and clears the PLC's latched stop: that is what Reset means here."""
+    trial's, a reset) gets a view on the one link. The first view, and one built after
+    the link was lost (a reset), clear the PLC's latched stop; the latter reconnects
+    first: that is what Reset means here."""
 
     def __init__(self, link: PlcLink) -> None:
         self.link = link
+        self._taken_over = False
 
     def __call__(self, c: CraneConfig) -> ExternalPlant:
-        if not self.link.alive:
+        if not self._taken_over:
+            # the supervisor before us (our own last run, whose exit tripped the PLC's
+            # watchdog) left its stop latched: taking over at rest, with zero setpoints,
+            # we clear it, or nothing would move and nothing would say why
+            self._taken_over = True
+            self.link.reset_plc()
+        elif not self.link.alive:
             try:
                 self.link.connect()
                 self.link.reset_plc()
