@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import asyncio
 import json
-import math
 import os
 import signal
 import socket
@@ -16,16 +15,14 @@ import time
 import urllib.request
 
 import pytest
+from asyncua import Client, ua
 from serving import start_serve, stop_serve
 
-asyncua = pytest.importorskip("asyncua")  # a dependency of the app: always there
-from asyncua import Client, ua  # noqa: E402
-
-from app.live.limits import REST_LEASE_S  # noqa: E402
-from app.opcua.names import NAMESPACE_URI  # noqa: E402
-from app.opcua.security import PASSWORD_ENV  # noqa: E402
-from app.opcua.virtual_plc import VirtualPlc  # noqa: E402
-from plant import nominal  # noqa: E402
+from app.live.limits import MAX_HOLD_S, REST_LEASE_S
+from app.opcua.names import NAMESPACE_URI
+from app.opcua.security import PASSWORD_ENV
+from app.opcua.virtual_plc import VirtualPlc
+from plant import nominal
 
 # one worker runs the module: its servers start once, not once per xdist worker
 pytestmark = pytest.mark.xdist_group("opcua")
@@ -168,19 +165,24 @@ def test_renew_keeps_an_opcua_hold_and_bad_arguments_are_refused(crane_opc):
             held_speed = await speed.read_value()
             await call(c, "Release", ua.Variant("bridge", ua.VariantType.String))
             await until(lambda: _eq(speed, 0.0), 5, "the release")
-            try:
-                await call(c, "Press", *press_args("sideways", 1))
-                code = "accepted"
-            except ua.UaStatusCodeError as exc:
-                code = "invalid" if exc.code == ua.StatusCodes.BadInvalidArgument else str(exc)
-            return held_speed, code
+            codes = []
+            for args in (("sideways", 1), ("bridge", 2), ("bridge", 1, MAX_HOLD_S + 1),
+                         ("bridge", 1, -0.5)):  # fmt: skip
+                try:
+                    await call(c, "Press", *press_args(*args))
+                    codes.append("accepted")
+                except ua.UaStatusCodeError as exc:
+                    bad = exc.code == ua.StatusCodes.BadInvalidArgument
+                    codes.append("invalid" if bad else str(exc))
+            return held_speed, codes
 
-    held_speed, code = asyncio.run(main())
+    held_speed, codes = asyncio.run(main())
     assert held_speed < -0.1  # renewed past four leases: still moving, -x
-    assert code == "invalid"
+    assert codes == ["invalid"] * 4  # an axis, a direction, a lease over the cap, below 0
+    assert api_get(urls, "/api/state")["pendant"]["held"] == []  # none of them holds
     events = api_get(urls, f"/api/pendant/events?since={since}")["events"]
-    refused = [e for e in events if e["action"] == "refused" and e["source"] == "opcua"]
-    assert refused and "sideways" in refused[-1]["detail"]
+    refused = [e["detail"] for e in events if e["action"] == "refused" and e["source"] == "opcua"]
+    assert len(refused) == 4 and "sideways" in refused[0]
 
 
 def test_an_anonymous_or_wrong_password_session_is_refused(crane_opc):
@@ -341,7 +343,6 @@ def test_a_silent_supervisor_trips_the_plc_watchdog(plc, tmp_path):
     assert stopped >= plc.watchdog_s - 0.05 + decel * 0.9
     assert latched_speed == 0.0
     assert moving > 0.1  # after Reset, the setpoint drives again
-    assert math.isfinite(stopped)
 
 
 def test_a_busy_opcua_port_is_one_clear_error():
@@ -383,3 +384,23 @@ def test_a_speed_setpoint_ramps_on_by_its_acceleration_for_a_bounded_time(plc):
     up, lowest = asyncio.run(main())
     assert up == pytest.approx(0.1 + 0.5 * EXTRAPOLATE_MAX_S, abs=1e-9)
     assert lowest == 0.0  # 0.02 m/s ramped down at 1 m/s^2 stops at rest, not below
+
+
+def test_the_plc_reset_is_refused_while_the_crane_moves(plc):
+    async def main() -> str:
+        async with Client(plc.url, timeout=10) as c:
+            sp, speed = await node(c, "Bridge.SpeedSetpoint"), await node(c, "Bridge.ActualSpeed")
+            counter = await node(c, "Watchdog.Counter")
+            await sp.write_value(ua.Variant(0.2, ua.VariantType.Double))
+            k = 0
+            while await speed.read_value() < 0.1:  # under way
+                k += 1
+                await counter.write_value(ua.Variant(k, ua.VariantType.UInt32))
+                await asyncio.sleep(0.02)
+            try:
+                await (await node(c, "PLC")).call_method(await node(c, "PLC.Reset"))
+                return "accepted"
+            except ua.UaStatusCodeError as exc:
+                return "invalid" if exc.code == ua.StatusCodes.BadInvalidArgument else str(exc)
+
+    assert asyncio.run(main()) == "invalid"

@@ -97,6 +97,7 @@ from shapers import (
 __all__ = [
     "CHANNELS",
     "COLUMN",
+    "DRIVE_INDEX",
     "HISTORY_COLUMNS",
     "SNAPSHOT_HZ",
     "ConflictError",

@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
-from app.live.limits import MAX_HOLD_S, REST_LEASE_S
+from app.live.limits import REST_LEASE_S
 from app.opcua.names import (
     ANGLES,
     AXIS_FUNCTION,
@@ -29,7 +29,7 @@ from app.opcua.names import (
 from app.opcua.security import OpcCredentials
 from app.opcua.server_thread import OpcServerThread
 
-OPCUA_LEASE_S = REST_LEASE_S  # a press without its own lease lives this long unrenewed
+OPCUA_LEASE_S = REST_LEASE_S  # a press with LeaseS 0 gets the pendant's default lease
 UPDATE_HZ = 20.0  # address-space writes per second (a subscription's fastest rate)
 SOURCE = "opcua"  # the pendant log's name for this surface
 G = 9.80665  # m/s^2: a load cell reads tension / g
@@ -99,9 +99,7 @@ class CraneOpcServer(OpcServerThread):
 
     def _press(self, axis: str, direction: int, lease_s: float) -> bool:
         a, unit = pendant_axis(axis)
-        lease = OPCUA_LEASE_S if not lease_s or lease_s <= 0 else float(lease_s)
-        if not math.isfinite(lease) or lease > MAX_HOLD_S:
-            raise ValueError(f"LeaseS must be within 0-{MAX_HOLD_S:g} s, got {lease_s!r}")
+        lease = None if lease_s == 0 else float(lease_s)  # 0: the default; bounds: the pendant's
         return bool(self._rt.press(a, int(direction), unit, source=SOURCE, hold_s=lease))
 
     def _renew(self) -> None:

@@ -20,12 +20,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from app.live.runtime import DRIVE_INDEX
 from app.opcua.mapping import CHANNELS
 from app.opcua.plc_link import PlcLink
 from plant import CraneConfig, equilibrium
 from plant.geometry import crane_pose, matrix_to_quat
 
-DRIVE_INDEX = {"bridge": 0, "trolley_1": 2, "trolley_2": 3, "hoist_1": 4, "hoist_2": 5}
 # Streamed speeds integrate to a slightly different end than the commanded one (each is
 # held for a link period): measured 0.6-2 mm on a 1.2 m step. At rest, a slow position
 # trim closes that gap: 2 /s (a 0.5 s time constant, far from the 20 ms loop delay), at
@@ -81,10 +81,12 @@ class ExternalPlant:
             self.link.send(dict.fromkeys(CHANNELS, 0.0))
             return 0
         a = np.asarray(accels, float)
-        for row in a:  # the simulator's own drive update (plant.kernel.rk4_step)
-            self.dp += self.dv * h + 0.5 * row * h * h
-            self.dv += row * h
-        self.t += len(a) * h
+        n = len(a)
+        # the simulator's drive update (plant.kernel.rk4_step) summed over the batch:
+        # x_n = x_0 + n h v_0 + h^2 sum_k (n - k - 1/2) a_k, v_n = v_0 + h sum_k a_k
+        self.dp += n * h * self.dv + h * h * ((n - np.arange(n) - 0.5) @ a)
+        self.dv += h * a.sum(axis=0)
+        self.t += n * h
         v = np.clip(self.dv, -self._vmax, self._vmax) + self._trim()
         last = a[-1] if len(a) else np.zeros(6)  # the ramp the drives are on now
         self.link.send({ch: float(v[i]) for ch, i in DRIVE_INDEX.items()},

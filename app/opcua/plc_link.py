@@ -14,6 +14,7 @@ import contextlib
 import math
 import threading
 import time
+from collections import deque
 from dataclasses import dataclass, field
 
 from app.opcua.mapping import CHANNELS, NodeMap
@@ -53,16 +54,15 @@ class PlcLink:
         self._accels = dict.fromkeys(CHANNELS, 0.0)
         self._pending = 0.0  # time.monotonic() the unanswered request left, 0: none
         self._measured: Measured | None = None
-        self._last_ok = 0.0
         self._failure = ""  # why the link ended ('link_lost: URL: cause'), '' while up
         self._cause = ""
         self._ready = threading.Event()
         self._running = False
         self._thread: threading.Thread | None = None
         self._loop: asyncio.AbstractEventLoop | None = None
-        self._client = None
         self._reset_node = None
-        self.round_trips: list[float] = []  # setpoint change -> measured speed moved, s
+        # setpoint start -> measured speed moved, s: the last 1000 (a long run keeps no more)
+        self.round_trips: deque[float] = deque(maxlen=1000)
         self._sent_at: dict[str, float] = {}
 
     # -- the physics thread's side ----------------------------------------------------
@@ -93,6 +93,7 @@ class PlcLink:
     # -- lifetime ---------------------------------------------------------------------
     def connect(self) -> None:
         self._failure = ""
+        self._pending = 0.0  # a dead link's unanswered request is not this one's
         self._ready.clear()
         self._running = True
         self._thread = threading.Thread(target=self._thread_main, name="dualhoist-plc-link",
@@ -188,14 +189,13 @@ class PlcLink:
         m = self.nodes
         sign = 1.0 if m.hoist_lowering_positive else -1.0
         counter = 0
-        self._last_ok = time.monotonic()
+        flip = {c: sign if c.startswith("hoist") else 1.0 for c in CHANNELS}
         await self._read_into(client, reads, sign)
         self._ready.set()
         while self._running:
             t0 = time.monotonic()
             with self._lock:
                 sp, acc = dict(self._setpoints), dict(self._accels)
-            flip = {c: sign if c.startswith("hoist") else 1.0 for c in CHANNELS}
             out = [sp[c] * flip[c] for c in CHANNELS] + [acc[c] * flip[c] for c in m.accels]
             values = [ua.DataValue(ua.Variant(x, ua.VariantType.Double)) for x in out]
             if m.watchdog:
@@ -205,7 +205,6 @@ class PlcLink:
             await client.write_values(writes, values)
             await self._read_into(client, reads, sign)
             self._pending = 0.0
-            self._last_ok = time.monotonic()
             await asyncio.sleep(max(0.0, LINK_PERIOD_S - (time.monotonic() - t0)))
 
     async def _read_into(self, client, reads, sign: float) -> None:  # noqa: ANN001

@@ -24,6 +24,7 @@ import time
 
 import numpy as np
 
+from app.live.runtime import DRIVE_INDEX  # each channel's place in the plant's drives
 from app.opcua.names import ANGLES, CATEGORY, DEVICES, angle_node
 from app.opcua.security import OpcCredentials
 from app.opcua.server_thread import OpcServerThread
@@ -40,7 +41,6 @@ EXTRAPOLATE_MAX_S = 0.1
 PLC_UPDATE_HZ = 100.0  # inputs read and outputs written per second
 RATE_HZ = 1000.0  # plant steps per second
 G = 9.80665
-DRIVE_INDEX = {"bridge": 0, "trolley_1": 2, "trolley_2": 3, "hoist_1": 4, "hoist_2": 5}
 
 
 class PlantDrives:
@@ -81,8 +81,11 @@ class PlantDrives:
                 self._status = why
 
     def reset(self) -> None:
-        """Clear a latched stop once the crane is at rest (a plant fault stays)."""
+        """Clear a latched stop; ValueError while an axis still moves (a plant fault
+        stays: it is the plant's, and no reset mends it)."""
         with self._lock:
+            if np.any(self._sim.dv != 0.0):
+                raise ValueError("the crane is still stopping: reset once it is at rest")
             if self._sim.status == "ok":
                 self._stopping, self._status = False, "ok"
                 self._setpoints = dict.fromkeys(DRIVE_INDEX, 0.0)
@@ -224,8 +227,8 @@ class VirtualPlc(OpcServerThread):
         await self._add_method(plc, "PLC.Reset", self._reset, [], [], lambda why: None)
 
     def _reset(self) -> None:
+        self.plant.reset()  # refused (BadInvalidArgument) while the crane still moves
         self._tripped, self._armed = False, False
-        self.plant.reset()
 
     async def _take_writes(self) -> None:
         now = time.monotonic()
