@@ -278,7 +278,7 @@ class LiveIdentification:
         t_release = rt.sim_time + distance / rt.drive(self._channels()[0]).max_velocity
         if not rt.press(s.axis, direction, "both", source=SOURCE):
             raise IdentificationAbortedError("the pendant refused the move (e-stop latched)")
-        self._wait(lambda: rt.sim_time >= t_release)
+        self._wait(lambda: rt.sim_time >= t_release, sim_time=t_release)
         rt.release(s.axis, "both", source=SOURCE)
         self._wait(rt.at_rest)
 
@@ -374,8 +374,11 @@ class LiveIdentification:
             self._abort = "the crane was reset"
 
     def _wait(
-        self, until: Callable[[], bool], may_abort: bool = True, limit_s: float = 3600
-    ) -> None:
+        self, until: Callable[[], bool], may_abort: bool = True, limit_s: float = 3600,
+        sim_time: float | None = None,
+    ) -> None:  # fmt: skip
+        """Until `until()`; waiting for `sim_time` wakes on the physics' step past it, not
+        after a sleep (at 16x each 5 ms late is 80 ms of motion, 2.6 cm of travel)."""
         rt = self.rt
         start = time.monotonic()
         while not until():
@@ -388,7 +391,9 @@ class LiveIdentification:
                 raise IdentificationAbortedError("the crane's configuration was changed")
             if time.monotonic() - start > limit_s:
                 return
-            if rt.running:
+            if rt.running and sim_time is not None:
+                rt.state_after(sim_time, WAIT_S)
+            elif rt.running:
                 time.sleep(WAIT_S)
             else:
                 rt.advance(HEADLESS_STEP_S)
