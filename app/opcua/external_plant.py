@@ -86,6 +86,9 @@ class ExternalPlant:
         # x_n = x_0 + n h v_0 + h^2 sum_k (n - k - 1/2) a_k, v_n = v_0 + h sum_k a_k
         self.dp += n * h * self.dv + h * h * ((n - np.arange(n) - 0.5) @ a)
         self.dv += h * a.sum(axis=0)
+        # a stop summed in one go leaves rounding (1e-18 m/s), not 0: at rest is at rest,
+        # as the drive state reads it (the at-rest trim keys on it)
+        self.dv[np.abs(self.dv) < 1e-12] = 0.0
         self.t += n * h
         v = np.clip(self.dv, -self._vmax, self._vmax) + self._trim()
         last = a[-1] if len(a) else np.zeros(6)  # the ramp the drives are on now
