@@ -43,12 +43,12 @@ def rest(urls: dict, method: str, path: str, body: dict | None = None) -> dict:
         return json.loads(r.read())
 
 
-def until(cond, timeout: float, what: str) -> float:
+def until(cond, timeout: float, what: str, every: float = 0.01) -> float:
     t0 = time.monotonic()
     while time.monotonic() - t0 < timeout:
         if cond():
             return time.monotonic() - t0
-        time.sleep(0.01)
+        time.sleep(every)
     raise AssertionError(f"timed out after {timeout:g} s waiting for {what}")
 
 
@@ -76,7 +76,8 @@ def residual_sway_m(urls: dict, shaped: bool) -> float:
         done = ax["velocity"] == 0.0 and ax["steps_waiting"] == 0 and ax["position"] > c0 + 1
         return done and abs(s["trolleys"]["trolley1"][0] - x0 - STEP_M) < 5e-3
 
-    until(stopped, 30, "the step to end")
+    # (polled at 5 Hz: a state request is work for the server the move runs in)
+    until(stopped, 30, "the step to end", every=0.2)
     offsets = []
     t0 = time.monotonic()
     while time.monotonic() - t0 < 8.0:
@@ -90,9 +91,11 @@ def residual_sway_m(urls: dict, shaped: bool) -> float:
     return 0.5 * (max(offsets) - min(offsets))
 
 
-def sways(urls: dict) -> dict[str, float]:
-    shaped = residual_sway_m(urls, True)  # first: the unshaped one swings on for minutes
-    return {"shaped": shaped, "unshaped": residual_sway_m(urls, False)}
+def sways(urls: dict, shaped_moves: int = 1) -> dict[str, float]:
+    """The median residual of `shaped_moves` shaped steps (each from where the last
+    ended), then one unshaped (last: it swings on for minutes)."""
+    shaped = [residual_sway_m(urls, True) for _ in range(shaped_moves)]
+    return {"shaped": statistics.median(shaped), "unshaped": residual_sway_m(urls, False)}
 
 
 def test_the_same_shaped_step_on_a_plc_sways_as_on_the_simulation(tmp_path):
@@ -106,18 +109,26 @@ def test_the_same_shaped_step_on_a_plc_sways_as_on_the_simulation(tmp_path):
         ext, ext_urls = start_serve(tmp_path / "plc", "--plant", url)
         try:
             assert rest(ext_urls, "GET", "/api/state")["status"] == "ok"
-            on_plc = sways(ext_urls)
+            on_plc = sways(ext_urls, shaped_moves=3)
         finally:
             stop_serve(ext)
     finally:
         plc.kill()
         plc.wait()
+    print(f"residual sway, m: simulation {on_sim}, behind the PLC {on_plc}")
     # shaped, the step leaves next to no sway on either, the same within a millimetre
-    # (issue 31); unshaped, the PLC's crane swings as the simulation does: 19 cm, the same
-    # within 2 % (the link's 10 ms hold, its jitter and our 25 Hz sampling of the peaks)
+    # (issue 31). Across the link each of the shaper's 32 acceleration changes (8 impulses
+    # of 0.125 m/s^2 on each of 4 ramp ends) reaches the drive a little late, and the
+    # spread of that lateness leaves sway ~ 0.125 m/s^2 * lateness / omega (2.4 rad/s):
+    # 0.05 mm per millisecond each. A test host is no real-time controller: on a loaded
+    # one the OS stalls a process for 30-50 ms now and then (measured), and a move that
+    # catches one at a change sways 1.5-3 mm. So the PLC's figure is the median of three
+    # moves (the simulation's is exact in simulated time: one move).
     assert on_sim["unshaped"] > 0.01 and on_sim["shaped"] < 0.1 * on_sim["unshaped"]
     assert abs(on_plc["shaped"] - on_sim["shaped"]) <= 1e-3
-    assert on_plc["unshaped"] == pytest.approx(on_sim["unshaped"], rel=0.02)
+    # unshaped, the PLC's crane swings as the simulation does (19 cm; a stall at one of
+    # its four 1 m/s^2 ramp ends moves that by up to 1 m/s^2 * 40 ms / omega = 17 mm)
+    assert on_plc["unshaped"] == pytest.approx(on_sim["unshaped"], rel=0.1)
 
 
 def test_a_plc_killed_mid_move_latches_our_side_within_half_a_second(tmp_path):
@@ -320,3 +331,106 @@ def test_a_new_serve_takes_over_a_plc_its_last_run_left_tripped(tmp_path):
     finally:
         plc.kill()
         plc.wait()
+
+
+def _plc_in_process(c=None, watchdog_s: float = 5.0) -> tuple[VirtualPlc, PlcLink]:
+    plc = VirtualPlc(c or nominal(), "127.0.0.1", free_port(), watchdog_s=watchdog_s)
+    plc.start()
+    link = PlcLink(plc.url, virtual_plc_map())
+    link.connect()
+    return plc, link
+
+
+def test_a_real_crane_runs_on_the_wall_clock_no_pause_no_time_scale():
+    """Paused, the command would freeze while the drives run on at their last speed; at
+    16x it would ask 16 times the motion of the wall clock's: both refused, as is
+    stepping ahead. 1x stays allowed (it is what runs)."""
+    from app.live.runtime import Runtime
+    from app.live.trial_lock import ConflictError
+    from app.opcua.external_plant import PlantBehindOpc
+
+    plc, link = _plc_in_process()
+    try:
+        rt = Runtime(nominal(), plant=PlantBehindOpc(link))
+        assert rt.wall_clock_only
+        for refused in (rt.pause, lambda: rt.set_time_scale(4.0), lambda: rt.advance(0.1)):
+            with pytest.raises(ConflictError, match="wall clock"):
+                refused()
+        rt.set_time_scale(1.0)
+        assert not rt.paused and rt.time_scale == 1.0
+        assert not Runtime(nominal()).wall_clock_only  # the simulation pauses as ever
+    finally:
+        link.close()
+        plc.stop()
+
+
+def test_a_fault_on_our_side_stops_the_real_crane_at_once():
+    """A fault we latch (here a bug inside a physics batch) ends the batches: the crane's
+    drives must be told to stop, not left at their last speed until someone notices."""
+    from app.live.runtime import Runtime
+    from app.opcua.external_plant import ExternalPlant
+
+    class Failing(ExternalPlant):
+        armed = False
+
+        def run_steps(self, accels, h):  # noqa: ANN001, ANN201
+            if Failing.armed:
+                raise RuntimeError("a bug in a batch")
+            return super().run_steps(accels, h)
+
+    plc, link = _plc_in_process()
+    rt = Runtime(nominal(), plant=lambda c: Failing(c, link))
+    rt.start()
+    try:
+        assert rt.press("bridge", 1, hold_s=30)
+        until(lambda: plc.plant.state()["dv"][0] > 0.3, 10, "the bridge at full speed")
+        Failing.armed = True
+        until(lambda: rt.status.startswith("internal_error"), 2, "the fault")
+        t0 = time.monotonic()
+        until(lambda: plc.plant.state()["dv"][0] == 0.0, 5, "the crane to stop")
+        stopped = time.monotonic() - t0
+        tripped = plc.plant.state()["status"]
+    finally:
+        rt.stop()
+        link.close()
+        plc.stop()
+    lim = nominal().limits
+    # from full speed at max_accel, plus one exchange and one PLC read (10 ms each)
+    assert stopped <= lim.max_velocity / lim.max_accel + 0.1
+    assert tripped == "ok"  # stopped by our setpoints, not by its watchdog
+
+
+def test_quitting_serve_stops_the_crane_itself_not_by_the_plc_watchdog(tmp_path):
+    from asyncua import Client, ua
+
+    plc, url = start_plc("--watchdog-s", "5")  # a watchdog far slower than the stop
+    ext, urls = start_serve(tmp_path / "plc", "--plant", url)
+    try:
+        rest(urls, "POST", "/api/pendant/press", {"axis": "bridge", "direction": 1, "hold_s": 30})
+
+        async def watch() -> tuple[float, bool]:
+            async with Client(url, timeout=10) as c:
+                idx = await c.get_namespace_index("urn:dualhoist:crane")
+                speed = c.get_node(ua.NodeId("Bridge.ActualSpeed", idx))
+                t0 = time.monotonic()
+                while await speed.read_value() < 0.3:
+                    assert time.monotonic() - t0 < 10, "the bridge never got going"
+                    await asyncio.sleep(0.01)
+                ext.terminate()  # quit, as Ctrl-C or a service stop does
+                quit_at = time.monotonic()
+                while await speed.read_value() != 0.0:
+                    assert time.monotonic() - quit_at < 4.5, "nothing but the watchdog stops it"
+                    await asyncio.sleep(0.01)
+                stopped = time.monotonic() - quit_at
+                tripped = await c.get_node(ua.NodeId("Watchdog.Tripped", idx)).read_value()
+                return stopped, tripped
+
+        stopped, tripped = asyncio.run(watch())
+    finally:
+        stop_serve(ext)
+        plc.kill()
+        plc.wait()
+    lim = nominal().limits
+    assert tripped is False
+    # shutting down (the server, the scene, the physics) then the stop at max_accel
+    assert stopped <= 2.0 + lim.max_velocity / lim.max_accel

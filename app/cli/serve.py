@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import signal
 from pathlib import Path
 
 EPILOG = """Open the 3D scene (viser URL) to drive the crane with its pendant panel; the
@@ -237,6 +238,10 @@ def run(args: argparse.Namespace) -> int:
         print(f"dualhoist OPC UA:             {opc.url}", flush=True)
     if link is not None:
         print(f"dualhoist crane behind:       {link.url} (not the simulation)", flush=True)
+    # uvicorn shuts down on SIGTERM, then raises it again with the handler it found: the
+    # default one would end the process before the clean-up below (a real crane left at
+    # its last speed for the PLC's watchdog to stop), so that handler exits cleanly
+    signal.signal(signal.SIGTERM, _exit_on_term)
     try:
         server.run(sockets=[sock])
     finally:
@@ -245,5 +250,10 @@ def run(args: argparse.Namespace) -> int:
         vis.stop()
         rt.stop()
         if link is not None:
+            link.stop_drives()  # we stop the crane, not the PLC's watchdog a second later
             link.close()
     return 0
+
+
+def _exit_on_term(signum: int, frame: object) -> None:
+    raise SystemExit(0)  # a service stop is a normal end

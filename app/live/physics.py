@@ -18,6 +18,15 @@ import numpy as np
 from app.live.channels import run_ticks
 from app.live.limits import MAX_BATCH, SNAPSHOT_HZ, TIME_SCALE_RANGE, WAKE_SIM_S
 from app.live.pendant import StepRequest
+from app.live.trial_lock import ConflictError
+
+# A plant that is a real crane (serve --plant) runs on the wall clock: it cannot pause,
+# go faster or be stepped ahead, and it must be told to stop (a simulation just stops
+# being stepped). It says so by these two members; a Simulator has neither.
+#   plant.halt(why): command every drive to rest now (a fault latched on our side)
+#   plant.stream_s: the command leaves at least this often (wall s), so a shaped move's
+#   accelerations reach the drives within it of when they change
+WALL_CLOCK = "a real crane runs on the wall clock"
 
 
 class PhysicsLoop:
@@ -92,6 +101,9 @@ class PhysicsLoop:
         self._fault = why
         for ch in self._channels.values():
             ch.emergency_stop()
+        halt = getattr(self._sim, "halt", None)
+        if halt is not None:  # no more batches run: a real crane's drives stop now
+            halt(why)
         self._pendant.release()
         self._pendant.log("runtime", "fault", detail=why)
         self._bus.publish(self._fault_event(why))
@@ -101,6 +113,8 @@ class PhysicsLoop:
         `publish` False skips the snapshot (a headless study bot reads the pose itself
         and nobody watches: the snapshot would be a fifth of its time)."""
         with self._lock:
+            if self._on_wall_clock():
+                raise ConflictError(f"stepping ahead: {WALL_CLOCK}")
             self._run(int(round(seconds * self._rate_hz)))
             if publish:
                 self._publish()
@@ -119,8 +133,18 @@ class PhysicsLoop:
             self._thread.join(timeout=2)
             self._thread = None
 
+    def _on_wall_clock(self) -> bool:
+        return hasattr(self._sim, "stream_s")
+
+    @property
+    def wall_clock_only(self) -> bool:
+        """A real crane: no pause, no time scale but 1, no stepping ahead."""
+        return self._on_wall_clock()
+
     def pause(self) -> None:
         with self._lock:
+            if self._on_wall_clock():  # the command would freeze with the drives moving
+                raise ConflictError(f"pause: {WALL_CLOCK} (stop it with the pendant or e-stop)")
             self._paused = True
 
     def resume(self) -> None:
@@ -137,6 +161,8 @@ class PhysicsLoop:
             raise ValueError(f"time_scale: must be within {lo:g}-{hi:g}, got {scale}")
         with self._lock:
             self._locked("time_scale")
+            if scale != 1.0 and self._on_wall_clock():
+                raise ConflictError(f"time_scale: {WALL_CLOCK}: only 1")
             self._time_scale = scale
 
     @property
@@ -183,6 +209,7 @@ class PhysicsLoop:
             # command (press-to-motion does not wait for the period)
             # (and at least every WAKE_SIM_S of simulated time: a fast clock must not
             # run half a second between two looks at the pendant)
-            period = min(next_pub - time.monotonic(), WAKE_SIM_S / scale)
+            period = min(next_pub - time.monotonic(), WAKE_SIM_S / scale,
+                         getattr(self._sim, "stream_s", WAKE_SIM_S))  # fmt: skip
             woken = self._wake.wait(max(0.0, period))
             self._wake.clear()

@@ -33,11 +33,20 @@ from plant.geometry import crane_pose, matrix_to_quat
 TRIM_GAIN = 2.0
 TRIM_MAX = 0.02
 TRIM_DEADBAND = 1e-4
+# the command leaves at least every 5 ms (the physics loop wakes for it): a shaped move's
+# acceleration changes reach the drive this soon after they happen, not up to a 30 Hz
+# snapshot period later. Each change's lateness is a sliver of acceleration the shaper
+# did not plan, residual sway ~ da * lateness / omega, and only its spread from change to
+# change counts (a constant delay shifts the whole move): with 33 ms batches the step's
+# sway on a loaded machine was 0.7-1.1 mm against the simulation's 0.004 mm.
+STREAM_S = 0.005
 
 
 class ExternalPlant:
     """One configuration's view of the crane behind `link` (the link outlives it: a new
     configuration builds a new view on the same connection)."""
+
+    stream_s = STREAM_S  # a real crane: on the wall clock (app.live.physics)
 
     def __init__(self, c: CraneConfig, link: PlcLink) -> None:
         self.config, self.link = c, link
@@ -95,6 +104,12 @@ class ExternalPlant:
         self.link.send({ch: float(v[i]) for ch, i in DRIVE_INDEX.items()},
                        {ch: float(last[i]) for ch, i in DRIVE_INDEX.items()})  # fmt: skip
         return len(a)
+
+    def halt(self, why: str) -> None:
+        """A fault latched on our side: no more batches come, so the drives are told to
+        stop now (each at its own full deceleration), not left at their last speed."""
+        self.dv[:] = 0.0
+        self.link.send(dict.fromkeys(CHANNELS, 0.0))
 
     def _trim(self) -> np.ndarray:
         """The at-rest position trim per drive (m/s): toward the commanded position."""

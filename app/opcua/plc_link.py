@@ -64,18 +64,29 @@ class PlcLink:
         # setpoint start -> measured speed moved, s: the last 1000 (a long run keeps no more)
         self.round_trips: deque[float] = deque(maxlen=1000)
         self._sent_at: dict[str, float] = {}
+        self._kick: asyncio.Event | None = None  # set by send(): the exchange loop wakes
+        self._sent = 0  # send() calls so far
+        self._written = 0  # the send() count the last completed write carried
 
     # -- the physics thread's side ----------------------------------------------------
     def send(self, setpoints: dict[str, float], accels: dict[str, float] | None = None) -> None:
         """Speeds (m/s) and, where mapped, their accelerations (m/s^2) for the next
-        exchange."""
+        exchange; a change wakes the link to write it at once."""
         now = time.monotonic()
+        acc = {ch: 0.0 if accels is None else accels.get(ch, 0.0) for ch in setpoints}
         with self._lock:
+            new = any(self._setpoints[ch] != v or self._accels[ch] != acc[ch]
+                      for ch, v in setpoints.items())  # fmt: skip
             for ch, v in setpoints.items():
                 if self._setpoints[ch] == 0.0 and v != 0.0:
                     self._sent_at.setdefault(ch, now)  # a start: time it to the feedback
                 self._setpoints[ch] = v
-                self._accels[ch] = 0.0 if accels is None else accels.get(ch, 0.0)
+                self._accels[ch] = acc[ch]
+            self._sent += 1
+        loop, kick = self._loop, self._kick
+        if new and loop is not None and kick is not None:  # a change: write it now
+            with contextlib.suppress(RuntimeError):  # the loop just closed
+                loop.call_soon_threadsafe(kick.set)
 
     def measured(self) -> Measured | None:
         return self._measured
@@ -109,6 +120,16 @@ class PlcLink:
     @property
     def alive(self) -> bool:
         return self._thread is not None and self._thread.is_alive() and not self._failure
+
+    def stop_drives(self, timeout: float = 1.0) -> bool:
+        """Zero every setpoint and wait (at most timeout) until a write has carried
+        them: leaving, we stop the crane ourselves rather than leave it to the PLC's
+        watchdog a second later. True when the PLC took them."""
+        self.send(dict.fromkeys(CHANNELS, 0.0))
+        want, deadline = self._sent, time.monotonic() + timeout
+        while self.alive and self._written < want and time.monotonic() < deadline:
+            time.sleep(0.005)
+        return self._written >= want
 
     def close(self) -> None:
         self._running = False
@@ -191,11 +212,13 @@ class PlcLink:
         counter = 0
         flip = {c: sign if c.startswith("hoist") else 1.0 for c in CHANNELS}
         await self._read_into(client, reads, sign)
+        self._kick = asyncio.Event()
         self._ready.set()
         while self._running:
             t0 = time.monotonic()
+            self._kick.clear()
             with self._lock:
-                sp, acc = dict(self._setpoints), dict(self._accels)
+                sp, acc, sent = dict(self._setpoints), dict(self._accels), self._sent
             out = [sp[c] * flip[c] for c in CHANNELS] + [acc[c] * flip[c] for c in m.accels]
             values = [ua.DataValue(ua.Variant(x, ua.VariantType.Double)) for x in out]
             if m.watchdog:
@@ -203,9 +226,13 @@ class PlcLink:
                 values.append(ua.DataValue(ua.Variant(counter, ua.VariantType.UInt32)))
             self._pending = time.monotonic()
             await client.write_values(writes, values)
+            self._written = sent
             await self._read_into(client, reads, sign)
             self._pending = 0.0
-            await asyncio.sleep(max(0.0, LINK_PERIOD_S - (time.monotonic() - t0)))
+            # the next exchange at the period, or as soon as new setpoints come
+            left = max(0.0, LINK_PERIOD_S - (time.monotonic() - t0))
+            with contextlib.suppress(TimeoutError):
+                await asyncio.wait_for(self._kick.wait(), left)
 
     async def _read_into(self, client, reads, sign: float) -> None:  # noqa: ANN001
         vals = await client.read_values(reads)

@@ -188,6 +188,8 @@ class ControlPanel:
             self.speed = gui.add_dropdown("Time scale", SPEEDS, initial_value="1x",
                                           hint="simulated time per wall second; the "
                                           "pendant's leases stay on the wall clock")  # fmt: skip
+            for h in (self.pause, self.step_once, self.speed):  # a real crane: wall clock
+                h.visible = not rt.wall_clock_only
             self.restart = gui.add_button("Reset crane")
             self.view = gui.add_dropdown("View", VIEWS, initial_value=VIEWS[0],
                                          hint="camera for every open page")  # fmt: skip
@@ -308,7 +310,8 @@ class ControlPanel:
 
         @self.pause.on_click
         def _(_: viser.GuiEvent) -> None:
-            rt.resume() if rt.paused else rt.pause()
+            with contextlib.suppress(ConflictError):  # a real crane (disabled: see below)
+                rt.resume() if rt.paused else rt.pause()
 
         self.step_once.on_click(lambda _: self.step_paused())
         self.speed.on_update(lambda _: self.set_speed(self.speed.value))
@@ -391,7 +394,7 @@ class ControlPanel:
 
     def step_paused(self) -> None:
         """While paused: one look at the next tenth of a second, then still again."""
-        if self.rt.paused:
+        if self.rt.paused:  # (a real crane never pauses)
             self.rt.advance(STEP_S)
 
     def set_speed(self, text: str) -> None:

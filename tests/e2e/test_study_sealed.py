@@ -48,6 +48,9 @@ def _lights(pendant) -> list[str]:
 def test_a_new_session_shows_nothing_of_the_last(server, browser, studying):
     page = browser.new_page(viewport={"width": 1280, "height": 900})
     page.goto(server["viser"])
+    # the scene's panel up first (a loaded machine has taken 20 s to draw it): then a
+    # wait below times the surface's answer, not the page's first load
+    page.get_by_role("button", name="Bridge +x").wait_for(timeout=60000)
     pendant = browser.new_page()
     pendant.goto(server["api"] + "/static/pendant.html")
     pendant.locator("#link.ok").wait_for(timeout=20000)
