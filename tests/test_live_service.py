@@ -258,17 +258,20 @@ def test_drive_plots_keep_sensible_ranges(drive):
 def test_the_scene_loop_draws_every_frame_without_an_error(tmp_path):
     """The viser side's loop (scene, readout, plots) on a running crane: frames come,
     none raises, and the readout shows the live figures."""
+    from viser_page import open_page
+
     from app.viser.app import ViserApp
 
     rt = Runtime()
     rt.start()
     ui = ViserApp(rt, Store(tmp_path), port=0)
     try:
-        rt.press("bridge", 1, source="test", hold_s=60)
-        deadline = time.monotonic() + 30
-        while ui.frames < 40 and time.monotonic() < deadline:
-            time.sleep(0.05)  # counting the loop's frames, with a deadline
-        rt.release(source="test")
+        with open_page(ui.port):  # (the loop draws for open pages only)
+            rt.press("bridge", 1, source="test", hold_s=60)
+            deadline = time.monotonic() + 30
+            while ui.frames < 40 and time.monotonic() < deadline:
+                time.sleep(0.05)  # counting the loop's frames, with a deadline
+            rt.release(source="test")
         assert ui.frames >= 40
         assert ui.errors == 0, ui.last_error
         assert "real time" in ui.panel.readout.content and "sway p-p" in ui.panel.readout.content
@@ -309,3 +312,66 @@ def test_drive_velocity_plot_marks_press_release_estop_and_trial_start(drive):
         marked = t[col > 0]  # (loading the trial released the pendant at t = 0 too)
         assert np.min(np.abs(marked - when[kind])) <= np.max(np.diff(t)), kind
         assert col.max() == pytest.approx(hi)  # up to the top of the fixed range
+
+
+def until_true(cond, timeout: float, what: str) -> None:
+    deadline = time.monotonic() + timeout
+    while not cond():
+        assert time.monotonic() < deadline, f"timed out after {timeout:g} s waiting for {what}"
+        time.sleep(0.01)
+
+
+def _thread_cpu_s(name: str) -> float | None:
+    """CPU seconds (user + system) of this process' thread of that kernel name, /proc
+    (None: no such thread, or not named yet)."""
+    import os
+
+    tick = os.sysconf("SC_CLK_TCK")
+    for tid in os.listdir("/proc/self/task"):
+        with open(f"/proc/self/task/{tid}/comm") as f:
+            if f.read().strip() != name:
+                continue
+        with open(f"/proc/self/task/{tid}/stat") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / tick  # utime, stime (stat 14, 15)
+    return None
+
+
+def test_the_scene_publisher_works_only_while_a_page_is_open(tmp_path):
+    """Issue 32: with no page open the scene thread draws nothing and costs (next to)
+    no CPU; a page's connect starts it, the last page's close stops it. Windows are
+    counted in the physics' own snapshots (30 a second), not slept."""
+    from viser_page import open_page
+
+    from app.viser.app import ViserApp
+
+    rt = Runtime()
+    rt.start()
+    ui = ViserApp(rt, Store(tmp_path), port=0)
+
+    def snapshots(n: int) -> float:  # wall seconds for n more snapshots, driven crane
+        seq, t0 = rt.snapshot_seq, time.monotonic()
+        until_true(lambda: rt.snapshot_seq >= seq + n, 30, "snapshots")
+        return time.monotonic() - t0
+
+    try:
+        until_true(lambda: _thread_cpu_s("dh-scene") is not None, 10, "the named thread")
+        rt.press("bridge", 1, source="test", hold_s=60)  # a moving crane: frames to draw
+        cpu0, frames0 = _thread_cpu_s("dh-scene"), ui.frames
+        idle_s = snapshots(60)
+        idle_cpu = _thread_cpu_s("dh-scene") - cpu0
+        assert ui.frames == frames0 == 0 and not ui.watched
+        with open_page(ui.port):
+            until_true(lambda: ui.frames >= 30, 30, "frames for the open page")
+            assert ui.watched
+        until_true(lambda: not ui.watched, 10, "the publisher to stop")
+        closed = ui.frames
+        snapshots(60)
+        assert ui.frames <= closed + 1  # (a frame under way as the page closed)
+        rt.release(source="test")
+    finally:
+        ui.stop()
+        rt.stop()
+    # 0.5 % of a core (issue 32) over the idle window; clock ticks are 10 ms, so a
+    # window of 2 s allows one
+    assert idle_cpu <= max(0.005 * idle_s, 0.01 + 1e-9), (idle_cpu, idle_s)

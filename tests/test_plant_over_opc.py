@@ -27,6 +27,9 @@ from plant import nominal
 pytestmark = pytest.mark.xdist_group("plant-over-opc")
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 STEP_M = 1.2
+# the PLC plays each setpoint back at its source time plus this: longer than the stalls
+# of a loaded test host (30-50 ms measured), so the shaped profile arrives whole
+PLAYOUT_MS = 60
 
 
 def free_port() -> int:
@@ -104,7 +107,7 @@ def test_the_same_shaped_step_on_a_plc_sways_as_on_the_simulation(tmp_path):
         on_sim = sways(sim_urls)
     finally:
         stop_serve(sim)
-    plc, url = start_plc()
+    plc, url = start_plc("--playout-ms", str(PLAYOUT_MS))
     try:
         ext, ext_urls = start_serve(tmp_path / "plc", "--plant", url)
         try:

@@ -359,3 +359,42 @@ def test_live_rows_show_hoisting_up_as_positive():
     assert rt.cable_lengths()[0] < rt.config.cable_length_1  # it did go up
     lines = live_csv(rt.history()).decode().splitlines()
     assert lines[0].split(",") == list(CSV_HEADER) and len(lines) == len(shown) + 1
+
+
+def test_a_move_by_distance_ends_there_at_16x_with_the_gil_contended():
+    """move_by (identification's reference move) is planned in simulated time by the
+    physics thread: at 16x, with another Python thread fighting for the GIL, the bridge
+    still ends exactly `distance` on (the BCB covers it: v_max^2/a_max < 1 m here), in
+    hold mode, and at_rest() is False from the call on (the step waits to be taken)."""
+    import threading
+    import time
+
+    rt = Runtime()
+    rt.start()
+    stop = threading.Event()
+
+    def hog() -> None:  # pure Python: holds the GIL between its switch intervals
+        while not stop.is_set():
+            sum(range(20000))
+
+    t = threading.Thread(target=hog, daemon=True)
+    t.start()
+    try:
+        rt.set_time_scale(16.0)
+        x0 = rt.drive("bridge").position
+        assert rt.pendant_state().mode == "hold"
+        assert rt.move_by("bridge", +1, 1.0, source="test")
+        assert not rt.at_rest()  # taken by the next batch, not yet
+        deadline = time.monotonic() + 30
+        while not rt.at_rest():
+            assert time.monotonic() < deadline, "the move never ended"
+            time.sleep(0.005)
+        x1 = rt.drive("bridge").position
+        with pytest.raises(ConflictError, match="outside its travel"):
+            rt.move_by("bridge", +1, 20.0, source="test")  # past the 10 m runway
+        with pytest.raises(ValueError, match="distance"):
+            rt.move_by("bridge", +1, -1.0, source="test")
+    finally:
+        stop.set()
+        rt.stop()
+    assert x1 - x0 == pytest.approx(1.0, abs=1e-9)

@@ -31,6 +31,12 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--noise-deg", type=float, default=0.0, metavar="DEG",
                    help="noise on the measured angles, deg (default 0: exact)")  # fmt: skip
     p.add_argument("--seed", type=int, default=None, help="the noise's seed")
+    p.add_argument("--playout-ms", type=float, default=0.0, metavar="MS",
+                   help="apply each speed setpoint at its writer's source timestamp plus "
+                   "this delay (0-200; default 0: on arrival). A delay longer than the "
+                   "link's jitter reproduces a shaped profile exactly, for that much more "
+                   "latency; it needs the writer's clock to be ours (one host, or "
+                   "PTP/NTP-synced)")  # fmt: skip
     p.add_argument("--opcua-user", default=None, metavar="NAME",
                    help="require this user (password in $DUALHOIST_OPCUA_PASSWORD); "
                    "needed off loopback")  # fmt: skip
@@ -60,9 +66,12 @@ def run(args: argparse.Namespace) -> int:
     creds = credentials_for(args.host, args.opcua_user, args.opcua_cert, args.opcua_key)
     watchdog = WATCHDOG_S if args.watchdog_s is None else args.watchdog_s
     plc = VirtualPlc(preset(args.preset), args.host, args.port, creds, watchdog_s=watchdog,
-                     noise_deg=args.noise_deg, seed=args.seed)  # fmt: skip
+                     noise_deg=args.noise_deg, seed=args.seed,
+                     playout_s=args.playout_ms / 1000.0)  # fmt: skip
     plc.start()
-    print(f"dualhoist virtual PLC: {plc.url} (watchdog {plc.watchdog_s:g} s)", flush=True)
+    playout = f", playout {args.playout_ms:g} ms" if args.playout_ms else ""
+    print(f"dualhoist virtual PLC: {plc.url} (watchdog {plc.watchdog_s:g} s{playout})",
+          flush=True)  # fmt: skip
     try:
         threading.Event().wait()  # until Ctrl-C or a signal
     finally:

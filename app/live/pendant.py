@@ -133,6 +133,7 @@ class PendantEvent:
 class StepRequest:
     channels: tuple[str, ...]
     direction: int
+    distance: float | None = None  # m; None: the pendant's fixed step for the axis
 
 
 @dataclass
@@ -345,15 +346,16 @@ class Pendant:
                 self.log(source, "deadman", detail="connection lost")
 
     def step(
-        self, axis: str, direction: int, unit: int | str = "both", source: str = "rest"
-    ) -> bool:
-        """Queue a fixed-step BCB move of step_x / step_y / step_z."""
+        self, axis: str, direction: int, unit: int | str = "both", source: str = "rest",
+        distance: float | None = None,
+    ) -> bool:  # fmt: skip
+        """Queue a fixed-step BCB move of step_x / step_y / step_z (or of `distance`)."""
         channels = drive_axes(axis, unit)
         direction = check_direction(direction)
         with self._lock:
             if self.estop:
                 return self._refuse(source, axis, direction, unit)
-            self._steps.append(StepRequest(channels, direction))
+            self._steps.append(StepRequest(channels, direction, distance))
             self.log(source, "step", axis=axis, direction=direction, unit=str(unit))
         self._commanded()
         return True
@@ -401,6 +403,11 @@ class Pendant:
         """The signed drive travel of one +1 step on a channel, m (hoist up = shorter)."""
         base = channel.split("_")[0]
         return {"bridge": self.step_x, "trolley": self.step_y}.get(base, -self.step_z)
+
+    def steps_pending(self) -> bool:
+        """A step request not yet taken by the physics loop (a move about to start)."""
+        with self._lock:
+            return bool(self._steps)
 
     def waiting(self, channel: str) -> int:
         """Step requests for this channel not yet taken by the physics loop."""

@@ -15,6 +15,7 @@ import traceback
 
 import numpy as np
 
+from app.infra.thread_name import name_this_thread
 from app.live.channels import run_ticks
 from app.live.limits import MAX_BATCH, SNAPSHOT_HZ, TIME_SCALE_RANGE, WAKE_SIM_S
 from app.live.pendant import StepRequest
@@ -51,7 +52,8 @@ class PhysicsLoop:
 
     def _queue_step(self, req: StepRequest) -> None:
         for name in req.channels:
-            self._channels[name].queue_move(req.direction * self._pendant.step_distance(name))
+            d = self._pendant.step_distance(name) if req.distance is None else req.distance
+            self._channels[name].queue_move(req.direction * d)
 
     def _run(self, n: int) -> None:
         """n physics ticks; an exception latches a fault instead of escaping."""
@@ -171,6 +173,7 @@ class PhysicsLoop:
         return self._thread is not None
 
     def _loop(self) -> None:
+        name_this_thread("dh-physics")
         t0 = time.monotonic()  # wall time at which `done` steps would be due
         done = 0
         scale = self._time_scale

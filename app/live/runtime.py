@@ -195,6 +195,7 @@ class _Crane:
     defaults: dict  # axis -> (sequence, spec) from this configuration's modes
 
 
+MAX_MOVE_M = 20.0  # a move_by's distance at most: past the longest runway
 START_TOLERANCE_M = 0.05  # a real crane's trial starts this close to the course's start
 
 
@@ -424,6 +425,26 @@ class Runtime(PhysicsLoop, LiveFollow, TrialFace):
                                   unit=str(unit), detail=why)  # fmt: skip
                 return False
             return self._pendant.step(axis, direction, unit, source)
+
+    def move_by(self, axis: str, direction: int, distance: float, source: str) -> bool:
+        """A BCB move of exactly `distance` (m) on the axis at its limits, in either
+        pendant mode: the physics thread plans it in simulated time, so where it ends
+        does not hang on when another thread gets to run (a hold released from a
+        thread lands wherever the clock had got to: at 16x, 5 cm per 10 ms late).
+        For a procedure that drives the crane (identification); False if refused."""
+        channels = drive_axes(axis, "both")
+        direction = check_direction(direction)
+        if not (isinstance(distance, int | float) and 0 < distance <= MAX_MOVE_M):
+            raise ValueError(f"distance: a move of 0-{MAX_MOVE_M:g} m, got {distance!r}")
+        with self._lock:
+            for name in channels:
+                ch = self._channels[name]
+                if not ch.idle:
+                    raise ConflictError(f"a move by distance starts at rest ({name} moves)")
+                end = ch.predicted_stop() + direction * distance
+                if not ch.servo.lower - 1e-9 <= end <= ch.servo.upper + 1e-9:
+                    raise ConflictError(f"{name} would end at {end:.3f} m, outside its travel")
+            return self._pendant.step(axis, direction, "both", source, distance=float(distance))
 
     def step_refusal(self, axis: str, direction: int, unit: int | str = "both") -> str | None:
         """Why a fixed step would be refused now (None: it would be taken). Bounded:
@@ -658,7 +679,12 @@ class Runtime(PhysicsLoop, LiveFollow, TrialFace):
             self._publish()
 
     def at_rest(self) -> bool:
-        return all(ch.idle for ch in self._channels.values())
+        """Nothing moves, and no step waits to start (the physics takes it next batch).
+        Under the owner's lock: a batch takes a step from the pendant, then queues it on
+        its channel; read between the two, the crane would look at rest."""
+        with self._lock:
+            idle = all(ch.idle for ch in self._channels.values())
+            return idle and not self._pendant.steps_pending()
 
     def axis_idle(self, axis: str) -> bool:
         """The pendant axis (bridge, trolley, hoist) is at rest with nothing pending."""

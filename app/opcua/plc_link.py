@@ -16,6 +16,7 @@ import threading
 import time
 from collections import deque
 from dataclasses import dataclass, field
+from datetime import UTC, datetime
 
 from app.opcua.mapping import CHANNELS, NodeMap
 
@@ -66,6 +67,7 @@ class PlcLink:
         self._sent_at: dict[str, float] = {}
         self._kick: asyncio.Event | None = None  # set by send(): the exchange loop wakes
         self._sent = 0  # send() calls so far
+        self._valid_at = time.time()  # epoch s the setpoints were the command's
         self._written = 0  # the send() count the last completed write carried
 
     # -- the physics thread's side ----------------------------------------------------
@@ -83,6 +85,7 @@ class PlcLink:
                 self._setpoints[ch] = v
                 self._accels[ch] = acc[ch]
             self._sent += 1
+            self._valid_at = time.time()  # the write's source timestamp: when these held
         loop, kick = self._loop, self._kick
         if new and loop is not None and kick is not None:  # a change: write it now
             with contextlib.suppress(RuntimeError):  # the loop just closed
@@ -219,8 +222,12 @@ class PlcLink:
             self._kick.clear()
             with self._lock:
                 sp, acc, sent = dict(self._setpoints), dict(self._accels), self._sent
+                # (a PLC that plays setpoints back at their source time, as the virtual
+                # PLC's --playout-ms does, reproduces our profile through the link's jitter)
+                stamp = datetime.fromtimestamp(self._valid_at, UTC)
             out = [sp[c] * flip[c] for c in CHANNELS] + [acc[c] * flip[c] for c in m.accels]
-            values = [ua.DataValue(ua.Variant(x, ua.VariantType.Double)) for x in out]
+            values = [ua.DataValue(ua.Variant(x, ua.VariantType.Double), SourceTimestamp=stamp)
+                      for x in out]  # fmt: skip
             if m.watchdog:
                 counter = (counter + 1) % 2**32
                 values.append(ua.DataValue(ua.Variant(counter, ua.VariantType.UInt32)))

@@ -151,12 +151,14 @@ class OpcServerThread:
         self._values[path] = value
         return node
 
-    def _read_stamped(self, path: str) -> tuple[object, float | None]:
-        """A node's value and when a client wrote it (epoch s; None if not stamped)."""
+    def _read_stamped(self, path: str) -> tuple[object, float | None, float | None]:
+        """A node's value, when its writer says it held (the source timestamp) and when
+        the write arrived (the server's), epoch s; None where not stamped."""
         node, _ = self._nodes[path]
         dv = self._server.read_attribute_value(node.nodeid)
-        stamp = dv.ServerTimestamp or dv.SourceTimestamp
-        return dv.Value.Value, None if stamp is None else stamp.timestamp()
+        src, srv = dv.SourceTimestamp, dv.ServerTimestamp
+        return (dv.Value.Value, None if src is None else src.timestamp(),
+                None if srv is None else srv.timestamp())  # fmt: skip
 
     def _read(self, path: str) -> object:
         """A node's value as a client last wrote it (local: no round trip)."""

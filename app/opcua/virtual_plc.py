@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 import threading
 import time
+from collections import deque
 
 import numpy as np
 
@@ -38,9 +39,26 @@ WATCHDOG_S = 1.0
 # a speed setpoint comes with its acceleration: between two exchanges the drive ramps on
 # from the last one for at most this long (a late setpoint does not hold the speed)
 EXTRAPOLATE_MAX_S = 0.1
-PLC_UPDATE_HZ = 100.0  # inputs read and outputs written per second
+PLC_UPDATE_HZ = 100.0
+HISTORY = 1000  # setpoints kept per axis for the playout (a second at 1 kHz of writes)
+MAX_PLAYOUT_S = 0.2
+# a source stamp this far after its arrival is still the same clock's (its rounding)
+CLOCK_SLACK_S = 0.002  # inputs read and outputs written per second
 RATE_HZ = 1000.0  # plant steps per second
 G = 9.80665
+
+
+def setpoint_time(source: float | None, arrived: float | None) -> float | None:
+    """When a setpoint held (epoch s), for the playout: the writer's source timestamp
+    where it is plausibly on our clock (not after its arrival, and at most
+    MAX_PLAYOUT_S before it: one host, or a PTP/NTP-synced cell), else its arrival."""
+    if (
+        source is not None
+        and arrived is not None
+        and (arrived - MAX_PLAYOUT_S <= source <= arrived + CLOCK_SLACK_S)
+    ):
+        return source
+    return arrived if arrived is not None else source
 
 
 class PlantDrives:
@@ -56,6 +74,10 @@ class PlantDrives:
         self._setpoints = dict.fromkeys(DRIVE_INDEX, 0.0)
         self._accels = dict.fromkeys(DRIVE_INDEX, 0.0)
         self._stamps = dict.fromkeys(DRIVE_INDEX, 0.0)  # epoch s each setpoint was written
+        # with a playout delay: the setpoints as they came, (stamp, speed, accel), each
+        # applied at its stamp + playout_s (oldest first; at most a second's worth)
+        self._history: dict[str, deque] = {ch: deque(maxlen=HISTORY) for ch in DRIVE_INDEX}
+        self.playout_s = 0.0
         self._stopping = False  # full deceleration to rest, setpoints ignored
         self._status = "ok"
         self._running = False
@@ -69,9 +91,22 @@ class PlantDrives:
                 servo = self._servos[ch]
                 v = float(v) if math.isfinite(v) else 0.0
                 a = float(a) if math.isfinite(a) else 0.0
-                self._setpoints[ch] = max(-servo.max_velocity, min(servo.max_velocity, v))
-                self._accels[ch] = max(-servo.max_accel, min(servo.max_accel, a))
-                self._stamps[ch] = stamp
+                v = max(-servo.max_velocity, min(servo.max_velocity, v))
+                a = max(-servo.max_accel, min(servo.max_accel, a))
+                self._setpoints[ch], self._accels[ch], self._stamps[ch] = v, a, stamp
+                hist = self._history[ch]
+                if not hist or hist[-1] != (stamp, v, a):
+                    hist.append((stamp, v, a))
+
+    def _due(self, ch: str, at: float) -> tuple[float, float, float]:
+        """The setpoint that holds at epoch time `at`: the latest stamped at or before
+        it (none yet: the oldest kept); without a playout delay, the last written."""
+        if self.playout_s <= 0.0:
+            return self._stamps[ch], self._setpoints[ch], self._accels[ch]
+        hist = self._history[ch]
+        while len(hist) > 1 and hist[1][0] <= at:
+            hist.popleft()  # superseded: the next one already holds
+        return hist[0] if hist else (at, 0.0, 0.0)
 
     def stop_all(self, why: str) -> None:
         """Stop every axis at full deceleration and latch `why` (until reset)."""
@@ -90,6 +125,8 @@ class PlantDrives:
                 self._stopping, self._status = False, "ok"
                 self._setpoints = dict.fromkeys(DRIVE_INDEX, 0.0)
                 self._accels = dict.fromkeys(DRIVE_INDEX, 0.0)
+                for hist in self._history.values():
+                    hist.clear()
 
     def state(self) -> dict:
         with self._lock:
@@ -128,11 +165,10 @@ class PlantDrives:
             for ch, i in DRIVE_INDEX.items():
                 if self._stopping:
                     target = 0.0
-                else:  # the setpoint, ramped on by its acceleration since it was written
-                    age = min(max(now - self._stamps[ch] - (n - 1 - k) * h, 0.0),
-                              EXTRAPOLATE_MAX_S)  # fmt: skip
-                    v0 = self._setpoints[ch]
-                    target = v0 + self._accels[ch] * age
+                else:  # the setpoint, ramped on by its acceleration since it held
+                    at = now - (n - 1 - k) * h - self.playout_s
+                    stamp, v0, acc = self._due(ch, at)
+                    target = v0 + acc * min(max(at - stamp, 0.0), EXTRAPOLATE_MAX_S)
                     if v0 * target < 0:  # a ramp down ends at rest, never reverses
                         target = 0.0
                 a[i] = self._servos[ch].accel_at(target, h, float(sim.dp[i]), float(sim.dv[i]))
@@ -170,13 +206,18 @@ class VirtualPlc(OpcServerThread):
         watchdog_s: float = WATCHDOG_S,
         noise_deg: float = 0.0,
         seed: int | None = None,
+        playout_s: float = 0.0,
     ) -> None:
+        if not 0 <= playout_s <= MAX_PLAYOUT_S:
+            raise ValueError(f"--playout-ms must be within 0-{1000 * MAX_PLAYOUT_S:g} ms,"
+                             f" got {1000 * playout_s:g}")  # fmt: skip
         if not 0.05 <= watchdog_s <= 10:
             raise ValueError(f"--watchdog-s must be within 0.05-10 s, got {watchdog_s:g}")
         if not 0 <= noise_deg <= 5:
             raise ValueError(f"--noise-deg must be within 0-5 degrees, got {noise_deg:g}")
         super().__init__(host, port, creds)
         self.plant = PlantDrives(config)
+        self.plant.playout_s = float(playout_s)
         self.watchdog_s = float(watchdog_s)
         self._noise = math.radians(noise_deg)
         self._rng = np.random.default_rng(seed)
@@ -225,6 +266,16 @@ class VirtualPlc(OpcServerThread):
         await self._var(plc, "PLC.Status", "ok")
         await self._var(plc, "PLC.Time", 0.0)
         await self._add_method(plc, "PLC.Reset", self._reset, [], [], lambda why: None)
+        await self._var(plc, "PLC.PlayoutS", self.plant.playout_s)
+        from asyncua.common.callback import CallbackType
+
+        # a client's write is taken at once, each one (polled, two writes inside one
+        # period would keep only the second, and each would wait up to a period)
+        self._server.subscribe_server_callback(CallbackType.PostWrite, self._client_wrote)
+
+    async def _client_wrote(self, event, dispatcher) -> None:  # noqa: ANN001
+        if event.is_external:  # a client's (our own outputs are written 100 times a second)
+            await self._take_writes()
 
     def _reset(self) -> None:
         self.plant.reset()  # refused (BadInvalidArgument) while the crane still moves
@@ -240,11 +291,12 @@ class VirtualPlc(OpcServerThread):
             self.plant.stop_all("watchdog")
         setpoints = {}
         for dev, (ch, _) in DEVICES.items():
-            v, stamp = self._read_stamped(f"{dev}.SpeedSetpoint")
+            v, source, arrived = self._read_stamped(f"{dev}.SpeedSetpoint")
             a = self._read(f"{dev}.AccelSetpoint")
+            held = arrived if self.plant.playout_s <= 0 else setpoint_time(source, arrived)
             setpoints[ch] = (float(v) if isinstance(v, int | float) else 0.0,
                              float(a) if isinstance(a, int | float) else 0.0,
-                             time.time() if stamp is None else stamp)  # fmt: skip
+                             time.time() if held is None else held)  # fmt: skip
         self.plant.command(setpoints)
 
     def _refresh(self) -> None:

@@ -272,14 +272,16 @@ class LiveIdentification:
         self._hold(1 if off > 0 else -1, abs(off))
 
     def _hold(self, direction: int, distance: float) -> None:
-        """Hold the axis for distance / v_max (the rate-limited trapezoid then covers the
-        distance), release, and wait for rest."""
+        """The reference move: the trapezoid of a hold for distance / v_max (to v_max at
+        max_accel, on, and down at max_accel), planned by the physics thread as a move of
+        exactly `distance` (so it ends there at any time scale), then rest."""
         rt, s = self.rt, self.s
-        t_release = rt.sim_time + distance / rt.drive(self._channels()[0]).max_velocity
-        if not rt.press(s.axis, direction, "both", source=SOURCE):
+        try:
+            moved = rt.move_by(s.axis, direction, distance, source=SOURCE)
+        except ConflictError as exc:
+            raise IdentificationAbortedError(f"the move was refused: {exc}") from None
+        if not moved:
             raise IdentificationAbortedError("the pendant refused the move (e-stop latched)")
-        self._wait(lambda: rt.sim_time >= t_release, sim_time=t_release)
-        rt.release(s.axis, "both", source=SOURCE)
         self._wait(rt.at_rest)
 
     def _amplitudes(self, direction: int, runs: int) -> None:
@@ -374,11 +376,10 @@ class LiveIdentification:
             self._abort = "the crane was reset"
 
     def _wait(
-        self, until: Callable[[], bool], may_abort: bool = True, limit_s: float = 3600,
-        sim_time: float | None = None,
-    ) -> None:  # fmt: skip
-        """Until `until()`; waiting for `sim_time` wakes on the physics' step past it, not
-        after a sleep (at 16x each 5 ms late is 80 ms of motion, 2.6 cm of travel)."""
+        self, until: Callable[[], bool], may_abort: bool = True, limit_s: float = 3600
+    ) -> None:
+        """Until `until()` (nothing that must happen at a simulated instant waits here:
+        the moves are planned by the physics thread, see _hold)."""
         rt = self.rt
         start = time.monotonic()
         while not until():
@@ -391,9 +392,7 @@ class LiveIdentification:
                 raise IdentificationAbortedError("the crane's configuration was changed")
             if time.monotonic() - start > limit_s:
                 return
-            if rt.running and sim_time is not None:
-                rt.state_after(sim_time, WAIT_S)
-            elif rt.running:
+            if rt.running:
                 time.sleep(WAIT_S)
             else:
                 rt.advance(HEADLESS_STEP_S)

@@ -13,6 +13,7 @@ import viser
 from app.design.jobs import DesignRunner
 from app.infra.access import AccessPolicy
 from app.infra.storage import Store
+from app.infra.thread_name import name_this_thread
 from app.live.runtime import Runtime
 from app.study.session import StudySlot
 from app.sysid.live import LiveRuns
@@ -71,6 +72,7 @@ class ViserApp:
         self._config_changed = threading.Event()  # set by the owner's ConfigChanged event
         self._unsubscribe = rt.subscribe(self._on_event)
         self._running = True
+        self._watched = threading.Event()  # a page is open (set on connect)
         self.frames = 0
         self.errors = 0  # frames that raised (the loop goes on; the first of a kind is told)
         self.last_error = ""
@@ -80,6 +82,12 @@ class ViserApp:
         @self.server.on_client_connect
         def _(client: viser.ClientHandle) -> None:
             camera.apply(client, camera.view(self.panel.view.value, rt.config, self._com()))
+            self._watched.set()  # the publisher draws again, from the crane as it is now
+
+        @self.server.on_client_disconnect
+        def _(client: viser.ClientHandle) -> None:
+            if not any(c != client.client_id for c in self.server.get_clients()):
+                self._watched.clear()  # the last page closed: nothing to draw for
 
         @self.panel.tensions.on_update
         def _(_: viser.GuiEvent) -> None:
@@ -104,6 +112,7 @@ class ViserApp:
         return self.server.get_port()
 
     def _loop(self) -> None:
+        name_this_thread("dh-scene")
         last_plot = 0.0
         last_seq = -1
         while self._running:
@@ -114,6 +123,13 @@ class ViserApp:
                     self._config = self.rt.config
                     self.scene.set_config(self._config)
                     self.panel.refresh_text()
+                if not self._watched.is_set():
+                    # no page open: no frame, no plot (issue 32: an idle server's scene
+                    # thread cost 6-7 % of a core drawing for nobody). A page's connect
+                    # wakes us; a configuration change is still taken within a second
+                    self._watched.wait(1.0)
+                    last_seq = -1  # the first frame for a new page: the crane now
+                    continue
                 seq = self.rt.snapshot_seq
                 if seq != last_seq:
                     last_seq = seq
@@ -134,6 +150,11 @@ class ViserApp:
                     self.last_error = repr(exc)
                     print(f"dualhoist scene: {exc!r}", file=sys.stderr, flush=True)
             time.sleep(max(0.0, 1.0 / SCENE_HZ - (time.monotonic() - t0)))
+
+    @property
+    def watched(self) -> bool:
+        """A page is open: the publisher draws."""
+        return self._watched.is_set()
 
     def stop(self) -> None:
         self._running = False
