@@ -64,6 +64,33 @@ def start_plc(*extra: str) -> tuple[subprocess.Popen, str]:
     return proc, f"opc.tcp://127.0.0.1:{port}/dualhoist/"
 
 
+def stopped_after(url: str, act, limit_s: float, why: str) -> tuple[float, bool, float]:
+    """Watch the PLC over a plain asyncua client: once the bridge runs at full speed,
+    act(); then seconds until its ActualSpeed reads 0 (failing past limit_s), whether
+    its watchdog tripped, and its watchdog time."""
+    from asyncua import Client, ua
+
+    async def watch() -> tuple[float, bool, float]:
+        async with Client(url, timeout=10) as c:
+            idx = await c.get_namespace_index("urn:dualhoist:crane")
+            speed = c.get_node(ua.NodeId("Bridge.ActualSpeed", idx))
+            t0 = time.monotonic()
+            while await speed.read_value() < 0.3:  # full speed: 0.33 m/s
+                assert time.monotonic() - t0 < 10, "the bridge never got going"
+                await asyncio.sleep(0.01)
+            act()
+            acted = time.monotonic()
+            while await speed.read_value() != 0.0:
+                assert time.monotonic() - acted < limit_s, why
+                await asyncio.sleep(0.01)
+            stopped = time.monotonic() - acted
+            tripped = await c.get_node(ua.NodeId("Watchdog.Tripped", idx)).read_value()
+            watchdog = await c.get_node(ua.NodeId("Watchdog.TimeS", idx)).read_value()
+            return stopped, tripped, watchdog
+
+    return asyncio.run(watch())
+
+
 def residual_sway_m(urls: dict, shaped: bool) -> float:
     """One fixed 1.2 m bridge step; then half the peak-to-peak of hook 1's x offset from
     its cable top over 8 s once the bridge has stopped (both cranes alike)."""
@@ -158,32 +185,13 @@ def test_a_plc_killed_mid_move_latches_our_side_within_half_a_second(tmp_path):
 
 
 def test_a_frozen_supervisor_is_stopped_by_the_plc_watchdog(tmp_path):
-    from asyncua import Client, ua
-
     plc, url = start_plc()  # its default watchdog
     ext, urls = start_serve(tmp_path / "plc", "--plant", url)
     try:
         rest(urls, "POST", "/api/pendant/press", {"axis": "bridge", "direction": 1, "hold_s": 30})
-
-        async def watch() -> tuple[float, bool]:
-            async with Client(url, timeout=10) as c:
-                idx = await c.get_namespace_index("urn:dualhoist:crane")
-                speed = c.get_node(ua.NodeId("Bridge.ActualSpeed", idx))
-                t0 = time.monotonic()
-                while await speed.read_value() < 0.3:  # full speed: 0.33 m/s
-                    assert time.monotonic() - t0 < 10, "the bridge never got going"
-                    await asyncio.sleep(0.01)
-                os.kill(ext.pid, signal.SIGSTOP)
-                frozen = time.monotonic()
-                while await speed.read_value() != 0.0:
-                    assert time.monotonic() - frozen < 5, "the PLC never stopped the crane"
-                    await asyncio.sleep(0.01)
-                stopped = time.monotonic() - frozen
-                tripped = await c.get_node(ua.NodeId("Watchdog.Tripped", idx)).read_value()
-                watchdog = await c.get_node(ua.NodeId("Watchdog.TimeS", idx)).read_value()
-                return stopped, tripped, watchdog
-
-        stopped, tripped, watchdog = asyncio.run(watch())
+        stopped, tripped, watchdog = stopped_after(
+            url, lambda: os.kill(ext.pid, signal.SIGSTOP), 5, "the PLC never stopped the crane"
+        )
     finally:
         os.kill(ext.pid, signal.SIGCONT)
         stop_serve(ext)
@@ -404,31 +412,13 @@ def test_a_fault_on_our_side_stops_the_real_crane_at_once():
 
 
 def test_quitting_serve_stops_the_crane_itself_not_by_the_plc_watchdog(tmp_path):
-    from asyncua import Client, ua
-
     plc, url = start_plc("--watchdog-s", "5")  # a watchdog far slower than the stop
     ext, urls = start_serve(tmp_path / "plc", "--plant", url)
     try:
         rest(urls, "POST", "/api/pendant/press", {"axis": "bridge", "direction": 1, "hold_s": 30})
-
-        async def watch() -> tuple[float, bool]:
-            async with Client(url, timeout=10) as c:
-                idx = await c.get_namespace_index("urn:dualhoist:crane")
-                speed = c.get_node(ua.NodeId("Bridge.ActualSpeed", idx))
-                t0 = time.monotonic()
-                while await speed.read_value() < 0.3:
-                    assert time.monotonic() - t0 < 10, "the bridge never got going"
-                    await asyncio.sleep(0.01)
-                ext.terminate()  # quit, as Ctrl-C or a service stop does
-                quit_at = time.monotonic()
-                while await speed.read_value() != 0.0:
-                    assert time.monotonic() - quit_at < 4.5, "nothing but the watchdog stops it"
-                    await asyncio.sleep(0.01)
-                stopped = time.monotonic() - quit_at
-                tripped = await c.get_node(ua.NodeId("Watchdog.Tripped", idx)).read_value()
-                return stopped, tripped
-
-        stopped, tripped = asyncio.run(watch())
+        # quit, as Ctrl-C or a service stop does
+        stopped, tripped, _ = stopped_after(url, ext.terminate, 4.5,
+                                            "nothing but the watchdog stops it")  # fmt: skip
     finally:
         stop_serve(ext)
         plc.kill()
