@@ -16,8 +16,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .lp_cuts import solve_simplex_lp
 from .sequence import ImpulseSequence
-from .solvers import linprog, minimize
+from .solvers import minimize
 from .vibration import TWO_PI, residual_vibration
 
 MIN_FREQUENCY_HZ = 1e-3  # a 1000 s period: far below any crane mode, far above underflow
@@ -74,25 +75,19 @@ def _cs_matrix(t: np.ndarray, samples: np.ndarray, t_end: float):
 
 
 def _lp(duration: float, samples: np.ndarray) -> np.ndarray | None:
-    """Amplitudes on the coarse grid over [0, duration] meeting every sample, or None."""
+    """Amplitudes on the coarse grid over [0, duration] meeting every sample, or None.
+
+    Of the feasible ones, the least amplitude-weighted mean time: a generic cost makes
+    the LP's answer one vertex (the seed the polish starts from), whatever path the
+    solver takes, and keeps its dual simplex from stalling (shapers/lp_cuts.py)."""
     t = np.linspace(0.0, duration, GRID_POINTS)
     c, s, _, _ = _cs_matrix(t, samples, duration)
     ang = TWO_PI * np.arange(POLYGON_SIDES) / POLYGON_SIDES
     rows = np.concatenate([np.cos(a) * c + np.sin(a) * s for a in ang])
     rhs = np.tile(samples[:, 2] * np.cos(np.pi / POLYGON_SIDES), POLYGON_SIDES)
-    bounds = [(0.0, 1.0)] * (GRID_POINTS - 1) + [(1e-4, 1.0)]  # last impulse sets t_n
-    res = linprog(
-        np.zeros(GRID_POINTS),
-        A_ub=rows,
-        b_ub=rhs,
-        A_eq=np.ones((1, GRID_POINTS)),
-        b_eq=[1.0],
-        bounds=bounds,
-        method="highs-ds",
-        # the rows are dense and none is redundant: presolve only costs time (50 -> 17 ms)
-        options={"presolve": False},
-    )
-    return res.x if res.status == 0 else None
+    lower = np.zeros(GRID_POINTS)
+    lower[-1] = 1e-4  # the last impulse sets t_n
+    return solve_simplex_lp(t / duration, rows, rhs, POLYGON_SIDES, lower, np.ones(GRID_POINTS))
 
 
 def _grid_sequence(duration: float, amps: np.ndarray) -> ImpulseSequence:
