@@ -441,9 +441,9 @@ class Runtime(PhysicsLoop, LiveFollow, TrialFace):
                 ch = self._channels[name]
                 if not ch.idle:
                     raise ConflictError(f"a move by distance starts at rest ({name} moves)")
-                end = ch.predicted_stop() + direction * distance
-                if not ch.servo.lower - 1e-9 <= end <= ch.servo.upper + 1e-9:
-                    raise ConflictError(f"{name} would end at {end:.3f} m, outside its travel")
+                why = _outside_travel(name, ch, direction * distance)
+                if why:
+                    raise ConflictError(why)
             return self._pendant.step(axis, direction, "both", source, distance=float(distance))
 
     def step_refusal(self, axis: str, direction: int, unit: int | str = "both") -> str | None:
@@ -461,11 +461,9 @@ class Runtime(PhysicsLoop, LiveFollow, TrialFace):
                 ch = self._channels[name]
                 if ch.steps_waiting + p.waiting(name) >= 1:
                     return f"a step already waits on {name}: at most one behind the running one"
-                end = ch.predicted_stop() + direction * p.step_distance(name)
-                lo, hi = ch.servo.lower, ch.servo.upper
-                if not lo - 1e-9 <= end <= hi + 1e-9:
-                    return (f"{name} would end at {end:.3f} m, outside its travel "
-                            f"{lo:g}-{hi:g} m")  # fmt: skip
+                why = _outside_travel(name, ch, direction * p.step_distance(name))
+                if why:
+                    return why
         return None
 
     def release(
@@ -943,3 +941,13 @@ class Runtime(PhysicsLoop, LiveFollow, TrialFace):
             trial=None if self._trial is None else self._trial.state,
             blind=blind,
         )
+
+
+def _outside_travel(name: str, ch: AxisChannel, offset: float) -> str:
+    """Why a move of `offset` (m) from where the axis would stop leaves its travel ('' if
+    it stays inside): one rule for fixed steps and moves by distance."""
+    end = ch.predicted_stop() + offset
+    lo, hi = ch.servo.lower, ch.servo.upper
+    if lo - 1e-9 <= end <= hi + 1e-9:
+        return ""
+    return f"{name} would end at {end:.3f} m, outside its travel {lo:g}-{hi:g} m"

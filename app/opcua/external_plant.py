@@ -33,6 +33,10 @@ from plant.geometry import crane_pose, matrix_to_quat
 TRIM_GAIN = 2.0
 TRIM_MAX = 0.02
 TRIM_DEADBAND = 1e-4
+# the trim waits this long once a drive is at rest on our side: the PLC still plays the
+# stop's tail for a round trip and its playout delay (at most 0.2 s), and a trim keyed
+# on that lag would push against a move not yet over
+TRIM_SETTLE_S = 0.25
 # the command leaves at least every 5 ms (the physics loop wakes for it): a shaped move's
 # acceleration changes reach the drive this soon after they happen, not up to a 30 Hz
 # snapshot period later. Each change's lateness is a sliver of acceleration the shaper
@@ -65,6 +69,7 @@ class ExternalPlant:
             )
         )
         self.dv = np.zeros(6)
+        self._moving_until = np.full(6, -TRIM_SETTLE_S)  # self.t each drive last moved
         self.y = np.zeros(13)
         self.y[0:3], self.y[3:7] = eq.com, matrix_to_quat(eq.rotation)
         self.t = 0.0
@@ -99,6 +104,7 @@ class ExternalPlant:
         # as the drive state reads it (the at-rest trim keys on it)
         self.dv[np.abs(self.dv) < 1e-12] = 0.0
         self.t += n * h
+        self._moving_until[self.dv != 0.0] = self.t
         v = np.clip(self.dv, -self._vmax, self._vmax) + self._trim()
         last = a[-1] if len(a) else np.zeros(6)  # the ramp the drives are on now
         self.link.send({ch: float(v[i]) for ch, i in DRIVE_INDEX.items()},
@@ -116,7 +122,8 @@ class ExternalPlant:
         if self.link.measured() is None:
             return np.zeros(6)
         err = self.dp - self._measured_dp()
-        rest = (self.dv == 0.0) & (np.abs(err) > TRIM_DEADBAND)
+        settled = self.t - self._moving_until >= TRIM_SETTLE_S
+        rest = (self.dv == 0.0) & settled & (np.abs(err) > TRIM_DEADBAND)
         return np.where(rest, np.clip(TRIM_GAIN * err, -TRIM_MAX, TRIM_MAX), 0.0)
 
     def step(self, accel: np.ndarray, h: float) -> str:

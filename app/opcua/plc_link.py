@@ -69,6 +69,8 @@ class PlcLink:
         self._sent = 0  # send() calls so far
         self._valid_at = time.time()  # epoch s the setpoints were the command's
         self._written = 0  # the send() count the last completed write carried
+        self._wrote = threading.Condition(self._lock)  # a write completed, or the link ended
+        self._ended = False
 
     # -- the physics thread's side ----------------------------------------------------
     def send(self, setpoints: dict[str, float], accels: dict[str, float] | None = None) -> None:
@@ -129,10 +131,14 @@ class PlcLink:
         them: leaving, we stop the crane ourselves rather than leave it to the PLC's
         watchdog a second later. True when the PLC took them."""
         self.send(dict.fromkeys(CHANNELS, 0.0))
-        want, deadline = self._sent, time.monotonic() + timeout
-        while self.alive and self._written < want and time.monotonic() < deadline:
-            time.sleep(0.005)
-        return self._written >= want
+        if not self.alive:
+            return False
+        with self._wrote:
+            want = self._sent
+            self._wrote.wait_for(
+                lambda: self._ended or bool(self._failure) or self._written >= want, timeout
+            )
+            return self._written >= want
 
     def close(self) -> None:
         self._running = False
@@ -156,6 +162,9 @@ class PlcLink:
             self._cause = _why(exc)
             self._failure = f"link_lost: {self.url}: {self._cause}"
         finally:
+            with self._wrote:
+                self._ended = True
+                self._wrote.notify_all()
             self._ready.set()
 
     async def _main(self) -> None:
@@ -233,7 +242,9 @@ class PlcLink:
                 values.append(ua.DataValue(ua.Variant(counter, ua.VariantType.UInt32)))
             self._pending = time.monotonic()
             await client.write_values(writes, values)
-            self._written = sent
+            with self._wrote:
+                self._written = sent
+                self._wrote.notify_all()
             await self._read_into(client, reads, sign)
             self._pending = 0.0
             # the next exchange at the period, or as soon as new setpoints come

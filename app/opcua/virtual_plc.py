@@ -95,8 +95,8 @@ class PlantDrives:
                 a = max(-servo.max_accel, min(servo.max_accel, a))
                 self._setpoints[ch], self._accels[ch], self._stamps[ch] = v, a, stamp
                 hist = self._history[ch]
-                if not hist or hist[-1] != (stamp, v, a):
-                    hist.append((stamp, v, a))
+                if self.playout_s > 0.0 and (not hist or hist[-1] != (stamp, v, a)):
+                    hist.append((stamp, v, a))  # kept only for a playout that reads it
 
     def _due(self, ch: str, at: float) -> tuple[float, float, float]:
         """The setpoint that holds at epoch time `at`: the latest stamped at or before
