@@ -272,9 +272,10 @@ def test_the_scene_loop_draws_every_frame_without_an_error(tmp_path):
             while ui.frames < 40 and time.monotonic() < deadline:
                 time.sleep(0.05)  # counting the loop's frames, with a deadline
             rt.release(source="test")
+            readout = ui.wait_for_pages(1, 30)[0].drive.readout.content
         assert ui.frames >= 40
         assert ui.errors == 0, ui.last_error
-        assert "real time" in ui.panel.readout.content and "sway p-p" in ui.panel.readout.content
+        assert "real time" in readout and "sway p-p" in readout
     finally:
         ui.stop()
         rt.stop()

@@ -83,10 +83,14 @@ def modes_for_axis(axis: str, rt: RuntimeDep) -> dict:
 
 @router.get("/api/design/panel")
 def panel_state(request: Request) -> dict:
-    """The viser design panel's current request and curve (when the panel runs)."""
-    panel = getattr(request.app.state, "design_panel", None)
+    """The Design tab's current request and curve on the newest open page (each page has
+    its own; 404 with no page open)."""
+    newest = getattr(request.app.state, "design_panel", None)  # () -> the panel or None
+    panel = newest() if newest is not None else None
     if panel is None:
-        raise HTTPException(404, detail="no design panel: start with `dualhoist serve`")
+        raise HTTPException(
+            404, detail="no design panel: start with `dualhoist serve` and open its page"
+        )
     return panel.state()
 
 

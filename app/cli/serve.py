@@ -219,13 +219,14 @@ def run(args: argparse.Namespace) -> int:
     viser_url = f"http://{_shown_host(viser_host)}:{vis.port}"
     api = create_app(rt, viser_url, store, sysid, study, access=access, designs=designs,
                      watch_loop=True)  # fmt: skip
-    api.state.design_panel = vis.design  # GET /api/design/panel reads it
+    api.state.design_panel = vis.newest_design  # GET /api/design/panel reads it
     config = uvicorn.Config(api, host=args.host, port=args.api_port, log_level="warning")
     server = uvicorn.Server(config)
 
     api_url = f"http://{_shown_host(args.host)}:{sock.getsockname()[1]}"
     q = f"?token={access.token}" if access.token else ""
     print(f"dualhoist 3D scene + pendant: {viser_url}{q}", flush=True)
+    print(f"dualhoist participant's page: {viser_url}/participant{q}", flush=True)
     print(f"dualhoist REST API:           {api_url}/docs{q}", flush=True)
     print(f"dualhoist stand-alone pendant: {api_url}/static/pendant.html{q}", flush=True)
     if access.token:

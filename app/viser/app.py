@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import asyncio
 import sys
 import threading
 import time
@@ -18,12 +19,10 @@ from app.live.runtime import Runtime
 from app.study.session import StudySlot
 from app.sysid.live import LiveRuns
 from app.viser import camera
-from app.viser.design_panel import DesignPanel
-from app.viser.drive_panel import ControlPanel
-from app.viser.identify_panel import IdentifyPanel
 from app.viser.origin_gate import access_checked
+from app.viser.page import Page, Shared
+from app.viser.roles import PARTICIPANT, page_role
 from app.viser.scene import CraneScene
-from app.viser.study_panel import StudyPanel
 
 SCENE_HZ = 30.0
 PLOT_HZ = 5.0
@@ -59,15 +58,12 @@ class ViserApp:
         # one bounded pool for the panels' slow jobs (robustness, try it, study redraws)
         self.jobs = ThreadPoolExecutor(2, thread_name_prefix="dualhoist-panel")
         self.sysid = sysid or LiveRuns(rt)
-        tabs = self.server.gui.add_tab_group()
-        with tabs.add_tab("Drive", viser.Icon.STEERING_WHEEL):
-            self.panel = ControlPanel(self.server, rt)
-        with tabs.add_tab("Design", viser.Icon.WAVE_SINE):
-            self.design = DesignPanel(self.server, rt, store, self.jobs, designs, self.sysid)
-        with tabs.add_tab("Study", viser.Icon.USERS):
-            self.study = StudyPanel(self.server, rt, store, self.scene, study, self.jobs)
-        with tabs.add_tab("Identify", viser.Icon.RADAR):
-            self.identify = IdentifyPanel(self.server, rt, self.sysid)
+        self._shared = Shared(rt, store, self.scene, self.jobs, designs or DesignRunner(),
+                              self.sysid, study or StudySlot(rt, store))  # fmt: skip
+        # every page its own panels (issue 32), built as it connects
+        self._pages: dict[int, Page] = {}
+        self._pages_lock = threading.Lock()
+        self._page_ready = threading.Condition(self._pages_lock)
         self._config = rt.config
         self._config_changed = threading.Event()  # set by the owner's ConfigChanged event
         self._unsubscribe = rt.subscribe(self._on_event)
@@ -80,24 +76,63 @@ class ViserApp:
         self._thread.start()
 
         @self.server.on_client_connect
-        def _(client: viser.ClientHandle) -> None:
-            camera.apply(client, camera.view(self.panel.view.value, rt.config, self._com()))
-            self._watched.set()  # the publisher draws again, from the crane as it is now
+        async def _(client: viser.ClientHandle) -> None:
+            # async: on the connection's own task, where the access gate noted whose page
+            # it is (app/viser/roles.py); the panels are built off the event loop
+            role = page_role.get()
+            await asyncio.get_running_loop().run_in_executor(None, self._open, client, role)
 
         @self.server.on_client_disconnect
         def _(client: viser.ClientHandle) -> None:
-            if not any(c != client.client_id for c in self.server.get_clients()):
-                self._watched.clear()  # the last page closed: nothing to draw for
+            rt.disconnect(f"viser:{client.client_id}")  # its holds end now, not at lease end
+            with self._pages_lock:
+                page = self._pages.pop(client.client_id, None)
+                if not self._pages:
+                    self._watched.clear()  # the last page closed: nothing to draw for
+            if page is not None:
+                page.close()
 
-        @self.panel.tensions.on_update
-        def _(_: viser.GuiEvent) -> None:
-            self.scene.show_tensions(bool(self.panel.tensions.value))
+    def _open(self, client: viser.ClientHandle, role: str) -> None:
+        page = Page(client, self._shared, role)
+        if page.role != PARTICIPANT:
+            d = page.drive
 
-        @self.panel.view.on_update
-        def _(_: viser.GuiEvent) -> None:  # every open page takes the preset
-            cam = camera.view(self.panel.view.value, rt.config, self._com())
-            for client in self.server.get_clients().values():
-                camera.apply(client, cam)
+            @d.tensions.on_update
+            def _(_: viser.GuiEvent) -> None:  # the scene is every page's
+                self.scene.show_tensions(bool(d.tensions.value))
+
+            @d.view.on_update
+            def _(_: viser.GuiEvent) -> None:  # this page's camera
+                camera.apply(client, camera.view(d.view.value, self.rt.config, self._com()))
+
+        camera.apply(client, camera.view(camera.VIEWS[0], self.rt.config, self._com()))
+        with self._pages_lock:
+            if client.client_id not in {c for c in self.server.get_clients()}:
+                gone = True  # closed while its panels were being built
+            else:
+                gone = False
+                self._pages[client.client_id] = page
+                self._watched.set()  # the publisher draws again, from the crane as it is now
+                self._page_ready.notify_all()
+        if gone:
+            page.close()
+
+    def pages(self) -> list[Page]:
+        """The open pages, oldest first."""
+        with self._pages_lock:
+            return list(self._pages.values())
+
+    def newest_design(self):  # noqa: ANN201 - a DesignPanel or None
+        """The Design tab of the page opened last (a participant's has none)."""
+        with self._pages_lock:
+            designs = [p.design for p in self._pages.values() if p.design is not None]
+        return designs[-1] if designs else None
+
+    def wait_for_pages(self, n: int, timeout: float) -> list[Page]:
+        """The open pages once there are at least n (or at the timeout)."""
+        with self._page_ready:
+            self._page_ready.wait_for(lambda: len(self._pages) >= n, timeout)
+            return list(self._pages.values())
 
     def _on_event(self, ev) -> None:
         if ev.kind == "config":  # the scene redraws on its own thread, not the publisher's
@@ -122,7 +157,8 @@ class ViserApp:
                     self._config_changed.clear()
                     self._config = self.rt.config
                     self.scene.set_config(self._config)
-                    self.panel.refresh_text()
+                    for page in self.pages():
+                        page.drive.refresh_text()
                 if not self._watched.is_set():
                     # no page open: no frame, no plot (issue 32: an idle server's scene
                     # thread cost 6-7 % of a core drawing for nobody). A page's connect
@@ -136,13 +172,17 @@ class ViserApp:
                     snap = self.rt.snapshot()
                     self.scene.update(snap)
                     self.frames += 1
-                    if self.panel.view.value == camera.VIEWS[2]:  # follow the payload
+                    pages = self.pages()
+                    followed = [p for p in pages if p.role != PARTICIPANT
+                                and p.drive.view.value == camera.VIEWS[2]]  # fmt: skip
+                    if followed:  # those pages' cameras follow the payload
                         cam = camera.view(camera.VIEWS[2], self._config, self._com())
-                        for client in self.server.get_clients().values():
-                            camera.apply(client, cam)
+                        for page in followed:
+                            camera.apply(page.client, cam)
                     if t0 - last_plot >= 1.0 / PLOT_HZ:
-                        self.panel.update_readout(snap)
-                        self.panel.update_plots()
+                        for page in pages:  # each page's own readout and plots
+                            page.drive.update_readout(snap)
+                            page.drive.update_plots()
                         last_plot = t0
             except Exception as exc:  # keep drawing whatever one frame did; say it once
                 self.errors += 1
@@ -160,8 +200,9 @@ class ViserApp:
         self._running = False
         self._unsubscribe()
         self._thread.join(timeout=2)
-        self.design.close()
-        self.panel.close()
-        self.study.close()
+        with self._pages_lock:
+            pages, self._pages = list(self._pages.values()), {}
+        for page in pages:
+            page.close()
         self.jobs.shutdown(wait=True, cancel_futures=True)
         self.server.stop()

@@ -122,22 +122,21 @@ def angle_range(peak_deg: float) -> float:
 
 
 class ControlPanel:
-    def __init__(self, server: viser.ViserServer, rt: Runtime) -> None:
+    def __init__(self, server: viser.ViserServer | viser.ClientHandle, rt: Runtime,
+                 participant: bool = False) -> None:  # fmt: skip
+        """server: where the panel lives (a ClientHandle: one page's own). A participant's
+        panel is the pendant alone: no shaping, readout, plots or crane controls exist on
+        that page, so no condition can be read from it (not even from hidden handles)."""
         self.server, self.rt = server, rt
+        self.participant = participant
         gui = server.gui
         self.banner = gui.add_html("")  # e-stop, red, above everything
         self.space_key = gui.add_html(SPACE_ESTOP)
         self.gate = TrialGate(rt, gui)  # a study trial's lock, said above what it disables
         self.buttons: list = []
         with gui.add_folder("Pendant"):
-            self.mode = gui.add_dropdown(
-                "Mode", ("hold-to-run", "fixed-step"), initial_value="hold-to-run"
-            )
-            p = rt.pendant_state()
-            self.step_x = gui.add_number("Step L_x (m)", p.step_x, min=STEP_MIN_M,
-                                         max=STEP_MAX_M["step_x"], step=0.05)  # fmt: skip
-            self.step_y = gui.add_number("Step L_y (m)", p.step_y, min=STEP_MIN_M,
-                                         max=STEP_MAX_M["step_y"], step=0.05)  # fmt: skip
+            if not participant:
+                self._pendant_settings(gui)
             self.bridge_buttons = gui.add_markdown("**Bridge (x)**")
             self._button("Bridge -x", "bridge", -1, None, icon=viser.Icon.ARROW_LEFT)
             self._button("Bridge +x", "bridge", +1, None, icon=viser.Icon.ARROW_RIGHT)
@@ -154,6 +153,23 @@ class ControlPanel:
                                         hint="or Space, anywhere on the page")  # fmt: skip
             self.estop_state = gui.add_markdown("")
             self.reset = gui.add_button("Reset e-stop", color="gray")
+        self._wire_pendant()
+        self.show_estop(rt.pendant_state().estop)
+        if not participant:
+            self._operator_folders(gui)
+        self._unsubscribe = rt.subscribe(self.on_event)
+
+    def _pendant_settings(self, gui: viser.GuiApi) -> None:
+        p = self.rt.pendant_state()
+        self.mode = gui.add_dropdown("Mode", ("hold-to-run", "fixed-step"),
+                                     initial_value="hold-to-run")  # fmt: skip
+        self.step_x = gui.add_number("Step L_x (m)", p.step_x, min=STEP_MIN_M,
+                                     max=STEP_MAX_M["step_x"], step=0.05)  # fmt: skip
+        self.step_y = gui.add_number("Step L_y (m)", p.step_y, min=STEP_MIN_M,
+                                     max=STEP_MAX_M["step_y"], step=0.05)  # fmt: skip
+
+    def _operator_folders(self, gui: viser.GuiApi) -> None:
+        rt = self.rt
         with gui.add_folder("Shaping"):
             self.shape_boxes = {
                 axis: gui.add_checkbox(f"Shape {axis}", rt.shaping[axis])
@@ -192,7 +208,7 @@ class ControlPanel:
                 h.visible = not rt.wall_clock_only
             self.restart = gui.add_button("Reset crane")
             self.view = gui.add_dropdown("View", VIEWS, initial_value=VIEWS[0],
-                                         hint="camera for every open page")  # fmt: skip
+                                         hint="this page's camera")  # fmt: skip
             self.tensions = gui.add_checkbox(
                 "Show cable tensions", False,
                 hint="arrows on the hooks along the cables, 1 m per suspended weight",
@@ -203,20 +219,20 @@ class ControlPanel:
             self.gate.guard(handle)
         self._wire()
         self.refresh_text()
-        self.show_estop(rt.pendant_state().estop)
-        self._unsubscribe = rt.subscribe(self.on_event)
 
     # -- every change, whoever made it, arrives here ------------------------------------
     def on_event(self, ev) -> None:
         kind = ev.kind
+        if kind == "estop":
+            self.show_estop(ev.latched)
+        if self.participant:
+            return
         if kind == "shaper":
             self.shape_boxes[ev.axis].value = ev.enabled
             self.refresh_text()
         elif kind == "pendant":
             self.mode.value = MODE_LABEL[ev.mode]
             self.step_x.value, self.step_y.value = ev.step_x, ev.step_y
-        elif kind == "estop":
-            self.show_estop(ev.latched)
         elif kind in ("trial", "config"):
             if kind == "trial" and ev.state == "running":
                 self._marks.append((self.rt.sim_time, "trial start"))
@@ -259,6 +275,17 @@ class ControlPanel:
             with contextlib.suppress(ValueError):
                 rt.click(axis, direction, unit(), f"viser:{event.client_id}")
 
+    def _wire_pendant(self) -> None:
+        rt = self.rt
+
+        @self.estop.on_click
+        def _(event: viser.GuiEvent) -> None:
+            rt.emergency_stop(f"viser:{event.client_id}")
+
+        @self.reset.on_click
+        def _(event: viser.GuiEvent) -> None:
+            rt.reset_estop(f"viser:{event.client_id}")
+
     def _wire(self) -> None:
         rt = self.rt
 
@@ -285,14 +312,6 @@ class ControlPanel:
                     box.value = getattr(rt.pendant_state(), name)
 
             box.on_update(set_step)
-
-        @self.estop.on_click
-        def _(event: viser.GuiEvent) -> None:
-            rt.emergency_stop(f"viser:{event.client_id}")
-
-        @self.reset.on_click
-        def _(event: viser.GuiEvent) -> None:
-            rt.reset_estop(f"viser:{event.client_id}")
 
         for axis, box in self.shape_boxes.items():
 
@@ -321,11 +340,12 @@ class ControlPanel:
             with contextlib.suppress(ConflictError):  # a trial's lock (the gate says so)
                 rt.reset()
 
-        @self.server.on_client_disconnect
-        def _(client: viser.ClientHandle) -> None:
-            rt.disconnect(f"viser:{client.client_id}")
+        if isinstance(self.server, viser.ViserServer):  # (a page's panel: its app says)
+            self.server.on_client_disconnect(lambda c: rt.disconnect(f"viser:{c.client_id}"))
 
     def refresh_text(self) -> None:
+        if self.participant:
+            return
         rt = self.rt
         blind = rt.blind
         for box in self.shape_boxes.values():
@@ -347,6 +367,8 @@ class ControlPanel:
         self.shaper_text.content = "\n".join(lines)
 
     def update_readout(self, snap: Snapshot) -> None:
+        if self.participant:
+            return
         modes = ", ".join(f"{f:.3f}" for f in snap.modes_hz)
         t = snap.tensions_n
         a = snap.angles_deg
@@ -376,6 +398,8 @@ class ControlPanel:
         )
 
     def update_plots(self) -> None:
+        if self.participant:
+            return
         hist = live_rows(self.rt.history(PLOT_S))
         if hist.shape[0] < 2:
             return

@@ -62,6 +62,10 @@ class RecordsSection:
             self.runs.clear_records()
             self.text.content = "No records yet."
 
+    def close(self) -> None:
+        if self._show in self.runs.records_listeners:
+            self.runs.records_listeners.remove(self._show)
+
     def add(self, name: str, text: str) -> None:
         """Add one record and analyse them all (the answer comes by the listener)."""
         from app.design.jobs import DesignBusyError
@@ -182,6 +186,13 @@ class IdentifyPanel:
         self.gate.guard(self.apply, lambda: not self._can_apply)
         self.records = RecordsSection(server, runs)
         self._wire()
+
+    def close(self) -> None:
+        """The page closed: its panel no longer hears the runs."""
+        if self._show in self.runs.listeners:
+            self.runs.listeners.remove(self._show)
+        self.records.close()
+        self.gate.close()
 
     # -- controls -------------------------------------------------------------------
     def settings(self) -> LiveSettings:

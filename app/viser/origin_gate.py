@@ -8,7 +8,7 @@ one is being built we hand websockets' `serve` a process_request that applies th
 AccessPolicy as the API's middleware to every request (Host; Origin on the websocket;
 the token on everything), then gives viser's own handler the request as before. A page
 opened with ?token= gets the token as the same cookie the API sets, so its assets and
-its websocket carry it.
+its websocket carry it. The gate also reads whose page it is (app/viser/roles.py).
 
 Why a gate and not a proxy through the API's port: the gate adds no hop to the 30 Hz
 scene stream and no second copy of viser's protocol to keep in step with viser.
@@ -23,6 +23,7 @@ from contextlib import contextmanager
 import websockets.asyncio.server as ws_server
 
 from app.infra.access import AccessPolicy
+from app.viser.roles import page_role, route
 
 _patching = threading.Lock()
 
@@ -40,6 +41,9 @@ def access_checked(policy: AccessPolicy) -> Iterator[None]:
             if refusal is not None:
                 status, why = refusal
                 return connection.respond(status, why + "\n")
+            role, served = route(request.path)
+            page_role.set(role)  # this connection's task, and the tasks its handler starts
+            request.path = served  # /participant is viser's page, as / is
             response = process_request(connection, request) if process_request else None
             cookie = policy.cookie_for(request.path)
             if response is not None and cookie is not None:
