@@ -376,3 +376,31 @@ def test_the_scene_publisher_works_only_while_a_page_is_open(tmp_path):
     # 0.5 % of a core (issue 32) over the idle window; clock ticks are 10 ms, so a
     # window of 2 s allows one
     assert idle_cpu <= max(0.005 * idle_s, 0.01 + 1e-9), (idle_cpu, idle_s)
+
+
+def test_each_page_gets_its_own_panels_and_a_participant_the_pendant_alone(tmp_path):
+    """Issue 32: a page's panels are its own, built as it connects and closed as it
+    goes; a page at /participant has the Drive tab's pendant and nothing else."""
+    from viser_page import open_page
+
+    from app.viser.app import ViserApp
+
+    rt = Runtime()
+    rt.start()
+    ui = ViserApp(rt, Store(tmp_path), port=0)
+    try:
+        with open_page(ui.port), open_page(ui.port, "/participant"):
+            pages = ui.wait_for_pages(2, 30)
+            assert len(pages) == 2
+            by_role = {p.role: p for p in pages}
+            who, them = by_role["experimenter"], by_role["participant"]
+            assert who.design is not None and who.study is not None and who.identify
+            assert them.design is them.study is them.identify is None
+            assert not hasattr(them.drive, "shape_boxes")  # no shaping switch, not even hidden
+            assert ui.newest_design() is who.design
+            assert who.design.axis is not None and who.design.axis.value == "bridge"
+        until_true(lambda: ui.pages() == [], 10, "the pages to close")
+        assert ui.newest_design() is None
+    finally:
+        ui.stop()
+        rt.stop()

@@ -16,8 +16,9 @@ from websockets.sync.client import connect
 
 
 @contextlib.contextmanager
-def open_page(port: int) -> Iterator[None]:
-    ws = connect(f"ws://127.0.0.1:{port}", subprotocols=[f"viser-v{viser.__version__}"],
+def open_page(port: int, path: str = "") -> Iterator[None]:
+    """path: the page's own ("/participant"), which viser's page puts in its websocket's"""
+    ws = connect(f"ws://127.0.0.1:{port}{path}", subprotocols=[f"viser-v{viser.__version__}"],
                  max_size=None)  # fmt: skip
     ws.send(msgspec.msgpack.encode({
         "type": "ViewerCameraMessage", "wxyz": [1.0, 0.0, 0.0, 0.0],

@@ -1,8 +1,8 @@
 """A panel's controls that would change a study trial's condition (apply a shaper,
 switch shaping, pendant mode, steps, time scale, reset): disabled from the trial's load
-to its end or abort, with the reason beside them. Handle values are shared by every
-open page, so every page shows the lock at once. The runtime refuses the change anyway
-(app.live.trial_lock); this only spares the user a refusal."""
+to its end or abort, with the reason beside them. Every open page has its own gate, and
+each hears the trial's event: every page shows the lock at once. The runtime refuses the
+change anyway (app.live.trial_lock); this only spares the user a refusal."""
 
 from __future__ import annotations
 

@@ -119,3 +119,49 @@ def test_bench_shaper_export_cli(tmp_path):
     table("dualhoist shaper export, whole command", ["export", "best", "worst"], rows)
     readme_row("dualhoist shaper export, whole command: ZV st / ZV c / SI json (best of 3)",
                " / ".join(r[1] for r in rows))  # fmt: skip
+
+
+def test_bench_an_applied_design_reaches_another_page(tmp_path):
+    """Issue 32: page A applies a design; how soon page B's Drive tab shows it (goal
+    200 ms), from the click on A to B's text, both pages in one chromium."""
+    from playwright.sync_api import sync_playwright
+
+    chromium = shutil.which("chromium")
+    if chromium is None:
+        pytest.skip("chromium not installed (.ci/run installs it)")
+    proc, urls = start_serve(tmp_path / "data")
+    pw = sync_playwright().start()
+    times = []
+    try:
+        browser = pw.chromium.launch(executable_path=chromium, args=["--no-sandbox"])
+        a, b = (browser.new_page(viewport={"width": 1280, "height": 900}) for _ in range(2))
+        for page in (a, b):
+            page.goto(urls["viser"])
+            page.get_by_role("button", name="Bridge +x").wait_for(timeout=60000)
+        a.get_by_role("tab", name="Design").click()
+        b.get_by_text("bridge: on").wait_for(timeout=60000)
+        for label in ("ZVD", "ZV", "ZVD", "ZV", "ZVD", "ZV", "ZVD"):
+            a.get_by_label("Shaper", exact=True).first.click()
+            a.get_by_role("option", name=label, exact=True).click()
+            a.get_by_text(f"{label}:", exact=False).first.wait_for(timeout=60000)
+            t0 = time.perf_counter()
+            a.get_by_role("button", name="Apply to live axis").click()
+            b.wait_for_function(
+                "(l) => new RegExp('bridge: on: ' + l + '[^d]', 'i').test(document.body.innerText)",
+                arg=label.lower(), polling="raf", timeout=60000,
+            )  # fmt: skip
+            times.append(time.perf_counter() - t0)
+        browser.close()
+    finally:
+        pw.stop()
+        stop_serve(proc)
+    med = statistics.median(times)
+    verdict = "met" if med <= 0.2 else "MISSED"
+    table(
+        "a design applied on page A, shown on page B's Drive tab",
+        ["median", "best", "worst"],
+        [[f"{1e3 * med:.0f} ms", f"{1e3 * min(times):.0f} ms", f"{1e3 * max(times):.0f} ms"]],
+    )
+    readme_row("design applied on page A -> shown on page B, chromium: median (best-worst)",
+               f"{1e3 * med:.0f} ms ({1e3 * min(times):.0f}-{1e3 * max(times):.0f} ms)"
+               f" (goal 200 ms: {verdict})")  # fmt: skip

@@ -45,9 +45,13 @@ def test_bench_serve_idle_and_per_page(tmp_path):
     try:
         time.sleep(3.0)  # past start-up (imports, first snapshots)
         idle = _shares(proc.pid)
-        with open_page(urlparse(urls["viser"]).port):
-            time.sleep(2.0)  # past the page's first state
+        port = urlparse(urls["viser"]).port
+        with open_page(port):
+            time.sleep(2.0)  # past the page's first state (its panels are built)
             page = _shares(proc.pid)
+            with open_page(port), open_page(port):
+                time.sleep(2.0)
+                three = _shares(proc.pid)
     finally:
         stop_serve(proc)
 
@@ -55,7 +59,7 @@ def test_bench_serve_idle_and_per_page(tmp_path):
         return f"{100 * sum(s.get(k, 0.0) for k in names):.1f} %"
 
     rows = []
-    for label, s in (("no page", idle), ("one page", page)):
+    for label, s in (("no page", idle), ("one page", page), ("three pages", three)):
         others = s["all"] - s.get("dh-physics", 0.0) - s.get("dh-scene", 0.0)
         rows.append([label, pct(s, "all"), pct(s, "dh-physics"), pct(s, "dh-scene"),
                      f"{100 * others:.1f} %"])  # fmt: skip
@@ -68,3 +72,7 @@ def test_bench_serve_idle_and_per_page(tmp_path):
                " / ".join(pct(idle, k) for k in named))  # fmt: skip
     readme_row("serve CPU, one page open (the server's side): process / scene thread",
                f"{pct(page, 'all')} / {pct(page, 'dh-scene')}")  # fmt: skip
+    # each page has its own panels (readout, plots): what a page past the first adds
+    per_page = (three["all"] - page["all"]) / 2
+    readme_row("serve CPU per open page past the first (one page -> three, / 2)",
+               f"{100 * per_page:.1f} %")  # fmt: skip
