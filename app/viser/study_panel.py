@@ -49,6 +49,10 @@ class StudyPanel:
         self.jobs = jobs or ThreadPoolExecutor(1, thread_name_prefix="dualhoist-study")
         self.slot = slot or StudySlot(rt, store)
         gui = server.gui
+        gui.add_markdown(
+            "The participant drives from **/participant** on this server's address: the "
+            "scene and the pendant, with no tab a condition could be read from."
+        )
         self.participant = gui.add_text("Participant", "P01")
         self.protocol = gui.add_dropdown("Protocol", ("cbo", "mbo", "pmbt"), initial_value="cbo")
         self.seed = gui.add_number("Seed", 1, step=1)
