@@ -6,9 +6,13 @@ import argparse
 import signal
 from pathlib import Path
 
+MAX_CRANES = 20
+
 EPILOG = """Open the 3D scene (viser URL) to drive the crane with its pendant panel; the
 stand-alone pendant page is at API_URL/static/pendant.html; REST docs at API_URL/docs.
-Ports 0 pick free ports.
+Ports 0 pick free ports. --cranes 3 runs three stations in one process (one database,
+the crane in every trial row): http://HOST:8080, :8081 and :8082 for the scenes, and
+/api/cranes/2/state for crane 2's state.
 
 Who may drive: requests that change state and websockets are taken from the page's
 own origin, from origins given with --allow-origin, and from clients that send no
@@ -41,6 +45,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         metavar="NAME",
         help="crane setup: nominal, study, study-measured or a saved preset",
     )
+    p.add_argument(
+        "--cranes", type=int, default=1, metavar="N",
+        help=f"run N independent simulated cranes (1-{MAX_CRANES}): crane i's scene on "
+        "--viser-port + i - 1, its REST under /api/cranes/i/ (crane 1 also at /api/)",
+    )  # fmt: skip
     p.add_argument(
         "--allow-origin",
         action="append",
@@ -145,18 +154,21 @@ def run(args: argparse.Namespace) -> int:
 
     import uvicorn
 
-    from app.api import create_app
     from app.design.jobs import DesignRunner
     from app.infra.access import TOKEN_ENV, policy_for
     from app.live.runtime import Runtime
-    from app.study.session import StudySlot
-    from app.sysid.live import LiveRuns
-    from app.viser.app import ViserApp
     from plant import ModeMap, preset
 
     for name in ("api_port", "viser_port"):
         if not 0 <= getattr(args, name) <= 65535:
             raise ValueError(f"--{name.replace('_', '-')} must be 0-65535")
+    n = args.cranes
+    if not 1 <= n <= MAX_CRANES:
+        raise ValueError(f"--cranes must be 1-{MAX_CRANES}, got {n}")
+    if n > 1 and (args.plant is not None or args.opcua is not None):
+        raise ValueError("--cranes: several simulated cranes; --plant and --opcua drive one")
+    if n > 1 and args.viser_port and args.viser_port + n - 1 > 65535:
+        raise ValueError(f"--viser-port {args.viser_port}: no room for {n} cranes' ports")
     try:
         access = policy_for(args.host, args.token or os.environ.get(TOKEN_ENV), args.allow_origin)
     except ValueError as exc:
@@ -170,7 +182,6 @@ def run(args: argparse.Namespace) -> int:
         opc_creds = credentials_for(args.host, args.opcua_user, args.opcua_cert, args.opcua_key)
     link = _plant_link(args)  # an unreachable PLC or a bad mapping: one line, before all
     # the same access policy gates viser's port (app.viser.origin_gate): host, origin, token
-    viser_host = args.host
     sock = listen_socket(args.host, args.api_port)  # a bad host or busy port fails first
     Path(args.data_dir).mkdir(parents=True, exist_ok=True)
     from app.infra.storage import Store
@@ -186,12 +197,11 @@ def run(args: argparse.Namespace) -> int:
         from app.opcua.external_plant import PlantBehindOpc
 
         plant = PlantBehindOpc(link)
-    rt = Runtime(
-        preset(args.preset),
-        rate_hz=args.rate,
-        build_mode_map=lambda c: maps.call(ModeMap.build, c, wait=True),
-        plant=plant,
-    )
+
+    def mode_map(c):  # noqa: ANN001, ANN202 - a configuration's ModeMap, in the child
+        return maps.call(ModeMap.build, c, wait=True)
+
+    rt = Runtime(preset(args.preset), rate_hz=args.rate, build_mode_map=mode_map, plant=plant)
     rt.start()
     opc = None
     if opc_creds is not None:  # before the scene and the API: a busy port stops it cleanly
@@ -203,32 +213,36 @@ def run(args: argparse.Namespace) -> int:
         except ValueError:
             rt.stop()
             raise
-    sysid = LiveRuns(rt)  # one identification slot for the panel and the API
-    study = StudySlot(rt, store)  # one study session for the panel and the API
-    designs = DesignRunner()  # one pool of design children for REST and the Design tab
-    vis = ViserApp(
-        rt,
-        store,
-        host=viser_host,
-        port=args.viser_port,
-        sysid=sysid,
-        study=study,
-        access=access,
-        designs=designs,
-    )
-    viser_url = f"http://{_shown_host(viser_host)}:{vis.port}"
-    api = create_app(rt, viser_url, store, sysid, study, access=access, designs=designs,
-                     watch_loop=True)  # fmt: skip
-    api.state.design_panel = vis.newest_design  # GET /api/design/panel reads it
+    designs = DesignRunner()  # one pool of design children for REST and every Design tab
+    stations = [_station(rt, store, args, access, designs, 1, n, watch_loop=True)]
+    try:
+        for i in range(2, n + 1):  # each its own physics thread, pendant, leases, scene
+            crane = Runtime(preset(args.preset), rate_hz=args.rate, build_mode_map=mode_map)
+            crane.start()
+            stations.append(_station(crane, store.for_crane(i), args, access, designs, i, n))
+    except BaseException:
+        for st in stations:
+            st.stop()
+        raise
+    if n == 1:
+        api = stations[0].api
+    else:
+        from app.api.cranes import CraneRouter
+
+        api = CraneRouter([st.api for st in stations], [st.rt for st in stations[1:]])
     config = uvicorn.Config(api, host=args.host, port=args.api_port, log_level="warning")
     server = uvicorn.Server(config)
 
     api_url = f"http://{_shown_host(args.host)}:{sock.getsockname()[1]}"
     q = f"?token={access.token}" if access.token else ""
+    viser_url = stations[0].viser_url
     print(f"dualhoist 3D scene + pendant: {viser_url}{q}", flush=True)
     print(f"dualhoist participant's page: {viser_url}/participant{q}", flush=True)
     print(f"dualhoist REST API:           {api_url}/docs{q}", flush=True)
     print(f"dualhoist stand-alone pendant: {api_url}/static/pendant.html{q}", flush=True)
+    for st in stations[1:]:
+        print(f"dualhoist crane {st.number}: scene {st.viser_url}{q}, REST "
+              f"{api_url}/api/cranes/{st.number}/state", flush=True)  # fmt: skip
     if access.token:
         print(
             "dualhoist: a token is required on both ports (Authorization: Bearer TOKEN, "
@@ -248,12 +262,51 @@ def run(args: argparse.Namespace) -> int:
     finally:
         if opc is not None:
             opc.stop()
-        vis.stop()
-        rt.stop()
+        for st in stations:
+            st.stop()
         if link is not None:
             link.stop_drives()  # we stop the crane, not the PLC's watchdog a second later
             link.close()
     return 0
+
+
+class _Station:
+    """One crane of `serve`: its runtime, viser scene and REST app."""
+
+    def __init__(self, number: int, rt, vis, api, viser_url: str) -> None:  # noqa: ANN001
+        self.number, self.rt, self.vis, self.api = number, rt, vis, api
+        self.viser_url = viser_url
+
+    def stop(self) -> None:
+        self.vis.stop()
+        self.rt.stop()
+
+
+def _station(rt, store, args, access, designs, number: int, of: int,  # noqa: ANN001
+             watch_loop: bool = False) -> _Station:  # fmt: skip
+    """Crane `number` of `of`: its identification and study slots, its scene (on
+    --viser-port + number - 1, or a free port) and its REST app."""
+    from app.api import create_app
+    from app.study.session import StudySlot
+    from app.sysid.live import LiveRuns
+    from app.viser.app import ViserApp
+
+    sysid = LiveRuns(rt)  # one identification slot for the crane's panels and its API
+    study = StudySlot(rt, store)  # one study session for the crane's panels and its API
+    port = args.viser_port + number - 1 if args.viser_port else 0
+    try:
+        vis = ViserApp(rt, store, host=args.host, port=port, sysid=sysid, study=study,
+                       access=access, designs=designs,
+                       label="dualhoist" if of == 1 else f"dualhoist crane {number}")  # fmt: skip
+    except BaseException:
+        rt.stop()
+        raise
+    url = f"http://{_shown_host(args.host)}:{vis.port}"
+    api = create_app(rt, url, store, sysid, study, access=access, designs=designs,
+                     watch_loop=watch_loop)  # fmt: skip
+    api.state.design_panel = vis.newest_design  # GET /api/design/panel reads it
+    api.state.crane = number
+    return _Station(number, rt, vis, api, url)
 
 
 def _exit_on_term(signum: int, frame: object) -> None:

@@ -6,6 +6,7 @@ nothing that was acknowledged.
 
 from __future__ import annotations
 
+import copy
 import json
 import os
 import sqlite3
@@ -83,6 +84,9 @@ MIGRATIONS = [
         data BLOB NOT NULL      -- zlib of the float64 rows (app.live.record.pack)
     );
     """,
+    """
+    ALTER TABLE trials ADD COLUMN crane INTEGER NOT NULL DEFAULT 1;  -- serve --cranes: which
+    """,
 ]
 
 
@@ -132,6 +136,17 @@ class Store:
         self._db.execute("PRAGMA foreign_keys=ON")
         self._migrate()
         self.aborted_at_open = self.abort_stale()
+
+    crane = 1  # the station whose trials this handle writes (serve --cranes)
+
+    def for_crane(self, crane: int) -> Store:
+        """This database for station `crane`: the same file, connection and lock, with
+        the crane written into every trial it starts."""
+        if not (isinstance(crane, int) and crane >= 1):
+            raise ValueError(f"crane: a station number from 1, got {crane!r}")
+        view = copy.copy(self)
+        view.crane = crane
+        return view
 
     def _migrate(self) -> None:
         with self._lock:
@@ -221,8 +236,9 @@ class Store:
             "distance_m",
             "payload_mass",
             "owner",
+            "crane",
         )
-        row = {**row, "owner": OWNER}
+        row = {**row, "owner": OWNER, "crane": self.crane}
         with self._lock:
             self._db.execute(
                 "INSERT OR IGNORE INTO participants VALUES (?, ?, '')",

@@ -39,13 +39,14 @@ class ViserApp:
         study: StudySlot | None = None,
         access: AccessPolicy | None = None,
         designs: DesignRunner | None = None,
+        label: str = "dualhoist",
     ) -> None:
         """designs: the child-process runner the REST API uses (shared, so the panel's
-        maps and REST designs take turns on the same workers)."""
+        maps and REST designs take turns on the same workers); label: the page's title."""
         self.rt = rt
         # a foreign page must not reach the pendant buttons through viser's websocket
         with access_checked(access or AccessPolicy()):
-            self.server = viser.ViserServer(host=host, port=port, label="dualhoist")
+            self.server = viser.ViserServer(host=host, port=port, label=label)
         self.scene = CraneScene(self.server, rt.config)
         # no image-based lighting: its environment map is prefiltered on every page load
         # (about 5 s of a software-WebGL page's 9); a hemisphere light lights the faces

@@ -123,7 +123,8 @@ def test_bench_shaper_export_cli(tmp_path):
 
 def test_bench_an_applied_design_reaches_another_page(tmp_path):
     """Issue 32: page A applies a design; how soon page B's Drive tab shows it (goal
-    200 ms), from the click on A to B's text, both pages in one chromium."""
+    200 ms), from the click on A to B's text, both pages in one chromium (each renders
+    its 3D scene with software WebGL: B sees the text at its next frame)."""
     from playwright.sync_api import sync_playwright
 
     chromium = shutil.which("chromium")
@@ -143,14 +144,25 @@ def test_bench_an_applied_design_reaches_another_page(tmp_path):
         for label in ("ZVD", "ZV", "ZVD", "ZV", "ZVD", "ZV", "ZVD"):
             a.get_by_label("Shaper", exact=True).first.click()
             a.get_by_role("option", name=label, exact=True).click()
-            a.get_by_text(f"{label}:", exact=False).first.wait_for(timeout=60000)
-            t0 = time.perf_counter()
-            a.get_by_role("button", name="Apply to live axis").click()
-            b.wait_for_function(
-                "(l) => new RegExp('bridge: on: ' + l + '[^d]', 'i').test(document.body.innerText)",
-                arg=label.lower(), polling="raf", timeout=60000,
+            a.wait_for_function(  # A's own summary: its design is done
+                "(l) => new RegExp('(^|[^A-Za-z])' + l + ': [0-9]+ impulses')"
+                ".test(document.body.innerText)",
+                arg=label, timeout=60000,
             )  # fmt: skip
-            times.append(time.perf_counter() - t0)
+            # from the click as the page took it (A's clock) to B showing it (B's: one
+            # machine, one clock), not from Playwright's call, which first waits frames
+            # for the button to be stable
+            a.evaluate(
+                "() => document.addEventListener('click', () => {"
+                " window.__clicked = Date.now(); }, {capture: true, once: true})"
+            )
+            a.get_by_role("button", name="Apply to live axis").click()
+            seen = b.wait_for_function(
+                "(l) => new RegExp('bridge: on: ' + l + '[^d]', 'i')"
+                ".test(document.body.innerText) && Date.now()",
+                arg=label.lower(), polling="raf", timeout=60000,
+            ).json_value()  # fmt: skip
+            times.append((seen - a.evaluate("() => window.__clicked")) / 1e3)
         browser.close()
     finally:
         pw.stop()

@@ -43,7 +43,9 @@ def test_a_design_edited_on_one_page_stays_there_and_an_applied_one_shows_everyw
         assert _shaper_value(a) == _shaper_value(b) == "ZV"
         _pick(a, "Shaper", "ZVD")
         # A's panel designed it: by then a shared handle would have reached B as well
-        a.get_by_text("ZVD:", exact=False).first.wait_for(timeout=30000)
+        a.wait_for_function(
+            "() => /\\bZVD: \\d+ impulses/.test(document.body.innerText)", timeout=30000
+        )
         assert _shaper_value(a) == "ZVD"
         # B's panel heard nothing: its page and its request (B opened last: the newest
         # page's panel is what REST reads) are still a ZV
