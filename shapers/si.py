@@ -56,7 +56,7 @@ MAX_POLISH_IMPULSES = 24
 MAX_SAMPLES = 250  # per range; fewer samples only relax the LP, so infeasible stays proven
 
 
-def _samples(ranges: list[FrequencyRange], duration: float, density: float) -> np.ndarray:
+def frequency_samples(ranges: list[FrequencyRange], duration: float, density: float) -> np.ndarray:
     """Rows (f, zeta, v_tol): spacing keeps the phase step 2 pi df T near 0.15/density."""
     rows = []
     for r in ranges:
@@ -74,12 +74,14 @@ def _cs_matrix(t: np.ndarray, samples: np.ndarray, t_end: float):
     return e * np.cos(ph), e * np.sin(ph), z * w, w * np.sqrt(1 - z**2)
 
 
-def _lp(duration: float, samples: np.ndarray) -> np.ndarray | None:
-    """Amplitudes on the coarse grid over [0, duration] meeting every sample, or None.
+def sampling_lp(duration: float, samples: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The frequency-sampling LP at one grid length: (cost, rows, rhs, lower, upper) of
+    argmin cost.x subject to rows x <= rhs, sum(x) = 1 and lower <= x <= upper, for the
+    amplitudes x on the coarse grid over [0, duration].
 
-    Of the feasible ones, the least amplitude-weighted mean time: a generic cost makes
-    the LP's answer one vertex (the seed the polish starts from), whatever path the
-    solver takes, and keeps its dual simplex from stalling (shapers/lp_cuts.py)."""
+    The cost is the amplitude-weighted mean time: a generic cost makes the LP's answer
+    one vertex (the seed the polish starts from), whatever path the solver takes, and
+    keeps its dual simplex from stalling (shapers/lp_cuts.py)."""
     t = np.linspace(0.0, duration, GRID_POINTS)
     c, s, _, _ = _cs_matrix(t, samples, duration)
     ang = TWO_PI * np.arange(POLYGON_SIDES) / POLYGON_SIDES
@@ -87,7 +89,13 @@ def _lp(duration: float, samples: np.ndarray) -> np.ndarray | None:
     rhs = np.tile(samples[:, 2] * np.cos(np.pi / POLYGON_SIDES), POLYGON_SIDES)
     lower = np.zeros(GRID_POINTS)
     lower[-1] = 1e-4  # the last impulse sets t_n
-    return solve_simplex_lp(t / duration, rows, rhs, POLYGON_SIDES, lower, np.ones(GRID_POINTS))
+    return t / duration, rows, rhs, lower, np.ones(GRID_POINTS)
+
+
+def _lp(duration: float, samples: np.ndarray) -> np.ndarray | None:
+    """Amplitudes on the coarse grid over [0, duration] meeting every sample, or None."""
+    cost, rows, rhs, lower, upper = sampling_lp(duration, samples)
+    return solve_simplex_lp(cost, rows, rhs, POLYGON_SIDES, lower, upper)
 
 
 def _grid_sequence(duration: float, amps: np.ndarray) -> ImpulseSequence:
@@ -218,7 +226,7 @@ def si_shaper(
     t_cap = max_periods / f_min
     hi, sol = 0.5 / f_min, None
     while hi <= t_cap:
-        sol = _lp(hi, _samples(ranges, hi, 1.0))
+        sol = _lp(hi, frequency_samples(ranges, hi, 1.0))
         if sol is not None:
             break
         hi *= 1.4
@@ -230,7 +238,7 @@ def si_shaper(
     lo = hi / 1.4 if hi > 0.5 / f_min else 0.0
     while hi - lo > BISECT_TOL * hi:
         mid = 0.5 * (lo + hi)
-        s_mid = _lp(mid, _samples(ranges, mid, 1.0))
+        s_mid = _lp(mid, frequency_samples(ranges, mid, 1.0))
         if s_mid is None:
             lo = mid
         else:
@@ -239,7 +247,7 @@ def si_shaper(
     # neighbouring grid impulses stand for one off-grid impulse: fuse them first
     seeds = [_merge_close(coarse, 1.5 * hi / (GRID_POINTS - 1)), coarse]
     for margin in (0.0, 0.005, 0.02):
-        samples = _samples(ranges, hi, 2.0)
+        samples = frequency_samples(ranges, hi, 2.0)
         samples[:, 2] *= 1 - margin
         for seed in seeds:
             fine = _polish(seed, samples)

@@ -8,7 +8,7 @@ import pytest
 from scipy.optimize import linprog
 
 from shapers.lp_cuts import solve_simplex_lp
-from shapers.si import GRID_POINTS, POLYGON_SIDES, TWO_PI, FrequencyRange, _cs_matrix, _samples
+from shapers.si import POLYGON_SIDES, FrequencyRange, frequency_samples, sampling_lp
 
 CASES = [
     ([FrequencyRange(0.38, 0.42, 0.0, 0.05)], (1.0, 1.6, 1.9, 2.5)),
@@ -19,15 +19,7 @@ CASES = [
 
 
 def _lp(duration: float, ranges):
-    samples = _samples(ranges, duration, 1.0)
-    t = np.linspace(0.0, duration, GRID_POINTS)
-    c, s, _, _ = _cs_matrix(t, samples, duration)
-    ang = TWO_PI * np.arange(POLYGON_SIDES) / POLYGON_SIDES
-    rows = np.concatenate([np.cos(a) * c + np.sin(a) * s for a in ang])
-    rhs = np.tile(samples[:, 2] * np.cos(np.pi / POLYGON_SIDES), POLYGON_SIDES)
-    lower = np.zeros(GRID_POINTS)
-    lower[-1] = 1e-4
-    return t / duration, rows, rhs, lower, np.ones(GRID_POINTS)
+    return sampling_lp(duration, frequency_samples(ranges, duration, 1.0))
 
 
 @pytest.mark.parametrize("ranges,durations", CASES)
