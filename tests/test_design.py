@@ -67,11 +67,21 @@ def test_total_shaper_curve(client):
 
 
 def test_infeasible_designs_say_why(client):
+    # proven infeasible by the LP alone: no grid design up to 12 periods of 0.04 Hz keeps
+    # V <= 0.1 % over 0.04-3.8 Hz (under a second: the LP's infeasible rounds are cheap)
+    modes = [{"frequency_hz": 0.4}, {"frequency_hz": 2.0}]
+    r = client.post("/api/design", json={"type": "si", "vtol": 0.001, "insensitivity": 0.9,
+                                          "modes": modes})  # fmt: skip
+    assert r.status_code == 422 and "infeasible" in r.json()["detail"][0]["msg"]
+    # one mode at 0.1 % over +/-80 %: the LP finds grid designs and only the polish fails
+    # ("infeasible in practice", 4-8 s here); a loaded host may reach the 10 s budget
+    # first, which is a 422 that says why as well
     r = client.post(
         "/api/design",
         json={"type": "si", "vtol": 0.001, "insensitivity": 0.8, "modes": [{"frequency_hz": 0.4}]},
     )
-    assert r.status_code == 422 and "infeasible" in r.json()["detail"][0]["msg"]
+    msg = r.json()["detail"][0]["msg"]
+    assert r.status_code == 422 and ("infeasible in practice" in msg or "budget" in msg), msg
     # provably infeasible: the same frequency both suppressed (V = 0) and amplified
     same = [{"frequency_hz": 0.4538, "role": r} for r in ("suppress", "amplify")]
     r = client.post("/api/design", json={"type": "sma", "va": 0.5, "modes": same})
