@@ -39,11 +39,11 @@ WATCHDOG_S = 1.0
 # a speed setpoint comes with its acceleration: between two exchanges the drive ramps on
 # from the last one for at most this long (a late setpoint does not hold the speed)
 EXTRAPOLATE_MAX_S = 0.1
-PLC_UPDATE_HZ = 100.0
+PLC_UPDATE_HZ = 100.0  # inputs read and outputs written per second
 HISTORY = 1000  # setpoints kept per axis for the playout (a second at 1 kHz of writes)
 MAX_PLAYOUT_S = 0.2
 # a source stamp this far after its arrival is still the same clock's (its rounding)
-CLOCK_SLACK_S = 0.002  # inputs read and outputs written per second
+CLOCK_SLACK_S = 0.002
 RATE_HZ = 1000.0  # plant steps per second
 G = 9.80665
 

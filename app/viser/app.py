@@ -19,6 +19,7 @@ from app.live.runtime import Runtime
 from app.study.session import StudySlot
 from app.sysid.live import LiveRuns
 from app.viser import camera
+from app.viser.drive_panel import live_window
 from app.viser.origin_gate import access_checked
 from app.viser.page import Page, Shared
 from app.viser.roles import PARTICIPANT, page_role
@@ -181,9 +182,11 @@ class ViserApp:
                         for page in followed:
                             camera.apply(page.client, cam)
                     if t0 - last_plot >= 1.0 / PLOT_HZ:
-                        for page in pages:  # each page's own readout and plots
-                            page.drive.update_readout(snap)
-                            page.drive.update_plots()
+                        readers = [p.drive for p in pages if p.role != PARTICIPANT]
+                        window = live_window(self.rt) if readers else None  # read once
+                        for drive in readers:  # each page's own readout and plots
+                            drive.update_readout(snap, window)
+                            drive.update_plots(window)
                         last_plot = t0
             except Exception as exc:  # keep drawing whatever one frame did; say it once
                 self.errors += 1

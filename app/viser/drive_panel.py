@@ -70,6 +70,12 @@ def event_marks(t: np.ndarray, events: list[tuple[float, str]], top: float) -> l
     return [out[kind] for kind, _ in MARKS]
 
 
+def live_window(rt: Runtime) -> np.ndarray:
+    """The last PLOT_S of the live record as the plots show it: read once per plot tick
+    and handed to every page's panel (each reading it again cost the 5 Hz tick per page)."""
+    return live_rows(rt.history(PLOT_S))
+
+
 def live_rows(history: np.ndarray) -> np.ndarray:
     """The runtime's live record (app.live.snapshot.HISTORY_COLUMNS) as the plots and the
     CSV show it: the hoists' velocity as "up" (their drive position is the cable length,
@@ -366,7 +372,8 @@ class ControlPanel:
             lines.append(f"- {axis}: {state}: {what}{kind}")
         self.shaper_text.content = "\n".join(lines)
 
-    def update_readout(self, snap: Snapshot) -> None:
+    def update_readout(self, snap: Snapshot, window: np.ndarray | None = None) -> None:
+        """window: live_window(rt), if the caller has it already."""
         if self.participant:
             return
         modes = ", ".join(f"{f:.3f}" for f in snap.modes_hz)
@@ -383,7 +390,8 @@ class ControlPanel:
         rtf = "-" if old is None else f"{(snap.time - old[1]) / (now - old[0]):.2f}x real time"
         if snap.paused:
             rtf = "paused"
-        sway = live_rows(self.rt.history(SWAY_S))
+        hist = live_window(self.rt) if window is None else window
+        sway = hist[hist[:, COLUMN["t"]] >= hist[-1, COLUMN["t"]] - SWAY_S] if len(hist) else hist
         ang = sway[:, [COLUMN[k] for k in ANGLE_COLUMNS]]
         pp = np.ptp(ang, axis=0) if sway.shape[0] > 1 else np.zeros(4)
         self.readout.content = (
@@ -397,10 +405,11 @@ class ControlPanel:
             f"mode `{p.mode}`, pushes {p.button_pushes}, held {', '.join(p.held) or '-'}"
         )
 
-    def update_plots(self) -> None:
+    def update_plots(self, window: np.ndarray | None = None) -> None:
+        """window: live_window(rt), if the caller has it already."""
         if self.participant:
             return
-        hist = live_rows(self.rt.history(PLOT_S))
+        hist = live_window(self.rt) if window is None else window
         if hist.shape[0] < 2:
             return
         t = hist[:, COLUMN["t"]]
