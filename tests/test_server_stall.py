@@ -18,7 +18,7 @@ import pytest
 import uvicorn
 import websockets
 
-from app.api import create_app
+from app.api import create_app, loop_watch
 from app.api.loop_watch import CATCH_UP_S, WATCH_S
 from app.cli.serve import listen_socket
 from app.infra.storage import Store
@@ -61,6 +61,12 @@ class Client:
         self.silent.set()
         self.closed.set()
         self.thread.join(timeout=5)
+
+
+@pytest.fixture
+def idle_watch(monkeypatch):
+    """An idle watch that would look only every 30 s: only a press can wake it."""
+    monkeypatch.setattr(loop_watch, "IDLE_WATCH_S", 30.0)
 
 
 @pytest.fixture
@@ -142,5 +148,26 @@ def test_past_the_stall_bound_the_hold_lapses_anyway(served):
         assert lapses, "a hold outlived a 2 s stall"
         # at most its lease and the stall bound past the last renewal the loop read
         assert lapses[0] - t0 <= WS_LEASE_S + SERVER_STALL_S + 0.25
+    finally:
+        client.end()
+
+
+def test_a_press_wakes_the_idle_watch_so_a_silent_client_lapses_on_its_lease(
+    idle_watch, served
+):
+    """Issue 32: with no ws or REST hold the watch looks only every IDLE_WATCH_S (30 s
+    here). A press must wake it, or a client that then goes silent keeps its hold to
+    the stall bound (lease + SERVER_STALL_S, 1.5 s) instead of its lease."""
+    rt, port, lapses = served
+    assert not rt.held_by(*loop_watch.KINDS)
+    client = _holding(rt, port)
+    try:
+        client.silent.set()
+        deadline = time.monotonic() + 5
+        while not lapses:
+            assert time.monotonic() < deadline, "a silent client kept its hold"
+            time.sleep(0.01)
+        assert lapses[0] - client.last <= WS_LEASE_S + CATCH_UP_S + 2 * WATCH_S + 0.1
+        assert not rt.held_by(*loop_watch.KINDS)
     finally:
         client.end()

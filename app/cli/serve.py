@@ -154,6 +154,7 @@ def run(args: argparse.Namespace) -> int:
 
     import uvicorn
 
+    from app.cli.quiet_uvicorn import QuietServer
     from app.design.jobs import DesignRunner
     from app.infra.access import TOKEN_ENV, policy_for
     from app.live.runtime import Runtime
@@ -231,7 +232,7 @@ def run(args: argparse.Namespace) -> int:
 
         api = CraneRouter([st.api for st in stations], [st.rt for st in stations[1:]])
     config = uvicorn.Config(api, host=args.host, port=args.api_port, log_level="warning")
-    server = uvicorn.Server(config)
+    server = QuietServer(config)
 
     api_url = f"http://{_shown_host(args.host)}:{sock.getsockname()[1]}"
     q = f"?token={access.token}" if access.token else ""

@@ -441,6 +441,11 @@ class Pendant:
                 dirs[ch] = dirs.get(ch, 0) + h.direction
         return {ch: (d > 0) - (d < 0) for ch, d in dirs.items()}
 
+    def held_by(self, *kinds: str) -> bool:
+        """Some hold comes from a source of these kinds (ws, rest: "ws:3" is a ws)."""
+        with self._lock:
+            return any(src.split(":", 1)[0] in kinds for _, src in self.holds)
+
     def state(self) -> PendantState:
         with self._lock:
             return PendantState(

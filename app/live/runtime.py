@@ -482,6 +482,10 @@ class Runtime(PhysicsLoop, LiveFollow, TrialFace):
         client's silence, not on a server stall (app.api.loop_watch)."""
         self._pendant.transport_alive(*kinds, now=now)
 
+    def held_by(self, *kinds: str) -> bool:
+        """A hold from a source of these kinds (ws, rest) is in force."""
+        return self._pendant.held_by(*kinds)
+
     def disconnect(self, source: str) -> None:
         """A client went away: its holds go (dead man)."""
         self._pendant.disconnect(source)
