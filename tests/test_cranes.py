@@ -93,3 +93,36 @@ def test_a_press_moves_its_own_crane_and_an_estop_stops_its_own(three):
     with pytest.raises(urllib.error.HTTPError) as err:
         call(three, "/api/cranes/4/state")
     assert err.value.code == 404 and "1-3" in err.value.detail
+
+
+REAL_TIME = 0.98  # the issue's bar, over WINDOW_S with every crane driven
+WINDOW_S = 30.0
+LEG_S = 5.0  # each leg of the back-and-forth: 5 s at <= 0.33 m/s stays on the runway
+
+
+def test_three_driven_cranes_each_keep_real_time_over_30_s(three):
+    """Each crane's simulated clock (its physics thread's own steps at 1 kHz) against
+    the wall clock, the three bridges driven back and forth at once. The physics
+    catches up any lag under a quarter second and skips a longer one, so a factor
+    under 0.98 is a crane that fell a quarter second behind at least twice."""
+
+    def clock(i: int) -> tuple[float, float]:
+        return call(three, crane_path(i, "/api/state"))["time"], time.monotonic()
+
+    start = {i: clock(i) for i in (1, 2, 3)}
+    end = time.monotonic() + WINDOW_S
+    direction = 1
+    while time.monotonic() < end:  # the measurement window: the holds renewed each second
+        leg_end = min(end, time.monotonic() + LEG_S)
+        while time.monotonic() < leg_end:
+            for i in (1, 2, 3):
+                press = {"axis": "bridge", "direction": direction, "hold_s": 2.0}
+                call(three, crane_path(i, "/api/pendant/press"), press)
+            time.sleep(1.0)
+        direction = -direction
+    stop = {i: clock(i) for i in (1, 2, 3)}
+    for i in (1, 2, 3):
+        call(three, crane_path(i, "/api/pendant/release"), {})
+    factors = {i: (stop[i][0] - start[i][0]) / (stop[i][1] - start[i][1]) for i in (1, 2, 3)}
+    assert all(f >= REAL_TIME for f in factors.values()), factors
+    assert all(f <= 1.01 for f in factors.values()), factors  # real time, not faster
