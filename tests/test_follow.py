@@ -234,14 +234,14 @@ def test_the_scene_shows_a_ghost_where_the_crane_will_stop():
         rt.release(source="test")
         rt.advance(0.3)  # coasting through the bridge shaper
         scene.update(rt.snapshot())
-        ghost = np.array(scene.ghost_marks[0].position)
-        assert scene.ghost_marks[0].visible and scene.ghost_outline.visible
+        assert scene.ghost_marks() is not None and scene.ghost_outline.visible
+        ghost = scene.ghost_marks()[0]
         rt.advance(8.0)
         final = rt.drive("bridge").position
         # the ghost mark is the mark at rest, moved to where the bridge ended
         assert ghost[:2] == pytest.approx(rest_mark + [final - x0, 0.0], abs=1e-6)
         scene.update(rt.snapshot())
-        assert not scene.ghost_marks[0].visible  # at rest: no ghost
+        assert scene.ghost_marks() is None and not scene.ghost_outline.visible  # at rest
     finally:
         server.stop()
 

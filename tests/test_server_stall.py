@@ -152,9 +152,7 @@ def test_past_the_stall_bound_the_hold_lapses_anyway(served):
         client.end()
 
 
-def test_a_press_wakes_the_idle_watch_so_a_silent_client_lapses_on_its_lease(
-    idle_watch, served
-):
+def test_a_press_wakes_the_idle_watch_so_a_silent_client_lapses_on_its_lease(idle_watch, served):
     """Issue 32: with no ws or REST hold the watch looks only every IDLE_WATCH_S (30 s
     here). A press must wake it, or a client that then goes silent keeps its hold to
     the stall bound (lease + SERVER_STALL_S, 1.5 s) instead of its lease."""

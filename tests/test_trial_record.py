@@ -105,9 +105,9 @@ def test_a_replay_puts_every_sample_in_the_scene(trial, tmp_path):
                 top = at(f"top_{j}_x", f"top_{j}_y", f"top_{j}_z")
                 np.testing.assert_allclose(d["hooks"][j - 1], hook, rtol=0, atol=1e-9)
                 np.testing.assert_allclose(d["tops"][j - 1], top, rtol=0, atol=1e-9)
-                # and the scene's nodes, within what viser keeps: float32, and a change
-                # within np.allclose (rtol 1e-5) of the last one is not sent
-                np.testing.assert_allclose(scene.hooks[j - 1].position, hook, rtol=0, atol=1e-4)
+                # and the scene's nodes, within what is sent: float32, and a change
+                # within SEND_EPS_M (or viser's np.allclose, rtol 1e-5) of the last is not
+                np.testing.assert_allclose(scene.hook_positions()[j - 1], hook, rtol=0, atol=1e-4)
             np.testing.assert_allclose(scene.payload.position, d["com"], rtol=0, atol=1e-4)
         t = rec[:, RCOL["t"]] - rec[0, RCOL["t"]]
         panel.seek(float(t[40]) + 0.5 * OBSERVE_S)  # between two samples: the earlier one

@@ -182,11 +182,12 @@ class ViserApp:
                         for page in followed:
                             camera.apply(page.client, cam)
                     if t0 - last_plot >= 1.0 / PLOT_HZ:
-                        readers = [p.drive for p in pages if p.role != PARTICIPANT]
+                        readers = [p for p in pages if p.role != PARTICIPANT]
                         window = live_window(self.rt) if readers else None  # read once
-                        for drive in readers:  # each page's own readout and plots
-                            drive.update_readout(snap, window)
-                            drive.update_plots(window)
+                        for page in readers:  # each page's own readout and plots,
+                            with page.client.atomic():  # sent as one (one wake of viser)
+                                page.drive.update_readout(snap, window)
+                                page.drive.update_plots(window)
                         last_plot = t0
             except Exception as exc:  # keep drawing whatever one frame did; say it once
                 self.errors += 1

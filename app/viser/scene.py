@@ -10,6 +10,7 @@ import viser
 
 from app.live.record import RCOL
 from app.live.snapshot import AxisState, Snapshot
+from app.viser.scene_meshes import box, unit_sphere
 from plant import CraneConfig, Simulator
 from plant.body import plate_outline, rigid_body
 from plant.geometry import quat_to_matrix
@@ -21,6 +22,14 @@ PAYLOAD_COLOR = (200, 110, 60)
 LASER_COLOR = (255, 30, 30)
 HOOK_R = 0.1  # m
 LASER_R = 0.09  # m
+HOOK_COLOR = (70, 70, 70)
+GHOST_OPACITY = 0.35
+# the one batched sphere node's instances: hooks, laser dots, ghost marks
+HOOKS, LASERS, GHOSTS = slice(0, 2), slice(2, 4), slice(4, 6)
+BALL_R = np.array([HOOK_R, HOOK_R, LASER_R, LASER_R, LASER_R, LASER_R])
+# a pose that moved less than this since it was sent is not sent again (a crane at rest
+# costs no message; viser's own check, np.allclose, costs a message's worth of CPU)
+SEND_EPS_M = 1e-6
 TENSION_M = 1.0  # m of arrow per suspended weight: at rest the two arrows' rise sums to it
 TENSION_COLOR = (20, 150, 60)
 
@@ -82,24 +91,27 @@ class CraneScene:
             position=(c.start_x, Y / 2, H + 0.3),
             color=BRIDGE_COLOR,
         )
-        self.trolleys = [
-            s.add_box(
-                f"/trolley{i}",
-                dimensions=(0.4, 0.35, 0.2),
-                position=(0, 0, H + 0.1),
-                color=TROLLEY_COLOR,
-            )
-            for i in (1, 2)
-        ]
+        verts, faces = box((0.4, 0.35, 0.2))
+        self.trolleys = s.add_batched_meshes_simple(
+            "/trolleys", verts, faces, batched_wxyzs=np.tile((1.0, 0.0, 0.0, 0.0), (2, 1)),
+            batched_positions=np.zeros((2, 3)), batched_colors=TROLLEY_COLOR,
+            flat_shading=True, lod="off",
+        )  # fmt: skip
         self.cables = s.add_line_segments(
             "/cables", points=np.zeros((2, 2, 3)), colors=(30, 30, 30), thickness=0.015
         )
-        # hooks and laser dots big enough to follow from the default three-quarter view
-        self.hooks = [s.add_icosphere(f"/hook{i}", radius=HOOK_R, color=(70, 70, 70))
-                      for i in (1, 2)]  # fmt: skip
-        self.lasers = [
-            s.add_icosphere(f"/laser{i}", radius=LASER_R, color=LASER_COLOR) for i in (1, 2)
-        ]
+        # hooks, laser dots and ghost marks: one node, one message a frame. The hooks and
+        # dots are big enough to follow from the default three-quarter view; a hidden
+        # ghost mark has scale 0
+        verts, faces = unit_sphere()
+        self._ball_pos = np.zeros((6, 3))
+        self._ghost_shown = False
+        self.balls = s.add_batched_meshes_simple(
+            "/balls", verts, faces, batched_wxyzs=np.tile((1.0, 0.0, 0.0, 0.0), (6, 1)),
+            batched_positions=self._ball_pos.copy(), batched_scales=self._ball_scales(),
+            batched_colors=np.array([HOOK_COLOR] * 2 + [LASER_COLOR] * 4, np.uint8),
+            batched_opacities=np.array([1.0] * 4 + [GHOST_OPACITY] * 2), lod="off",
+        )  # fmt: skip
         self.beams = s.add_line_segments(
             "/laser_beams", points=np.zeros((2, 2, 3)), colors=LASER_COLOR, thickness=0.004
         )
@@ -108,12 +120,7 @@ class CraneScene:
             "/tensions", points=np.zeros((2, 2, 3)), colors=TENSION_COLOR, shaft_radius=0.03,
             head_radius=0.07, head_length=0.12, visible=False,
         )  # fmt: skip
-        # where the crane will stop if let go now: ghost marks and payload outline
-        self.ghost_marks = [
-            s.add_icosphere(f"/ghost/laser{i}", radius=LASER_R, color=LASER_COLOR, opacity=0.35,
-                            visible=False)
-            for i in (1, 2)
-        ]  # fmt: skip
+        # where the crane will stop if let go now: ghost marks (balls) and payload outline
         self.ghost_outline = s.add_line_segments(
             "/ghost/outline", points=np.zeros((1, 2, 3)), colors=PAYLOAD_COLOR, thickness=0.01,
             visible=False,
@@ -121,6 +128,7 @@ class CraneScene:
         self.payload = None
         self.replaying = False  # a trial's replay holds the view: live updates wait
         self.drawn: dict = {}
+        self._sent: dict[str, np.ndarray] = {}  # what each pose was when last sent
         self.course_nodes: list = []  # a study trial's posts, then its target
         self._contact: dict = {}
         self.set_config(c)
@@ -162,6 +170,8 @@ class CraneScene:
     def set_config(self, c: CraneConfig) -> None:
         if self.payload is not None:
             self.payload.remove()
+        for key in ("payload.position", "payload.wxyz"):  # a new node: send its pose
+            self._sent.pop(key, None)
         verts, faces = plate_mesh(c)
         self.payload = self.server.scene.add_mesh_simple(
             "/payload",
@@ -192,6 +202,7 @@ class CraneScene:
             if self.tension_arrows.visible:
                 self.tension_points_update(snap)
             self._ghost(snap.axes)
+            self._send_balls()
 
     def show_row(self, row) -> None:
         """One sample of a trial's motion record (app.live.record) in the scene."""
@@ -206,32 +217,61 @@ class CraneScene:
                        vec("hook_2_x", "hook_2_y", "hook_2_z"), vec("com_x", "com_y", "com_z"),
                        vec("quat_w", "quat_x", "quat_y", "quat_z"),
                        (vec("mark_1_x", "mark_1_y"), vec("mark_2_x", "mark_2_y")))  # fmt: skip
-            for node in (*self.ghost_marks, self.ghost_outline):  # no live prediction
-                if node.visible:
-                    node.visible = False
+            self._show_ghost(False)  # no live prediction
+            self._send_balls()
+
+    def _put(self, key: str, node, attr: str, value) -> None:  # noqa: ANN001 - a viser handle
+        """Send a pose (or points) only if it moved SEND_EPS_M since it was last sent."""
+        v = np.array(value, np.float64)  # a copy: the caller may change its array in place
+        last = self._sent.get(key)
+        if last is not None and last.shape == v.shape and np.abs(v - last).max() <= SEND_EPS_M:
+            return
+        self._sent[key] = v
+        setattr(node, attr, v.astype(np.float32) if attr == "points" else v)
 
     def _draw(self, top1, top2, hook1, hook2, com, quat, marks) -> None:
         t1, t2 = np.asarray(top1, float), np.asarray(top2, float)
         h1, h2 = np.asarray(hook1, float), np.asarray(hook2, float)
-        com = np.asarray(com, float)
-        # what was drawn, at full precision: viser sends poses as float32 and drops a
-        # change within np.allclose of the last one (rtol 1e-5: 30 um at 3 m)
-        self.drawn = {"tops": (t1, t2), "hooks": (h1, h2), "com": com,
-                      "quat": np.asarray(quat, float)}  # fmt: skip
-        self.bridge.position = (0.5 * (t1[0] + t2[0]), self.bridge.position[1], self.H + 0.3)
-        self.trolleys[0].position = (float(t1[0]), float(t1[1]), self.H + 0.1)
-        self.trolleys[1].position = (float(t2[0]), float(t2[1]), self.H + 0.1)
-        self.cables.points = np.array([[t1, h1], [t2, h2]], dtype=np.float32)
-        self.hooks[0].position = tuple(float(v) for v in h1)
-        self.hooks[1].position = tuple(float(v) for v in h2)
-        self.payload.position = tuple(float(v) for v in com)
-        self.payload.wxyz = tuple(float(v) for v in quat)
-        R = quat_to_matrix(np.asarray(quat, float))
+        com, quat = np.asarray(com, float), np.asarray(quat, float)
+        # what was drawn, at full precision (viser sends float32)
+        self.drawn = {"tops": (t1, t2), "hooks": (h1, h2), "com": com, "quat": quat}
+        self._put("bridge", self.bridge, "position",
+                  (0.5 * (t1[0] + t2[0]), self.bridge.position[1], self.H + 0.3))  # fmt: skip
+        self._put("trolleys", self.trolleys, "batched_positions",
+                  [(t1[0], t1[1], self.H + 0.1), (t2[0], t2[1], self.H + 0.1)])  # fmt: skip
+        self._put("cables", self.cables, "points", [[t1, h1], [t2, h2]])
+        self._put("payload.position", self.payload, "position", com)
+        self._put("payload.wxyz", self.payload, "wxyz", quat)
+        R = quat_to_matrix(quat)
         beams = []
+        self._ball_pos[HOOKS] = h1, h2
         for i, (end, mark) in enumerate(zip(self._ends, marks)):
-            self.lasers[i].position = (float(mark[0]), float(mark[1]), 0.01)
+            self._ball_pos[LASERS.start + i] = (mark[0], mark[1], 0.01)
             beams.append([com + R @ end, [mark[0], mark[1], 0.0]])
-        self.beams.points = np.array(beams, dtype=np.float32)
+        self._put("beams", self.beams, "points", beams)
+
+    def _ball_scales(self) -> np.ndarray:
+        shown = np.ones(6)
+        shown[GHOSTS] = 1.0 if self._ghost_shown else 0.0
+        return BALL_R * shown
+
+    def _send_balls(self) -> None:
+        self._put("balls", self.balls, "batched_positions", self._ball_pos)
+
+    def _show_ghost(self, show: bool) -> None:
+        if show != self._ghost_shown:
+            self._ghost_shown = show
+            self.balls.batched_scales = self._ball_scales()
+        if self.ghost_outline.visible != show:
+            self.ghost_outline.visible = show
+
+    def hook_positions(self) -> np.ndarray:
+        """The hooks as the scene last sent them (2 x 3, float32)."""
+        return np.array(self.balls.batched_positions[HOOKS])
+
+    def ghost_marks(self) -> np.ndarray | None:
+        """The ghost laser marks as drawn (2 x 3), or None while no ghost shows."""
+        return np.array(self.balls.batched_positions[GHOSTS]) if self._ghost_shown else None
 
     def tension_points_update(self, snap: Snapshot) -> None:
         trolleys = (np.array(snap.trolleys.trolley1), np.array(snap.trolleys.trolley2))
@@ -265,9 +305,7 @@ class CraneScene:
         stop = xy("stop_at") if show else None
         if show:
             at = np.array([stop[0], stop[1], 0.0])
-            for node, rel in zip(self.ghost_marks, self._rest_marks):
-                node.position = tuple(at + rel)
-            self.ghost_outline.points = (self._rest_outline + at).astype(np.float32)
-        for node in (*self.ghost_marks, self.ghost_outline):
-            if node.visible != show:
-                node.visible = show
+            for i, rel in enumerate(self._rest_marks):
+                self._ball_pos[GHOSTS.start + i] = at + rel
+            self._put("ghost_outline", self.ghost_outline, "points", self._rest_outline + at)
+        self._show_ghost(show)

@@ -51,6 +51,7 @@ def fresh_crane(server, first_config):
     api(server, "/api/pendant/release", {})
     api(server, "/api/pendant/reset", {})
     settle(server)
+    api(server, "/api/runtime/reset", {})  # a load still swinging from the test before
     api(server, "/api/pendant", {"mode": "hold"}, method="PUT")
     # rebuilds the default shapers (the start is where the crane stands: not sent)
     keep = {k: v for k, v in first_config.items() if k not in ("start_x", "start_y")}

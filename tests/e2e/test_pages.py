@@ -9,7 +9,7 @@ tab, and no shaping text to read a condition from.
 from __future__ import annotations
 
 import pytest
-from conftest import api
+from conftest import api, until
 
 pytestmark = pytest.mark.e2e
 
@@ -84,7 +84,12 @@ def test_a_participant_page_has_the_pendant_and_no_other_tab(server, module_brow
                 assert other.get_by_role("tab", name=tab).count() == 1, tab
         finally:
             other.close()
-        # the participant's buttons drive the crane
+        # the participant's buttons drive the crane (watched moving: the click reaches the
+        # server after the page has it, and a test after this one needs the crane at rest)
+        x0 = api(server, "/api/state")["axes"]["bridge"]["position"]
         page.get_by_role("button", name="Bridge +x").click()
+        until(lambda: api(server, "/api/state")["axes"]["bridge"]["position"] > x0 + 1e-3, 30,
+              "the participant's click to move the bridge")  # fmt: skip
     finally:
         page.close()
+        api(server, "/api/pendant/release", {})
