@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import gc
 import signal
 from pathlib import Path
 
@@ -258,6 +259,11 @@ def run(args: argparse.Namespace) -> int:
     # default one would end the process before the clean-up below (a real crane left at
     # its last speed for the PLC's watchdog to stop), so that handler exits cleanly
     signal.signal(signal.SIGTERM, _exit_on_term)
+    # start-up's objects (numba, scipy, viser, every crane's state) live as long as the
+    # server: frozen out of the collector's sight, a full collection takes ms, where with
+    # 8 cranes it took 0.1-0.3 s holding the GIL, past a physics thread's catch-up
+    gc.collect()
+    gc.freeze()
     try:
         server.run(sockets=[sock])
     finally:

@@ -18,7 +18,7 @@ from viser_page import open_page
 WINDOW_S = 10.0
 REAL_TIME = 0.98  # the bar: at least this factor on every crane
 NO_PAGE = (4, 8, 12, 16, 20)
-WITH_PAGE = (2, 4, 8)
+WITH_PAGE = (2, 4, 6, 8, 10)
 
 
 def _get(api: str, path: str) -> dict:
