@@ -126,3 +126,19 @@ def test_three_driven_cranes_each_keep_real_time_over_30_s(three):
     factors = {i: (stop[i][0] - start[i][0]) / (stop[i][1] - start[i][1]) for i in (1, 2, 3)}
     assert all(f >= REAL_TIME for f in factors.values()), factors
     assert all(f <= 1.01 for f in factors.values()), factors  # real time, not faster
+
+
+def test_health_counts_the_pages_open_on_each_crane(three):
+    """A page opened on crane 2's scene is crane 2's alone; closing it ends the count."""
+    from urllib.parse import urlparse
+
+    from viser_page import open_page
+
+    def pages() -> dict[int, int]:
+        return {i: call(three, crane_path(i, "/api/health"))["pages"] for i in (1, 2, 3)}
+
+    until_true(lambda: pages() == {1: 0, 2: 0, 3: 0}, 30, "no page open")
+    port = urlparse(call(three, "/api/cranes/2/health")["viser"]).port
+    with open_page(port):
+        until_true(lambda: pages() == {1: 0, 2: 1, 3: 0}, 60, "crane 2's page")
+    until_true(lambda: pages() == {1: 0, 2: 0, 3: 0}, 30, "the page closed")

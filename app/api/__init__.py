@@ -83,6 +83,7 @@ def create_app(
     )
     app.state.runtime = runtime or Runtime()
     app.state.viser_url = viser_url
+    app.state.pages = None  # serve sets it: how many scene pages are open (panels built)
     app.state.sysid = sysid or LiveRuns(app.state.runtime)  # shared with the viser panel
     app.state.store = store or Store("data")
     # designs run in child processes, on a budget (shared with the Design tab's maps)
@@ -114,6 +115,7 @@ def create_app(
             "version": __version__,
             "sim_time": rt.sim_time,
             "viser": app.state.viser_url,
+            "pages": app.state.pages() if app.state.pages else None,
         }
 
     for r in (

@@ -312,6 +312,7 @@ def _station(rt, store, args, access, designs, number: int, of: int,  # noqa: AN
     api = create_app(rt, url, store, sysid, study, access=access, designs=designs,
                      watch_loop=watch_loop)  # fmt: skip
     api.state.design_panel = vis.newest_design  # GET /api/design/panel reads it
+    api.state.pages = lambda: len(vis.pages())  # GET /api/health says who is watching
     return _Station(number, rt, vis, api, url)
 
 

@@ -46,7 +46,12 @@ def _factors(n: int, pages: bool, tmp) -> list[float]:
             if pages:
                 for port in ports:
                     stack.enter_context(open_page(port))
-            time.sleep(3.0)  # past start-up and the pages' panels
+                deadline = time.monotonic() + 120
+                while any(_get(api, _prefix(i) + "/health")["pages"] != 1
+                          for i in range(1, n + 1)):  # fmt: skip
+                    assert time.monotonic() < deadline, "the pages' panels were never built"
+                    time.sleep(0.2)
+            time.sleep(2.0)  # past start-up's last work (snapshots, the mode maps)
             for i in range(1, n + 1):
                 _press(api, _prefix(i) + "/pendant/press", 1)
             t0 = [(_get(api, _prefix(i) + "/state")["time"], time.monotonic())
