@@ -56,10 +56,11 @@ def _ctx():
     with _context_lock:
         if _context is None:
             _context = mp.get_context("forkserver")
-            # scipy.optimize too: shapers import it on first use (issue 34), and a child
-            # importing it again for every SI or SMA design paid 0.3 s each time
+            # scipy.optimize and highspy too: shapers import them on first use (issue 34),
+            # and a child importing them again for every SI or SMA design paid 0.3 s
+            # (scipy) and 40 ms (highspy, SI's LP rounds) each time
             _context.set_forkserver_preload(
-                ["app.design.child_blas", "app.design.service", "scipy.optimize"]
+                ["app.design.child_blas", "app.design.service", "scipy.optimize", "highspy"]
             )
         return _context
 
