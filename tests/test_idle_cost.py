@@ -10,30 +10,14 @@ tests/test_live_service.py::test_the_scene_publisher_works_only_while_a_page_is_
 from __future__ import annotations
 
 import json
-import os
 import time
 import urllib.request
 
+from proc_cpu import TICK, thread_cpu
 from serving import start_serve, stop_serve
 
 WINDOW_S = 20.0
 OTHERS_MAX = 0.005  # a share of one core
-TICK = os.sysconf("SC_CLK_TCK")
-
-
-def _threads(pid: int) -> dict[str, float]:
-    """CPU seconds per kernel thread name of process pid (repeated names summed)."""
-    out: dict[str, float] = {}
-    for tid in os.listdir(f"/proc/{pid}/task"):
-        try:
-            with open(f"/proc/{pid}/task/{tid}/comm") as f:
-                name = f.read().strip()
-            with open(f"/proc/{pid}/task/{tid}/stat") as f:
-                fields = f.read().rsplit(")", 1)[1].split()
-        except FileNotFoundError:  # a thread that ended between the listing and the read
-            continue
-        out[name] = out.get(name, 0.0) + (int(fields[11]) + int(fields[12])) / TICK
-    return out
 
 
 def _until(cond, timeout: float, what: str) -> None:
@@ -52,10 +36,10 @@ def test_an_idle_server_costs_its_physics_and_at_most_half_a_percent_more(tmp_pa
                 return json.load(r)["map_ready"]
 
         _until(map_ready, 120, "the mode map")
-        _until(lambda: {"dh-physics", "dh-scene"} <= set(_threads(proc.pid)), 10, "threads")
-        a, t0 = _threads(proc.pid), time.monotonic()
+        _until(lambda: {"dh-physics", "dh-scene"} <= set(thread_cpu(proc.pid)), 10, "threads")
+        a, t0 = thread_cpu(proc.pid), time.monotonic()
         time.sleep(WINDOW_S)  # the measurement window itself, not a wait for an event
-        b, dt = _threads(proc.pid), time.monotonic() - t0
+        b, dt = thread_cpu(proc.pid), time.monotonic() - t0
     finally:
         stop_serve(proc)
     spent = {k: b[k] - a.get(k, 0.0) for k in b}

@@ -105,6 +105,13 @@ def _stall(port: int, seconds: float) -> None:
     conn.close()
 
 
+def _wait_for_a_lapse(lapses: list[float]) -> None:
+    deadline = time.monotonic() + 5
+    while not lapses:
+        assert time.monotonic() < deadline, "a silent client kept its hold"
+        time.sleep(0.01)
+
+
 def _holding(rt: Runtime, port: int) -> Client:
     client = Client(port)
     deadline = time.monotonic() + 10
@@ -130,10 +137,7 @@ def test_a_heartbeating_hold_survives_a_server_stall_of_up_to_1_s(served, stall_
         # the client goes silent: its hold lapses within its lease, plus what the watch
         # may wait (a late wake under load is a stall: CATCH_UP_S, then its next wake)
         client.silent.set()
-        deadline = time.monotonic() + 5
-        while not lapses:
-            assert time.monotonic() < deadline, "a silent client kept its hold"
-            time.sleep(0.01)
+        _wait_for_a_lapse(lapses)
         assert lapses[0] - client.last <= WS_LEASE_S + CATCH_UP_S + 2 * WATCH_S + 0.1
     finally:
         client.end()
@@ -161,10 +165,7 @@ def test_a_press_wakes_the_idle_watch_so_a_silent_client_lapses_on_its_lease(idl
     client = _holding(rt, port)
     try:
         client.silent.set()
-        deadline = time.monotonic() + 5
-        while not lapses:
-            assert time.monotonic() < deadline, "a silent client kept its hold"
-            time.sleep(0.01)
+        _wait_for_a_lapse(lapses)
         assert lapses[0] - client.last <= WS_LEASE_S + CATCH_UP_S + 2 * WATCH_S + 0.1
         assert not rt.held_by(*loop_watch.KINDS)
     finally:

@@ -3,38 +3,22 @@ thread by thread from /proc (the physics and scene threads carry kernel names)."
 
 from __future__ import annotations
 
-import os
 import time
 from urllib.parse import urlparse
 
 from conftest import readme_row, table
+from proc_cpu import thread_cpu
 from serving import start_serve, stop_serve
 from viser_page import open_page
 
 WINDOW_S = 20.0
-TICK = os.sysconf("SC_CLK_TCK")
-
-
-def _threads(pid: int) -> dict[str, float]:
-    """CPU seconds per kernel thread name of process pid (names repeat: summed)."""
-    out: dict[str, float] = {}
-    for tid in os.listdir(f"/proc/{pid}/task"):
-        try:
-            with open(f"/proc/{pid}/task/{tid}/comm") as f:
-                name = f.read().strip()
-            with open(f"/proc/{pid}/task/{tid}/stat") as f:
-                fields = f.read().rsplit(")", 1)[1].split()
-        except FileNotFoundError:  # a thread that ended between the listing and the read
-            continue
-        out[name] = out.get(name, 0.0) + (int(fields[11]) + int(fields[12])) / TICK
-    return out
 
 
 def _shares(pid: int) -> dict[str, float]:
     """Per thread name, the share of one core over WINDOW_S; "all": the process."""
-    a, t0 = _threads(pid), time.monotonic()
+    a, t0 = thread_cpu(pid), time.monotonic()
     time.sleep(WINDOW_S)  # a measurement window, not a wait for an event
-    b, dt = _threads(pid), time.monotonic() - t0
+    b, dt = thread_cpu(pid), time.monotonic() - t0
     shares = {k: (b[k] - a.get(k, 0.0)) / dt for k in b}
     shares["all"] = sum(shares.values())
     return shares
