@@ -234,3 +234,18 @@ def test_busy_design_workers_answer_503(client):
         th.join(30)
     zv = {"type": "zv", "modes": [{"frequency_hz": 0.4}]}
     assert client.post("/api/design", json=zv).status_code == 200  # free again
+
+
+def test_a_niced_runner_runs_its_children_below_the_server():
+    """The server's mode maps run niced (app.cli.serve MAP_NICE): os.nice(0) in the
+    child reads its niceness, against this process' own; a design runner is not niced."""
+    import os
+
+    from app.cli.serve import MAP_NICE
+    from app.design.jobs import DesignRunner
+
+    here = os.nice(0)
+    assert DesignRunner(budget_s=30, nice=MAP_NICE).call(os.nice, 0, wait=True) == min(
+        here + MAP_NICE, 19
+    )
+    assert DesignRunner(budget_s=30).call(os.nice, 0, wait=True) == here

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from app.live.runtime import Runtime
-from plant import CraneConfig, ModeMap, axis_modes, modes, simulate_move
+from plant import CraneConfig, ModeMap, axis_modes, modes, nominal, simulate_move
 from plant.sim import energy
 from shapers import ImpulseSequence, residual_vibration
 
@@ -325,3 +325,21 @@ def test_a_live_fixed_step_while_hoisting_travels_the_commanded_distance(directi
         rt.advance(0.03)
     assert rt.axis_idle("bridge")
     assert rt.drive("bridge").position - x0 == pytest.approx(1.2, rel=0.02)
+
+
+def test_cranes_of_one_configuration_share_one_mode_map():
+    """`serve --cranes N` builds a configuration's map once (app.live.mode_follow
+    SharedMaps): the start position and cable lengths are not part of it, any other
+    field is; the oldest of more than KEPT configurations is built again."""
+    from app.live.mode_follow import SharedMaps
+
+    built = []
+    maps = SharedMaps(lambda c: built.append(c) or object())
+    c = nominal()
+    first = maps(c)
+    assert maps(c.replace(start_x=3.0, cable_length_1=1.2)) is first and len(built) == 1
+    assert maps(c.replace(payload_mass=c.payload_mass + 1.0)) is not first and len(built) == 2
+    for k in range(SharedMaps.KEPT):
+        maps(c.replace(payload_mass=c.payload_mass + 2.0 + k))
+    maps(c)
+    assert len(built) == 3 + SharedMaps.KEPT  # c was dropped as the oldest, built again

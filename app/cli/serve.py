@@ -8,6 +8,7 @@ import signal
 from pathlib import Path
 
 MAX_CRANES = 20
+MAP_NICE = 10  # the mode maps' children: background work, below the live cranes
 
 EPILOG = """Open the 3D scene (viser URL) to drive the crane with its pendant panel; the
 stand-alone pendant page is at API_URL/static/pendant.html; REST docs at API_URL/docs.
@@ -158,6 +159,7 @@ def run(args: argparse.Namespace) -> int:
     from app.cli.quiet_uvicorn import QuietServer
     from app.design.jobs import DesignRunner
     from app.infra.access import TOKEN_ENV, policy_for
+    from app.live.mode_follow import SharedMaps
     from app.live.runtime import Runtime
     from plant import ModeMap, preset
 
@@ -192,16 +194,18 @@ def run(args: argparse.Namespace) -> int:
     if store.aborted_at_open:
         print(f"dualhoist: marked {store.aborted_at_open} trial(s) left running by a stopped"
               " process as aborted")  # fmt: skip
-    # each configuration's mode map (modes over cable lengths) is built in a child
-    maps = DesignRunner(budget_s=120.0, workers=1)
+    # each configuration's mode map (modes over cable lengths) is built in a child, one
+    # at a time and niced: `--cranes 20` starts 20 maps, which must not starve the
+    # physics threads of a core (a crane skips when it falls a quarter second behind)
+    maps = DesignRunner(budget_s=120.0, workers=1, nice=MAP_NICE)
     plant = None
     if link is not None:
         from app.opcua.external_plant import PlantBehindOpc
 
         plant = PlantBehindOpc(link)
 
-    def mode_map(c):  # noqa: ANN001, ANN202 - a configuration's ModeMap, in the child
-        return maps.call(ModeMap.build, c, wait=True)
+    # cranes of one configuration share its map (`--cranes 20` builds one, not 20)
+    mode_map = SharedMaps(lambda c: maps.call(ModeMap.build, c, wait=True))
 
     rt = Runtime(preset(args.preset), rate_hz=args.rate, build_mode_map=mode_map, plant=plant)
     rt.start()

@@ -11,6 +11,7 @@ designs run at once; one more is refused as busy rather than queued.
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 import threading
 from collections.abc import Callable
 
@@ -36,8 +37,10 @@ def _design_parts(payload: dict) -> tuple:
     return res.shaper.times.tolist(), res.shaper.amplitudes.tolist(), res.spec, res.extra
 
 
-def _child(fn: Callable, args: tuple, conn) -> None:
+def _child(fn: Callable, args: tuple, conn, nice: int = 0) -> None:
     try:
+        if nice:
+            os.nice(nice)
         conn.send(("ok", fn(*args)))
     except ValueError as exc:
         conn.send(("error", str(exc)))
@@ -69,8 +72,13 @@ class DesignRunner:
     """Designs (or any module-level function of picklable arguments) in a child process.
     Raises the function's ValueError, DesignBudgetError or DesignBusyError."""
 
-    def __init__(self, budget_s: float = DESIGN_BUDGET_S, workers: int = DESIGN_WORKERS) -> None:
+    def __init__(
+        self, budget_s: float = DESIGN_BUDGET_S, workers: int = DESIGN_WORKERS, nice: int = 0
+    ) -> None:
+        """nice: the children's niceness, for work nobody waits on (the server's mode
+        maps): the live cranes' threads come first when the cores are busy."""
         self.budget_s = budget_s
+        self.nice = nice
         self._slots = threading.BoundedSemaphore(workers)
 
     def run(self, req: BaseModel, wait: bool = False) -> DesignResult:
@@ -90,7 +98,7 @@ class DesignRunner:
     def _call(self, fn: Callable, args: tuple) -> object:
         ctx = _ctx()
         recv, send = ctx.Pipe(duplex=False)
-        proc = ctx.Process(target=_child, args=(fn, args, send), daemon=True)
+        proc = ctx.Process(target=_child, args=(fn, args, send, self.nice), daemon=True)
         proc.start()
         send.close()
         try:

@@ -20,12 +20,33 @@ TOLERANCE_M = 1e-4  # cable length changes below this do not count as hoisting
 EXACT_EVERY_S = 0.1  # an exact analysis costs milliseconds: at most 10 Hz while moving
 
 
-def _map_key(c: CraneConfig) -> str:
+def map_key(c: CraneConfig) -> str:
     """What a ModeMap depends on: everything but the cable lengths and start position."""
     d = c.to_dict()
     for k in ("cable_length_1", "cable_length_2", "start_x", "start_y"):
         d.pop(k)
     return repr(sorted(d.items()))
+
+
+class SharedMaps:
+    """One build per configuration, whichever crane asks (the cranes of `serve --cranes`
+    mostly share one), the last KEPT configurations kept; builds run one at a time."""
+
+    KEPT = 8
+
+    def __init__(self, build: Callable[[CraneConfig], ModeMap]) -> None:
+        self._build = build
+        self._lock = threading.Lock()
+        self._maps: dict[str, ModeMap] = {}
+
+    def __call__(self, c: CraneConfig) -> ModeMap:
+        key = map_key(c)
+        with self._lock:
+            if key not in self._maps:
+                if len(self._maps) >= self.KEPT:
+                    self._maps.pop(next(iter(self._maps)))  # the oldest configuration's
+                self._maps[key] = self._build(c)
+            return self._maps[key]
 
 
 class ModeFollower:
@@ -58,7 +79,7 @@ class ModeFollower:
     def reset(self, c: CraneConfig, ms: list[Mode]) -> None:
         """A new configuration, with its exact modes; its map is built in the background."""
         with self._lock:
-            same = self.config is not None and _map_key(self.config) == _map_key(c)
+            same = self.config is not None and map_key(self.config) == map_key(c)
             self.config, self.modes, self.exact = c, list(ms), True
             self.lengths = (c.cable_length_1, c.cable_length_2)
             if same:

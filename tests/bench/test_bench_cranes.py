@@ -17,8 +17,8 @@ from viser_page import open_page
 
 WINDOW_S = 10.0
 REAL_TIME = 0.98  # the issue's bar: at least this factor on every crane
-NO_PAGE = (4, 8, 12, 16, 20)
-WITH_PAGE = (2, 4, 6, 8, 10)
+NO_PAGE = (4, 8, 12, 16, 20)  # 20: the most `serve --cranes` takes
+WITH_PAGE = (2, 4, 6, 8, 10, 12, 14, 16, 20)
 
 
 def _get(api: str, path: str) -> dict:
@@ -51,7 +51,11 @@ def _factors(n: int, pages: bool, tmp) -> list[float]:
                           for i in range(1, n + 1)):  # fmt: skip
                     assert time.monotonic() < deadline, "the pages' panels were never built"
                     time.sleep(0.2)
-            time.sleep(2.0)  # past start-up's last work (snapshots, the mode maps)
+            deadline = time.monotonic() + 600
+            while not all(_get(api, _prefix(i) + "/modes")["map_ready"]
+                          for i in range(1, n + 1)):  # fmt: skip
+                assert time.monotonic() < deadline, "the mode maps were never built"
+                time.sleep(0.5)  # start-up's last work: the steady state is what counts
             for i in range(1, n + 1):
                 _press(api, _prefix(i) + "/pendant/press", 1)
             t0 = [(_get(api, _prefix(i) + "/state")["time"], time.monotonic())
