@@ -22,7 +22,7 @@ from app.api import create_app, loop_watch
 from app.api.loop_watch import CATCH_UP_S, WATCH_S
 from app.cli.serve import listen_socket
 from app.infra.storage import Store
-from app.live.limits import SERVER_STALL_S, WS_LEASE_S
+from app.live.limits import REST_LEASE_S, SERVER_STALL_S, WS_LEASE_S
 from app.live.runtime import Runtime
 
 HEARTBEAT_S = 0.1
@@ -70,10 +70,15 @@ def idle_watch(monkeypatch):
 
 
 @pytest.fixture
-def served(tmp_path):
+def runtime() -> Runtime:
+    return Runtime()
+
+
+@pytest.fixture
+def served(tmp_path, runtime):
     """The real app on uvicorn (as `dualhoist serve` runs it, the loop watch on), plus a
     route that blocks its event loop for `seconds`: the stall."""
-    rt = Runtime()
+    rt = runtime
     app = create_app(rt, store=Store(tmp_path), watch_loop=True)
 
     @app.get("/test/stall")
@@ -170,3 +175,27 @@ def test_a_press_wakes_the_idle_watch_so_a_silent_client_lapses_on_its_lease(idl
         assert not rt.held_by(*loop_watch.KINDS)
     finally:
         client.end()
+
+
+@pytest.fixture
+def press_in_the_look(monkeypatch, runtime):
+    """A REST press that lands during the watch's first look (after it read that no hold
+    was in force, before it went to sleep): the race the wake must cover. (This test's
+    runtime alone: an earlier test's server may still be winding down.)"""
+    real, pressed = runtime.held_by, []
+
+    def held_by(*kinds: str) -> bool:
+        out = real(*kinds)
+        if not pressed:
+            runtime.press("bridge", 1, source="rest")  # a REST lease, never renewed
+            pressed.append(time.monotonic())
+        return out
+
+    monkeypatch.setattr(runtime, "held_by", held_by)
+    return pressed
+
+
+def test_a_press_during_the_watch_s_look_still_wakes_it(idle_watch, press_in_the_look, served):
+    rt, port, lapses = served
+    _wait_for_a_lapse(lapses)
+    assert lapses[0] - press_in_the_look[0] <= REST_LEASE_S + CATCH_UP_S + 2 * WATCH_S + 0.1

@@ -47,7 +47,8 @@ async def watch(rt: Runtime) -> None:
     try:
         while True:
             wake.clear()
-            idle = not rt.held_by(*KINDS)  # (after the clear: a press now still wakes it)
+            idle = True  # before the look: a press landing during it still wakes the wait
+            idle = not rt.held_by(*KINDS)
             if idle:
                 due += IDLE_WATCH_S - WATCH_S
                 with contextlib.suppress(TimeoutError):
