@@ -18,11 +18,23 @@ MAX_CHUNK = 500
 # Whether a cluster pays, from what this sweep's own points cost here (issue 34): a
 # LocalCluster costs CLUSTER_START_S to start (`make bench`: 1.8-2.5 s, and the workers'
 # first kernel load) and then runs W workers at CLUSTER_EFFICIENCY of W times serial
-# (`make bench` past 800 moves: 1.5-1.6x on 2), so the rest of a sweep goes to it only
+# (`make bench` past 800 moves: 1.5-1.6x on 2 with Dask's monitors on, 1.77x with
+# them off), so the rest of a sweep goes to it only
 # when rest > start + rest / (W x efficiency).
 CLUSTER_START_S = 2.5
 CLUSTER_EFFICIENCY = 0.75
 PROBE_POINTS = 3  # run here first; the first pays the kernel's load, so it is not timed
+# A sweep's workers run one long task at a time and nobody reads their dashboards. Dask's
+# defaults sample each task's stack every 10 ms, watch the GIL every 1 ms and tick every
+# 20 ms; off or slower, the main process spent 0.2 s of CPU on 600 moves, not 0.6 s
+# (`make bench`: the 2-worker marginal beside half the serial cost).
+QUIET_CLUSTER = {
+    "distributed.worker.profile.enabled": False,
+    "distributed.admin.system-monitor.gil.enabled": False,
+    "distributed.admin.system-monitor.interval": "2s",
+    "distributed.worker.memory.monitor-interval": "1s",
+    "distributed.admin.tick.interval": "200ms",
+}
 
 
 def cluster_pays(rest_s: float, workers: int) -> bool:
@@ -69,12 +81,17 @@ class Engine:
     def _connect(self):
         if self._client is not None:
             return self._client
+        import dask
         from dask.distributed import Client, LocalCluster
 
         if self.scheduler is None:
             n = self.workers or os.cpu_count() or 1
-            self._cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                                         dashboard_address=None, silence_logs=40)  # fmt: skip
+            # the scheduler and each worker's nanny copy the config as they start, so it
+            # is set for the start only (a Client sets config of its own: kept apart)
+            with dask.config.set(QUIET_CLUSTER):
+                self._cluster = LocalCluster(n_workers=n, threads_per_worker=1,
+                                             processes=True, dashboard_address=None,
+                                             silence_logs=40)  # fmt: skip
             self._client = Client(self._cluster)
         else:
             try:

@@ -2,6 +2,7 @@
 2-worker LocalCluster; the cluster's per-task overhead; and from those figures the
 projection for a 10^6-move map on 100 workers of this kind."""
 
+import statistics
 import time
 
 import numpy as np
@@ -103,18 +104,26 @@ def test_bench_sweep_where_it_runs_and_the_marginal_cost():
         rows.append([n, f"{serial:.2f}", f"{auto:.2f}", where, f"{auto / serial:.2f}"])
     table("a sweep's own choice against serial (wall s)",
           ["moves", "serial", "as dualhoist sweep runs it", "where", "ratio"], rows)  # fmt: skip
-    per_serial = serial_s(300) / 300
-    low, high = cluster_s(400), cluster_s(1200)
-    marginal = (high - low) / 800
-    ratio = marginal / (per_serial / 2)
+    # in turn, three times, each ratio from its own neighbours: this host's speed drifts
+    # by a quarter from one second to the next, both alike
+    ratios, serials, marginals = [], [], []
+    for _ in range(3):
+        per_serial = serial_s(300) / 300
+        low, high = cluster_s(400), cluster_s(1200)
+        serials.append(per_serial)
+        marginals.append((high - low) / 800)
+        ratios.append(marginals[-1] / (per_serial / 2))
+    ratio = statistics.median(ratios)
+    per_serial, marginal = statistics.median(serials), statistics.median(marginals)
     table("past 800 moves, 2-worker LocalCluster", ["what", "measured"], [
         ["serial, per move", f"{1e3 * per_serial:.1f} ms"],
         ["2 workers, marginal per move (1200 vs 400 moves)", f"{1e3 * marginal:.1f} ms"],
-        ["marginal / (serial / 2)", f"{ratio:.2f}"],
+        ["marginal / (serial / 2), median of 3 in turn", f"{ratio:.2f}"],
     ])  # fmt: skip
     readme_row(
         "sweep engine's own choice vs serial, 8 / 50 / 400 moves (wall s); past 800 moves, "
         "2-worker marginal per move vs serial / 2",
         " / ".join(f"{r[2]} vs {r[1]} ({r[3]})" for r in rows)
-        + f"; {1e3 * marginal:.1f} ms vs {1e3 * per_serial / 2:.1f} ms ({ratio:.2f}x)",
+        + f"; {1e3 * marginal:.1f} ms vs {1e3 * per_serial / 2:.1f} ms ({ratio:.2f}x, median of"
+        f" 3 in turn: {', '.join(f'{r:.2f}' for r in ratios)})",
     )
