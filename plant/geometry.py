@@ -71,6 +71,22 @@ def matrix_to_quat(R: np.ndarray) -> np.ndarray:
     return q if q[0] >= 0 else -q
 
 
+def rotvec_to_matrix(v: np.ndarray) -> np.ndarray:
+    """Rotation matrix of a rotation vector (axis times angle), by Rodrigues' formula
+    R = I + (sin t / t) K + ((1 - cos t) / t^2) K^2, K = [v]x, t = |v|. Near t = 0 the
+    two factors are their Taylor series to t^2 (error t^4 / 120: nothing at the 1e-6
+    steps the modal Jacobian takes). Our own for the reason matrix_to_quat is."""
+    v = np.asarray(v, dtype=float)
+    t2 = float(v @ v)
+    if t2 < 1e-8:
+        a, b = 1.0 - t2 / 6.0, 0.5 - t2 / 24.0
+    else:
+        t = np.sqrt(t2)
+        a, b = np.sin(t) / t, (1.0 - np.cos(t)) / t2
+    K = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+    return np.eye(3) + a * K + b * (K @ K)
+
+
 def payload_angles(R: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(beta pitch about x, gamma twist about z, psi roll about the hook line), rad.
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from .config import CraneConfig
 from .equilibrium import Equilibrium, equilibrium
-from .geometry import crane_pose, matrix_to_quat
+from .geometry import crane_pose, matrix_to_quat, rotvec_to_matrix
 
 ANGLE_ORDER = ("phi_1", "phi_2", "theta_1", "theta_2", "beta", "gamma", "psi")
 
@@ -61,9 +61,7 @@ class Linearization:
 
 
 def _angles_at(x: np.ndarray, eq: Equilibrium, c: CraneConfig) -> np.ndarray:
-    from scipy.spatial.transform import Rotation
-
-    R = Rotation.from_rotvec(x[3:]).as_matrix() @ eq.rotation
+    R = rotvec_to_matrix(x[3:]) @ eq.rotation
     y1, y2 = eq.trolley_y
     dp = np.array([eq.bridge_x, eq.bridge_x, y1, y2, c.cable_length_1, c.cable_length_2])
     a = crane_pose(eq.com + x[:3], matrix_to_quat(R), dp, eq.body, c.suspension_height).angles
@@ -163,8 +161,6 @@ def displaced_state(
 
     Projected back onto the cable constraints so the nonlinear model starts exact.
     """
-    from scipy.spatial.transform import Rotation
-
     from . import kernel as K  # noqa: N812
     from .geometry import matrix_to_quat
     from .sim import pack_params, rest_state
@@ -174,7 +170,7 @@ def displaced_state(
     x = vecs @ np.asarray(weights, float)
     y, dp, dv = rest_state(c, eq)
     y[0:3] = eq.com + x[:3]
-    y[3:7] = matrix_to_quat(Rotation.from_rotvec(x[3:]).as_matrix() @ eq.rotation)
+    y[3:7] = matrix_to_quat(rotvec_to_matrix(x[3:]) @ eq.rotation)
     for _ in range(3):
         K.project(y, dp, dv, pack_params(c, eq))
     return y, dp, dv

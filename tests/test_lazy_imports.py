@@ -44,6 +44,10 @@ def test_the_packages_import_no_solver_until_one_is_used():
          {"scipy.optimize", "scipy.spatial", "scipy.interpolate", "pydantic", "matplotlib"}),
         (["shaper", "zv", "--freq", "0.4", "--json"],
          {"scipy", "numba", "plant", "pydantic", "matplotlib"}),
+        # the modal fit's own least squares, chi2 tail and rotations (numba's first
+        # dispatch brings scipy.linalg, no more)
+        (["identify", "--record", "20", "--json"],
+         {"scipy.optimize", "scipy.spatial", "scipy.interpolate", "pydantic", "matplotlib"}),
     ],
 )  # fmt: skip
 def test_a_command_imports_only_what_it_runs(argv, absent):

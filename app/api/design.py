@@ -19,7 +19,7 @@ from app.api.schemas import (
     TryRequest,
 )
 from app.design.jobs import DesignBudgetError, DesignBusyError, DesignRunner
-from app.design.modes import mode_body
+from app.design.mode_body import mode_body
 from app.design.recommend import recommend_payload
 from app.design.service import (
     DesignRequest,

@@ -6,7 +6,7 @@ from typing import Literal
 
 from pydantic import Field
 
-from app.design.modes import ModeBody
+from app.design.mode_body import ModeBody
 from app.infra.strict import StrictBody
 from app.live.limits import MAX_HOLD_S, REST_LEASE_S, STEP_MAX_M, STEP_MIN_M, TIME_SCALE_RANGE
 from shapers import MAX_DURATION_S, MAX_SPEC_IMPULSES

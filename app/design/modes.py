@@ -3,8 +3,9 @@
 A mode is `frequency_hz` (natural, Hz) and `damping_ratio` wherever it lives: the
 plant's modal analysis (plant.Mode, with its shape), an identified mode
 (app.sysid: `ModeEstimate`, `FittedMode`, with an amplitude, damping possibly unknown),
-a design target (shapers.TargetMode, with a role or a band) and a REST body (ModeBody).
-plant and shapers never import each other, so the conversions live here, once.
+a design target (shapers.TargetMode, with a role or a band) and a REST body
+(`app.design.mode_body`, apart so that identify need not import pydantic). plant and
+shapers never import each other, so the conversions live here, once.
 """
 
 from __future__ import annotations
@@ -12,9 +13,6 @@ from __future__ import annotations
 from collections.abc import Iterable
 from typing import Protocol
 
-from pydantic import Field
-
-from app.infra.strict import StrictBody
 from shapers import TargetMode
 
 
@@ -36,13 +34,6 @@ class IdentifiedMode(HasMode, Protocol):
     def amplitude(self) -> float: ...
 
 
-class ModeBody(StrictBody):
-    """A mode at the REST edge."""
-
-    frequency_hz: float = Field(ge=0.01, le=50)
-    damping_ratio: float = Field(0.0, ge=0, lt=1)
-
-
 def design_target(m: HasMode, role: str = "suppress", digits: int | None = None) -> TargetMode:
     """The mode as a design target (unknown damping designs undamped); `digits` rounds
     the damping ratio (a spec string carries it)."""
@@ -53,7 +44,3 @@ def design_target(m: HasMode, role: str = "suppress", digits: int | None = None)
 def design_targets(ms: Iterable[HasMode]) -> list[TargetMode]:
     """Every mode as a suppress target, in the order given."""
     return [design_target(m) for m in ms]
-
-
-def mode_body(m: HasMode) -> ModeBody:
-    return ModeBody(frequency_hz=m.frequency_hz, damping_ratio=m.damping_ratio or 0.0)

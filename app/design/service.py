@@ -15,7 +15,8 @@ from typing import Annotated
 import numpy as np
 from pydantic import BaseModel, Field, create_model
 
-from app.design.modes import ModeBody, design_target, mode_body
+from app.design.mode_body import ModeBody, mode_body
+from app.design.modes import design_target
 from app.infra.strict import StrictBody
 from plant import CraneConfig
 from plant import axis_modes as plant_axis_modes

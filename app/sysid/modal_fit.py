@@ -27,11 +27,12 @@ covariance of the final fit.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize import least_squares
-from scipy.special import chdtrc  # chi2 survival function (scipy.stats costs 0.25 s to import)
+
+from app.sysid.lsq import LsqResult, bounded_lsq
 
 ALPHA = 0.001  # a mode is reported when noise alone would make its peak 0.1 % of the time
 AMPLITUDE_FLOOR = 0.01  # and it is at least 1 % of the largest (a noise-free record's
@@ -118,15 +119,14 @@ def _bounds(k: int) -> tuple[np.ndarray, np.ndarray]:
     return lo, hi
 
 
-def fit_theta(ch: _Channels, theta0: np.ndarray, w: np.ndarray, lo=None, hi=None):
+def fit_theta(ch: _Channels, theta0: np.ndarray, w: np.ndarray, lo=None,
+              hi=None) -> LsqResult:  # fmt: skip
     """Nonlinear least squares over (w, r) with the amplitudes projected out."""
     blo, bhi = _bounds(theta0.size // 2)
     lo = blo if lo is None else lo
     hi = bhi if hi is None else hi
     x0 = np.clip(theta0, lo + 1e-9, hi - 1e-9)
-    return least_squares(
-        lambda th: _project(ch, th, w)[2], x0, bounds=(lo, hi), x_scale="jac"
-    )  # fmt: skip
+    return bounded_lsq(lambda th: _project(ch, th, w)[2], x0, lo, hi)
 
 
 def refine(t: np.ndarray, Y: np.ndarray, theta0: np.ndarray) -> np.ndarray:
@@ -219,10 +219,25 @@ def _covariance(ch: _Channels, theta: np.ndarray, w: np.ndarray, lo=None, hi=Non
         return None
 
 
+def chi2_sf_odd(k: int, x: float) -> float:
+    """P(chi2_k > x) for odd k = 2m + 1, in closed form (Abramowitz and Stegun 26.4.4):
+    erfc(sqrt(x/2)) + sqrt(2x/pi) e^{-x/2} sum_{j<m} x^j / (1 3 5 ... (2j+1)).
+    The test's degrees of freedom are always odd (2C + 1), and scipy.special would cost
+    the command scipy's import (tests/test_lsq.py checks it against scipy's chdtrc)."""
+    if k < 1 or k % 2 == 0:
+        raise ValueError(f"chi2_sf_odd: k must be odd and positive, got {k}")
+    x = max(float(x), 0.0)
+    term, total = 1.0, 0.0
+    for j in range((k - 1) // 2):
+        term = term * x / (2 * j + 1) if j else 1.0
+        total += term
+    return math.erfc(math.sqrt(x / 2)) + math.sqrt(2 * x / math.pi) * math.exp(-x / 2) * total
+
+
 def p_value(drop: float, channels: int, searched: float) -> float:
     """Chance that noise alone buys this drop (in noise variances) somewhere among
     `searched` independent frequencies."""
-    return float(min(1.0, max(searched, 1.0) * chdtrc(2 * channels + 1, max(drop, 0.0))))
+    return float(min(1.0, max(searched, 1.0) * chi2_sf_odd(2 * channels + 1, drop)))
 
 
 def fit_modes(
