@@ -88,6 +88,14 @@ class _Channels:
         return len(self.y)
 
     @property
+    def groups(self) -> list[list[int]]:
+        """Channels grouped by their valid samples (a record without dropouts: one)."""
+        out: dict[bytes, list[int]] = {}
+        for j, i in enumerate(self.idx):
+            out.setdefault(i.tobytes(), []).append(j)
+        return list(out.values())
+
+    @property
     def span(self) -> float:
         return float(self.grid[-1] - self.grid[0])
 
@@ -95,21 +103,28 @@ class _Channels:
 def basis(t: np.ndarray, theta: np.ndarray) -> np.ndarray:
     """[1, e^{-rwt} cos wt, e^{-rwt} sin wt, ...] for theta = [w_1, r_1, w_2, r_2, ...]
     (w the damped frequency in rad/s, r the decay per radian)."""
-    cols = [np.ones_like(t)]
-    for w, r in np.reshape(theta, (-1, 2)):
-        e = np.exp(-r * w * t)
-        cols += [e * np.cos(w * t), e * np.sin(w * t)]
-    return np.column_stack(cols)
+    w, r = np.reshape(theta, (-1, 2)).T
+    wt = np.multiply.outer(t, w)  # samples x modes, every mode in one pass
+    e = np.exp(-r * wt)
+    A = np.empty((t.size, 1 + 2 * w.size))
+    A[:, 0] = 1.0
+    A[:, 1::2] = e * np.cos(wt)
+    A[:, 2::2] = e * np.sin(wt)
+    return A
 
 
 def _project(ch: _Channels, theta: np.ndarray, w: np.ndarray):
-    """Per channel: (linear coefficients, residual) at theta; weighted residual stacked."""
-    coefs, res = [], []
-    for tj, yj in zip(ch.t, ch.y):
-        A = basis(tj, theta)
-        c, *_ = np.linalg.lstsq(A, yj, rcond=None)
-        coefs.append(c)
-        res.append(A @ c - yj)
+    """Per channel: (linear coefficients, residual) at theta; weighted residual stacked.
+    Channels with the same valid samples share one basis and one solve."""
+    coefs: list = [None] * ch.n
+    res: list = [None] * ch.n
+    for members in ch.groups:
+        A = basis(ch.t[members[0]], theta)
+        Y = np.column_stack([ch.y[j] for j in members])
+        C, *_ = np.linalg.lstsq(A, Y, rcond=None)
+        R = A @ C - Y
+        for k, j in enumerate(members):
+            coefs[j], res[j] = C[:, k], R[:, k]
     return coefs, res, np.concatenate([r * wj for r, wj in zip(res, w)])
 
 
