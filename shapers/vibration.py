@@ -7,6 +7,7 @@ import numpy as np
 from .sequence import ImpulseSequence
 
 TWO_PI = 2.0 * np.pi
+REFINE = 255  # points per round when an insensitivity edge is refined
 
 
 def check_mode(freq_hz: float, zeta: float) -> None:
@@ -86,15 +87,14 @@ def insensitivity(
     """(f_low, f_high, width/f) of the contiguous V <= v_tol band around freq_hz.
 
     Returns (nan, nan, 0.0) when V(freq_hz) itself exceeds v_tol. The edges are
-    located on a grid of `resolution` points over (0, 3 f] and refined by bisection.
+    located on a grid of `resolution` points over (0, 3 f] and refined, a cell at a
+    time, on REFINE points at once (each round narrows the bracket REFINE + 1 times:
+    8 vectorized rounds reach the last bit where bisection took 60 scalar calls).
     """
     check_mode(freq_hz, zeta)
     slack = 1e-9  # a design that touches v_tol exactly (EI) still counts as inside
     if residual_vibration(seq, freq_hz, zeta) > v_tol + slack:
         return float("nan"), float("nan"), 0.0
-
-    def over(x: float) -> bool:
-        return bool(residual_vibration(seq, x, zeta) > v_tol + slack)
 
     def edge(direction: int) -> float:
         grid = (
@@ -106,14 +106,17 @@ def insensitivity(
         idx = np.nonzero(v > v_tol + slack)[0]
         if idx.size == 0:
             return float(grid[-1])
-        lo, hi = grid[idx[0] - 1], grid[idx[0]]
-        for _ in range(60):
-            mid = 0.5 * (lo + hi)
-            if over(mid):
-                hi = mid
-            else:
-                lo = mid
-        return float(lo)
+        inside, out = float(grid[idx[0] - 1]), float(grid[idx[0]])  # V ok at one, over at other
+        for _ in range(12):  # (REFINE + 1)^12 far past 2^53: the loop ends on its test
+            pts = inside + (out - inside) * np.arange(1, REFINE + 1) / (REFINE + 1)
+            over = np.nonzero(residual_vibration(seq, pts, zeta) > v_tol + slack)[0]
+            k = int(over[0]) if over.size else REFINE  # the first point past the edge
+            new_in = float(pts[k - 1]) if k > 0 else inside
+            new_out = float(pts[k]) if k < REFINE else out
+            if (new_in, new_out) == (inside, out):
+                break  # no float lies between them
+            inside, out = new_in, new_out
+        return inside
 
     f_lo, f_hi = edge(-1), edge(+1)
     return f_lo, f_hi, (f_hi - f_lo) / freq_hz

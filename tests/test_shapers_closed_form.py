@@ -177,3 +177,16 @@ def test_ei_with_a_vanishing_v_tol_is_refused_clearly(shaper):
         shaper(0.4, 0.2, 1e-10)
     s = shaper(0.4, 0.2, 1e-3)  # the smallest V_tol the table accepts still designs
     assert residual_vibration(s, 0.4, 0.2) <= 1e-3 + 1e-9
+
+
+@pytest.mark.parametrize("vtol", [0.01, 0.05, 0.2])
+def test_zv_band_edges_to_the_last_bits(vtol):
+    # undamped ZV: V = |cos(pi f / (2 f0))|, so V <= vtol for f / f0 within
+    # 1 -+ (2 / pi) asin(vtol); the refined edges reach that to rounding (at vtol plus
+    # the 1e-9 slack insensitivity grants a design that touches vtol exactly)
+    f0 = 0.4
+    lo, hi, width = insensitivity(zv_shaper(f0), f0, 0.0, vtol)
+    half = 2 / np.pi * np.arcsin(vtol + 1e-9)
+    assert lo == pytest.approx((1 - half) * f0, rel=1e-12)
+    assert hi == pytest.approx((1 + half) * f0, rel=1e-12)
+    assert width == pytest.approx(2 * half, rel=1e-10)
