@@ -60,8 +60,9 @@ def _sequence(body) -> ImpulseSequence:
 async def run_design(req: DesignRequest, rt, designs: DesignRunner) -> dict:
     """The design in its own process (time budget, GIL untouched), then its curves."""
     try:
-        res = await run_in_threadpool(designs.run, req)
-        return await run_in_threadpool(res.to_dict, _plant_modes(rt))
+        plant = await run_in_threadpool(_plant_modes, rt)
+        _, out = await run_in_threadpool(designs.run_dict, req, plant)
+        return out
     except ValueError as exc:
         # the optimizers explain themselves: "SI infeasible: ...", "modes: ..."
         text = str(exc)

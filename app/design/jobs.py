@@ -32,9 +32,12 @@ class DesignBusyError(RuntimeError):
     """Every design worker is busy."""
 
 
-def _design_parts(payload: dict) -> tuple:
+def _design_parts(payload: dict, plant_modes: list | None = None, curves: bool = False):
+    """The design's parts; with `curves`, its to_dict too (curve, insensitivity, V at
+    the plant modes), computed here rather than on the caller's GIL."""
     res = design(DesignRequest(**payload))
-    return res.shaper.times.tolist(), res.shaper.amplitudes.tolist(), res.spec, res.extra
+    parts = res.shaper.times.tolist(), res.shaper.amplitudes.tolist(), res.spec, res.extra
+    return (*parts, res.to_dict(plant_modes) if curves else None)
 
 
 def _child(fn: Callable, args: tuple, conn, nice: int = 0) -> None:
@@ -83,8 +86,18 @@ class DesignRunner:
 
     def run(self, req: BaseModel, wait: bool = False) -> DesignResult:
         """design(req), on the budget; `wait` for a free worker, or refuse."""
-        times, amps, spec, extra = self.call(_design_parts, req.model_dump(), wait=wait)
+        times, amps, spec, extra, _ = self.call(_design_parts, req.model_dump(), wait=wait)
         return DesignResult(req, ImpulseSequence(times, amps), spec, extra)
+
+    def run_dict(self, req: BaseModel, plant_modes: list[tuple[float, float]] | None = None,
+                 wait: bool = False) -> tuple[DesignResult, dict]:  # fmt: skip
+        """design(req) and its to_dict(plant_modes), both in the child: the curves and
+        the insensitivity band cost the caller's process nothing (the Design tab's
+        redraw, REST's design answers)."""
+        times, amps, spec, extra, out = self.call(
+            _design_parts, req.model_dump(), plant_modes, True, wait=wait
+        )
+        return DesignResult(req, ImpulseSequence(times, amps), spec, extra), out
 
     def call(self, fn: Callable, *args: object, wait: bool = False) -> object:
         """fn(*args) in a child, on the budget; `wait` for a free worker, or refuse."""

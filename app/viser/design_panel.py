@@ -380,14 +380,18 @@ class DesignPanel:
                 # loop and viser need, with the BLAS threads REST's designs have, so the
                 # impulses equal what PUTting its spec installs, bit for bit
                 searched = SHAPER_TYPES[req.type].searched
-                res = self.designs.run(req, wait=True) if searched else design(req)
-                if gen != self.generation:
-                    continue  # a newer change is waiting; skip drawing stale work
                 plant = [
                     (m.frequency_hz, m.damping_ratio)
                     for m in axis_modes(self.rt.current_config(), self.axis.value)
                 ]
-                self.result = res.to_dict(plant)
+                if searched:  # its curves too, in the child
+                    res, out = self.designs.run_dict(req, plant, wait=True)
+                else:
+                    res = design(req)
+                    out = res.to_dict(plant)
+                if gen != self.generation:
+                    continue  # a newer change is waiting; skip drawing stale work
+                self.result = out
                 self.seq = res.shaper
                 self.error = ""
                 self._draw(req)

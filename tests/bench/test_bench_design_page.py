@@ -1,6 +1,7 @@
 """Design tab redraws as a user sees them (issue 29): in chromium, on a real
-`dualhoist serve`, from the Enter that commits a new frequency to the page's chart
-holding the new curve, with one other process keeping a core busy. Then the export
+`dualhoist serve`, from the Enter keydown the page receives (its own clock) to the
+animation frame whose chart holds the new curve, with one other process keeping a core
+busy. Playwright's own press-to-wait time is shown beside it, not judged. Then the export
 from the command line, whole commands."""
 
 from __future__ import annotations
@@ -38,19 +39,30 @@ def _chart(expr: str) -> str:
 CURVE = _chart("Array.from(c.data[1]).join(',')")
 
 
-def _redraw_s(page, value: str) -> float:
-    """Enter a new f1, wait (each animation frame) for the design curve to change."""
+def _redraw_s(page, value: str) -> tuple[float, float]:
+    """Enter a new f1, wait (each animation frame) for the design curve to change.
+
+    (in the page, Playwright's) seconds: the page's own clock from the Enter keydown
+    it received to the frame whose chart holds the new curve (what a user sees), and
+    the harness' clock around press() and the wait (which adds Playwright's
+    actionability checks and round trips to the browser, which a user does not see).
+    """
     before = page.evaluate(CURVE)
     box = page.get_by_label("f1 (Hz)")
     box.fill(value)
+    page.evaluate(
+        "() => document.addEventListener('keydown', () => {"
+        " window.__keydown = performance.now(); }, {capture: true, once: true})"
+    )
     t0 = time.perf_counter()
     box.press("Enter")
-    page.wait_for_function(
+    seen = page.wait_for_function(
         "(b) => { const d = " + CURVE + "; return d !== null && d !== b"
-        " && !/^(0,)*0$/.test(d); }",
+        " && !/^(0,)*0$/.test(d) && performance.now(); }",
         arg=before, polling="raf", timeout=60000,
-    )  # fmt: skip
-    return time.perf_counter() - t0
+    ).json_value()  # fmt: skip
+    wall = time.perf_counter() - t0
+    return (seen - page.evaluate("() => window.__keydown")) / 1e3, wall
 
 
 def test_bench_design_tab_redraws_in_chromium(tmp_path):
@@ -69,12 +81,13 @@ def test_bench_design_tab_redraws_in_chromium(tmp_path):
         page.get_by_role("tab", name="Design").click()
         page.wait_for_function(_chart("c.data[1].some(v => v > 0)"), timeout=60000)
         spinner.start()
-        rows, verdicts = [], []
+        rows, verdicts, harness_all = [], [], []
         for label in GOALS_S:
             page.get_by_label("Shaper", exact=True).first.click()
             page.get_by_role("option", name=label, exact=True).click()
             _redraw_s(page, "0.3852")  # the type's first design (and a warm child)
-            times = [_redraw_s(page, f"{0.3862 + 0.001 * k:.4f}") for k in range(EDITS)]
+            both = [_redraw_s(page, f"{0.3862 + 0.001 * k:.4f}") for k in range(EDITS)]
+            times = [seen for seen, _ in both]
             med = statistics.median(times)
             goal = GOALS_S[label]
             verdict = (
@@ -82,19 +95,27 @@ def test_bench_design_tab_redraws_in_chromium(tmp_path):
                 if goal is None
                 else (f" (goal {1e3 * goal:.0f} ms: {'met' if med <= goal else 'MISSED'})")
             )
+            harness = statistics.median(w for _, w in both)
             rows.append([label, f"{1e3 * med:.0f} ms", f"{1e3 * min(times):.0f} ms",
-                         f"{1e3 * max(times):.0f} ms", verdict.strip(" ()")])  # fmt: skip
+                         f"{1e3 * max(times):.0f} ms", f"{1e3 * harness:.0f} ms",
+                         verdict.strip(" ()")])  # fmt: skip
             verdicts.append(f"{label} {1e3 * med:.0f} ms{verdict}")
+            harness_all.append(f"{label} {1e3 * harness:.0f} ms")
         browser.close()
     finally:
         if spinner.is_alive():
             spinner.kill()
         pw.stop()
         stop_serve(proc)
-    table("Design tab in chromium, Enter -> new curve drawn (one core kept busy)",
-          ["design", "median", "best", "worst", "goal"], rows)  # fmt: skip
-    readme_row("Design tab redraw in chromium, Enter -> drawn, a core busy: median",
-               ", ".join(verdicts))  # fmt: skip
+    table("Design tab in chromium, the page's Enter keydown -> the frame with the new curve"
+          " (one core kept busy)",
+          ["design", "median", "best", "worst", "Playwright's press -> wait", "goal"],
+          rows)  # fmt: skip
+    readme_row(
+        "Design tab redraw in chromium, the page's Enter keydown -> the frame with the"
+        " new curve, a core busy: median",
+        ", ".join(verdicts) + f" (Playwright's press -> wait: {', '.join(harness_all)})",
+    )
 
 
 def _cli_s(*args: str) -> float:
