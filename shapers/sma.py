@@ -71,7 +71,9 @@ def _vib(t: np.ndarray, m: TargetMode) -> float:
 class _AllModes:
     """(C, S) and their gap gradients for every constrained mode at once, cached for
     the last gaps: SLSQP asks for each constraint's value and Jacobian at the same
-    point, and one vectorized pass over all modes beats one call per mode and kind."""
+    point, and one vectorized pass over all modes beats one call per mode and kind.
+    The gradients are built only when a Jacobian is asked for: SLSQP's line search
+    visits about three points for each one where it takes gradients."""
 
     def __init__(self, modes: list[TargetMode]) -> None:
         w = TWO_PI * np.array([m.frequency_hz for m in modes])
@@ -79,23 +81,34 @@ class _AllModes:
         self.zw = (z * w)[:, None]
         self.wd = (w * np.sqrt(1 - z**2))[:, None]
         self._key: bytes | None = None
+        self._grad_key: bytes | None = None
+        self._signs = np.zeros(0)  # +1, -1, ... for the impulse count last seen
 
-    def at(self, g: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(C, S) per mode, and d(C, S)/d(gaps) per mode (modes x gaps)."""
+    def values(self, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(C, S) per mode."""
         key = g.tobytes()
         if key != self._key:
             t = _times(g)
-            a = (-1.0) ** np.arange(t.size)
-            e = a * np.exp(self.zw * (t - t[-1]))
-            co, si = e * np.cos(self.wd * t), e * np.sin(self.wd * t)
-            c, s = co.sum(axis=1), si.sum(axis=1)
+            if self._signs.size != t.size:
+                self._signs = (-1.0) ** np.arange(t.size)
+            e = self._signs * np.exp(self.zw * (t - t[-1]))
+            self._co, self._si = e * np.cos(self.wd * t), e * np.sin(self.wd * t)
+            self._cs = (self._co.sum(axis=1), self._si.sum(axis=1))
+            self._key = key
+        return self._cs
+
+    def at(self, g: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(C, S) per mode, and d(C, S)/d(gaps) per mode (modes x gaps)."""
+        c, s = self.values(g)
+        if self._grad_key != self._key:
+            co, si = self._co, self._si
             dc = self.zw * co - self.wd * si
             ds = self.zw * si + self.wd * co
             dc[:, -1] -= self.zw[:, 0] * c  # t_n scales every term through exp(-zeta w t_n)
             ds[:, -1] -= self.zw[:, 0] * s
-            self._val = (c, s, _gap_grad(dc), _gap_grad(ds))
-            self._key = key
-        return self._val
+            self._grads = (_gap_grad(dc), _gap_grad(ds))
+            self._grad_key = self._key
+        return c, s, *self._grads
 
 
 def _constraints(suppress: list[TargetMode], amp: TargetMode, va: float | None):
@@ -108,7 +121,7 @@ def _constraints(suppress: list[TargetMode], amp: TargetMode, va: float | None):
     last[-1] = True
 
     def v2(g: np.ndarray, sel: np.ndarray) -> np.ndarray:
-        c, s, _, _ = ev.at(g)
+        c, s = ev.values(g)
         return c[sel] ** 2 + s[sel] ** 2
 
     def v2_jac(g: np.ndarray, sel: np.ndarray) -> np.ndarray:
@@ -120,7 +133,7 @@ def _constraints(suppress: list[TargetMode], amp: TargetMode, va: float | None):
         cons.append(
             {
                 "type": "eq",
-                "fun": lambda g: np.concatenate([ev.at(g)[0][zero], ev.at(g)[1][zero]]),
+                "fun": lambda g: np.concatenate([ev.values(g)[0][zero], ev.values(g)[1][zero]]),
                 "jac": lambda g: np.vstack([ev.at(g)[2][zero], ev.at(g)[3][zero]]),
             }
         )
