@@ -1,7 +1,7 @@
 """Design tab redraws as a user sees them (issue 29): in chromium, on a real
-`dualhoist serve`, from the Enter keydown the page receives (its own clock) to the
-animation frame whose chart holds the new curve, with one other process keeping a core
-busy. Playwright's own press-to-wait time is shown beside it, not judged. Then the export
+`dualhoist serve`, from the input event that carries a new frequency (the page's own
+clock) to the animation frame whose chart holds the new curve, with one other process keeping a core
+busy. Playwright's own fill-to-wait time is shown beside it, not judged. Then the export
 from the command line, whole commands."""
 
 from __future__ import annotations
@@ -40,29 +40,30 @@ CURVE = _chart("Array.from(c.data[1]).join(',')")
 
 
 def _redraw_s(page, value: str) -> tuple[float, float]:
-    """Enter a new f1, wait (each animation frame) for the design curve to change.
+    """A new f1 typed in (viser sends a text field's value on each input event: the
+    design starts there, Enter adds nothing), then wait, each animation frame, for the
+    design curve to change.
 
-    (in the page, Playwright's) seconds: the page's own clock from the Enter keydown
-    it received to the frame whose chart holds the new curve (what a user sees), and
-    the harness' clock around press() and the wait (which adds Playwright's
-    actionability checks and round trips to the browser, which a user does not see).
+    (in the page, Playwright's) seconds: the page's own clock from the input event it
+    received to the frame whose chart holds the new curve (what a user sees), and the
+    harness' clock around fill() and the wait (which adds Playwright's actionability
+    checks and round trips to the browser, which a user does not see).
     """
     before = page.evaluate(CURVE)
     box = page.get_by_label("f1 (Hz)")
-    box.fill(value)
     page.evaluate(
-        "() => document.addEventListener('keydown', () => {"
-        " window.__keydown = performance.now(); }, {capture: true, once: true})"
+        "() => document.addEventListener('input', () => {"
+        " window.__input = performance.now(); }, {capture: true, once: true})"
     )
     t0 = time.perf_counter()
-    box.press("Enter")
+    box.fill(value)
     seen = page.wait_for_function(
         "(b) => { const d = " + CURVE + "; return d !== null && d !== b"
         " && !/^(0,)*0$/.test(d) && performance.now(); }",
         arg=before, polling="raf", timeout=60000,
     ).json_value()  # fmt: skip
     wall = time.perf_counter() - t0
-    return (seen - page.evaluate("() => window.__keydown")) / 1e3, wall
+    return (seen - page.evaluate("() => window.__input")) / 1e3, wall
 
 
 def test_bench_design_tab_redraws_in_chromium(tmp_path):
@@ -107,14 +108,14 @@ def test_bench_design_tab_redraws_in_chromium(tmp_path):
             spinner.kill()
         pw.stop()
         stop_serve(proc)
-    table("Design tab in chromium, the page's Enter keydown -> the frame with the new curve"
+    table("Design tab in chromium, the page's input event -> the frame with the new curve"
           " (one core kept busy)",
-          ["design", "median", "best", "worst", "Playwright's press -> wait", "goal"],
+          ["design", "median", "best", "worst", "Playwright's fill -> wait", "goal"],
           rows)  # fmt: skip
     readme_row(
-        "Design tab redraw in chromium, the page's Enter keydown -> the frame with the"
+        "Design tab redraw in chromium, the page's input event -> the frame with the"
         " new curve, a core busy: median",
-        ", ".join(verdicts) + f" (Playwright's press -> wait: {', '.join(harness_all)})",
+        ", ".join(verdicts) + f" (Playwright's fill -> wait: {', '.join(harness_all)})",
     )
 
 
