@@ -2,9 +2,9 @@
 Marquardt's diagonal scaling, an active set at the bounds, and a forward-difference
 Jacobian.
 
-Ours, not scipy.optimize.least_squares: importing scipy.optimize costs `dualhoist
-identify` about 0.6 s of its 2.4 s (with scipy.linalg, which it pulls in), and the
-modal fit has 2-12 parameters, well inside the few lines below. The damping update is
+Ours, not scipy.optimize.least_squares: importing scipy.optimize cost `dualhoist
+identify` about 0.3 s of its 2.3 s (on top of scipy.linalg, which numba loads anyway),
+and the modal fit has 2-12 parameters, well inside the few lines below. The damping update is
 Nielsen's (IMM report, 1999: mu *= max(1/3, 1 - (2 rho - 1)^3), else mu *= nu, nu *= 2).
 It stops, as MINPACK does, on a small relative drop in cost (ftol), a small relative
 step (xtol) or a gradient orthogonal to the residual (gtol: the largest cosine between

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -87,7 +88,7 @@ class _Channels:
     def n(self) -> int:
         return len(self.y)
 
-    @property
+    @cached_property
     def groups(self) -> list[list[int]]:
         """Channels grouped by their valid samples (a record without dropouts: one)."""
         out: dict[bytes, list[int]] = {}
