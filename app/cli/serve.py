@@ -184,6 +184,11 @@ def run(args: argparse.Namespace) -> int:
         if not 0 < args.opcua <= 65535:
             raise ValueError("--opcua: the port must be 1-65535")
         opc_creds = credentials_for(args.host, args.opcua_user, args.opcua_cert, args.opcua_key)
+    # the one full collection, before the PLC link and the physics run: it holds the
+    # GIL for 0.15 s here and three times that on a busy host, where, done last, it
+    # stalled a running link past its 0.5 s answer timeout (the crane reported
+    # link_lost at start-up) and the physics past its quarter-second catch-up
+    gc.collect()
     link = _plant_link(args)  # an unreachable PLC or a bad mapping: one line, before all
     # the same access policy gates viser's port (app.viser.origin_gate): host, origin, token
     sock = listen_socket(args.host, args.api_port)  # a bad host or busy port fails first
@@ -265,8 +270,8 @@ def run(args: argparse.Namespace) -> int:
     signal.signal(signal.SIGTERM, _exit_on_term)
     # start-up's objects (numba, scipy, viser, every crane's state) live as long as the
     # server: frozen out of the collector's sight, a full collection takes ms, where with
-    # 8 cranes it took 0.1-0.3 s holding the GIL, past a physics thread's catch-up
-    gc.collect()
+    # 8 cranes it took 0.1-0.3 s holding the GIL, past a physics thread's catch-up. No
+    # collection first (see above): what start-up left since is frozen with the rest
     gc.freeze()
     try:
         server.run(sockets=[sock])
