@@ -187,8 +187,14 @@ def run(args: argparse.Namespace) -> int:
     # the one full collection, before the PLC link and the physics run: it holds the
     # GIL for 0.15 s here and three times that on a busy host, where, done last, it
     # stalled a running link past its 0.5 s answer timeout (the crane reported
-    # link_lost at start-up) and the physics past its quarter-second catch-up
+    # link_lost at start-up) and the physics past its quarter-second catch-up. The
+    # stations' modules come first, and all of it is frozen, so the collector's own
+    # full passes while the stations are built scan only what they build
+    from app.api import create_app  # noqa: F401 - imported for the freeze, used below
+    from app.viser.app import ViserApp  # noqa: F401
+
     gc.collect()
+    gc.freeze()
     link = _plant_link(args)  # an unreachable PLC or a bad mapping: one line, before all
     # the same access policy gates viser's port (app.viser.origin_gate): host, origin, token
     sock = listen_socket(args.host, args.api_port)  # a bad host or busy port fails first
@@ -271,7 +277,7 @@ def run(args: argparse.Namespace) -> int:
     # start-up's objects (numba, scipy, viser, every crane's state) live as long as the
     # server: frozen out of the collector's sight, a full collection takes ms, where with
     # 8 cranes it took 0.1-0.3 s holding the GIL, past a physics thread's catch-up. No
-    # collection first (see above): what start-up left since is frozen with the rest
+    # collection first (see above): what the stations left is frozen with the rest
     gc.freeze()
     try:
         server.run(sockets=[sock])
