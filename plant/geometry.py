@@ -71,6 +71,11 @@ def matrix_to_quat(R: np.ndarray) -> np.ndarray:
     return q if q[0] >= 0 else -q
 
 
+def skew(v: np.ndarray) -> np.ndarray:
+    """[v]x: skew(v) @ u is the cross product v x u."""
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
 def rotvec_to_matrix(v: np.ndarray) -> np.ndarray:
     """Rotation matrix of a rotation vector (axis times angle), by Rodrigues' formula
     R = I + (sin t / t) K + ((1 - cos t) / t^2) K^2, K = [v]x, t = |v|. Near t = 0 the
@@ -83,7 +88,7 @@ def rotvec_to_matrix(v: np.ndarray) -> np.ndarray:
     else:
         t = np.sqrt(t2)
         a, b = np.sin(t) / t, (1.0 - np.cos(t)) / t2
-    K = np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+    K = skew(v)
     return np.eye(3) + a * K + b * (K @ K)
 
 

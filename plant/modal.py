@@ -15,15 +15,11 @@ import numpy as np
 
 from .config import CraneConfig
 from .equilibrium import Equilibrium, equilibrium
-from .geometry import crane_pose, matrix_to_quat, rotvec_to_matrix
+from .geometry import crane_pose, matrix_to_quat, rotvec_to_matrix, skew
 
 ANGLE_ORDER = ("phi_1", "phi_2", "theta_1", "theta_2", "beta", "gamma", "psi")
 
 ANGLE_NAMES = ("phi_1", "phi_2", "theta_1", "theta_2", "beta", "gamma", "psi")
-
-
-def skew(v: np.ndarray) -> np.ndarray:
-    return np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0.0]])
 
 
 @dataclass(frozen=True)
