@@ -12,6 +12,8 @@ from pathlib import Path
 
 import pytest
 
+ARTIFACTS = Path(__file__).resolve().parents[1] / "test-artifacts"
+
 
 def start_serve(data: Path, *extra: str) -> tuple[subprocess.Popen, dict[str, str]]:
     """`dualhoist serve` on free ports; its URLs once the API answers."""
@@ -52,9 +54,19 @@ def start_serve(data: Path, *extra: str) -> tuple[subprocess.Popen, dict[str, st
             break
         except OSError:
             time.sleep(0.2)
-    # drain the rest of its output so a chatty server never blocks on a full pipe
-    threading.Thread(target=proc.stdout.read, daemon=True).start()
+    # drain the rest of its output so a chatty server never blocks on a full pipe, into a
+    # log a failed run can be read from (CI keeps test-artifacts/)
+    ARTIFACTS.mkdir(exist_ok=True)
+    log = ARTIFACTS / f"serve-{urls['viser'].rstrip('/').rsplit(':', 1)[1]}.log"
+    threading.Thread(target=_drain, args=(proc, log, lines), daemon=True).start()
     return proc, urls
+
+
+def _drain(proc: subprocess.Popen, log: Path, head: list[str]) -> None:
+    with open(log, "w", buffering=1) as out:
+        out.writelines(head)
+        for line in proc.stdout:
+            out.write(f"{time.strftime('%H:%M:%S')} {line}")
 
 
 def stop_serve(proc: subprocess.Popen) -> None:

@@ -58,6 +58,23 @@ def server(tmp_path_factory):
     stop_serve(proc)
 
 
+# a viser page is built in software WebGL: 6-12 s on an idle two-core host, and past
+# 30 s (Playwright's default) while the other xdist worker and three servers share it
+PAGE_TIMEOUT_MS = 90_000
+
+
+def open_viser(browser, url: str, width: int = 1280, height: int = 900):
+    """A new page on a viser URL once its panels are built: the Drive tab's pendant, and
+    on an experimenter's page the Identify tab, built last. Its actions wait as long."""
+    page = browser.new_page(viewport={"width": width, "height": height})
+    page.set_default_timeout(PAGE_TIMEOUT_MS)
+    page.goto(url)
+    page.get_by_role("button", name="Bridge +x").wait_for()
+    if not url.rstrip("/").endswith("/participant"):
+        page.get_by_role("tab", name="Identify").wait_for()
+    return page
+
+
 def until(pred, timeout: float, what: str, every: float = 0.05):
     """Poll pred() (the server's state, or the page's) until it returns something
     truthy; that value. Fails the test, loudly, at the deadline."""

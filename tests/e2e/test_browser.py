@@ -10,7 +10,7 @@ import urllib.request
 import numpy as np
 import page_plots as plots
 import pytest
-from conftest import ARTIFACTS, api, until
+from conftest import ARTIFACTS, PAGE_TIMEOUT_MS, api, open_viser, until
 
 pytestmark = pytest.mark.e2e
 
@@ -64,8 +64,7 @@ def fresh_crane(server, first_config):
 
 def test_viser_pendant_hold_moves_bridge(server, browser):
     # a modest viewport: software WebGL on two cores must keep its 20 Hz hold ticks
-    page = browser.new_page(viewport={"width": 800, "height": 640})
-    page.goto(server["viser"])
+    page = open_viser(browser, server["viser"], 800, 640)
     button = page.get_by_role("button", name="Bridge +x")
     button.wait_for(timeout=30000)
     settle(server)
@@ -133,8 +132,7 @@ def test_standalone_pendant_lost_connection_stops(server, browser):
 
 
 def test_design_panel_frequency_change_redraws_curve(server, browser):
-    page = browser.new_page(viewport={"width": 900, "height": 800})
-    page.goto(server["viser"])
+    page = open_viser(browser, server["viser"], 900, 800)
     page.get_by_role("tab", name="Design").click()
     before = api(server, "/api/design/panel")
     assert before["result"] is not None
@@ -162,8 +160,7 @@ def test_design_panel_frequency_change_redraws_curve(server, browser):
 
 
 def test_identify_panel_runs_on_the_live_crane(server, browser):
-    page = browser.new_page(viewport={"width": 900, "height": 900})
-    page.goto(server["viser"])
+    page = open_viser(browser, server["viser"], 900, 900)
     page.get_by_role("tab", name="Identify").click()
     record = page.get_by_label("Record (s)")
     record.fill("15")
@@ -212,8 +209,7 @@ def test_viser_page_follows_changes_made_over_rest(server, browser):
     """Issue 11: a change made elsewhere shows in the open page within 2 s, no reload.
     The conditions run inside the page (wait_for_function): software WebGL keeps the
     page's main thread busy, and a locator round trip can itself take a second."""
-    page = browser.new_page(viewport={"width": 800, "height": 640})
-    page.goto(server["viser"])
+    page = open_viser(browser, server["viser"], 800, 640)
     page.get_by_label("Shape bridge").wait_for(timeout=30000)
 
     def shows(js: str, timeout_ms: float = 2000) -> None:
@@ -337,8 +333,7 @@ def test_identify_tab_reads_an_uploaded_lab_record(server, browser):
     run's shaper, the same answer GET /api/sysid/records gives every other surface."""
     from lab_records import GOOD, MODES
 
-    page = browser.new_page(viewport={"width": 900, "height": 1000})
-    page.goto(server["viser"])
+    page = open_viser(browser, server["viser"], 900, 1000)
     page.get_by_role("tab", name="Identify").click()
     page.get_by_text("Records from a real crane").click()  # open the folder
     with page.expect_file_chooser() as chooser:
@@ -362,6 +357,7 @@ def test_the_pages_ask_for_nothing_missing(server, browser):
     direction labels is kept as a screenshot."""
     missing = []
     page = browser.new_page(viewport={"width": 1280, "height": 800})
+    page.set_default_timeout(PAGE_TIMEOUT_MS)
     page.on("response", lambda r: missing.append(r.url) if r.status == 404 else None)
     page.goto(server["viser"])
     page.get_by_role("button", name="Bridge +x").wait_for(timeout=30000)
@@ -385,8 +381,7 @@ def test_the_live_plot_csv_download_has_the_last_60_s(server, browser):
     deadline = time.time() + 90
     while api(server, "/api/health")["sim_time"] < 62 and time.time() < deadline:
         time.sleep(0.5)  # the crane must have run for a minute first (it runs in real time)
-    page = browser.new_page(viewport={"width": 1280, "height": 900})
-    page.goto(server["viser"])
+    page = open_viser(browser, server["viser"], 1280, 900)
     button = page.get_by_role("button", name="Export CSV (last 60 s)")
     button.wait_for(timeout=30000)
     with page.expect_download(timeout=30000) as info:
@@ -405,8 +400,7 @@ def test_the_live_plot_csv_download_has_the_last_60_s(server, browser):
 def test_start_next_trial_is_disabled_while_a_trial_runs(server, browser, studying):
     """Issue 18: the Study tab's *Start next trial* greys out as a trial starts (started
     over REST here) and comes back when it is aborted."""
-    page = browser.new_page(viewport={"width": 1280, "height": 900})
-    page.goto(server["viser"])
+    page = open_viser(browser, server["viser"], 1280, 900)
     page.get_by_role("tab", name="Study").click()
     api(server, "/api/study/session", {"protocol": "mbo", "participant": "E2E", "seed": 1})
     start = page.get_by_role("button", name="Start next trial")
@@ -457,8 +451,7 @@ def test_standalone_pendant_switches_mode_and_lights_shaping(server, browser):
 def test_space_on_the_viser_page_latches_the_estop_but_not_while_typing(server, browser):
     """Issue 18: Space anywhere on the viser page presses E-STOP (the pendant page does the
     same), a focused checkbox included; typed into a text field it is only a space."""
-    page = browser.new_page(viewport={"width": 1280, "height": 800})
-    page.goto(server["viser"])
+    page = open_viser(browser, server["viser"], 1280, 800)
     page.get_by_role("button", name="E-STOP", exact=True).wait_for(timeout=30000)
     page.get_by_role("tab", name="Design").click()
     # the design's name field (viser ties no label to a text input): focus it, type
@@ -492,8 +485,7 @@ def test_the_scene_in_the_page_labels_the_pendant_directions(server, browser):
     """Issue 18: the page's scene holds the four direction labels (WebGL text, read from
     viser's scene tree in the page), each past the workspace edge its button drives
     toward, and the pendant's buttons carry the same names."""
-    page = browser.new_page(viewport={"width": 1280, "height": 800})
-    page.goto(server["viser"])
+    page = open_viser(browser, server["viser"], 1280, 800)
     page.get_by_role("button", name="Bridge +x").wait_for(timeout=30000)
     page.wait_for_function("() => window.__viserSceneTree && window.__viserMutable"
                            " && window.__viserMutable.nodePoseData['/directions/my']",
@@ -548,8 +540,7 @@ PROJECTION_JS = """(names) => { const m = window.__viserMutable, cam = m.camera;
 def test_the_crane_stays_clear_of_the_panel_from_1280_px(server, browser, width):
     """Issue 18: at 1280-1400 px the panel covered the right rail. Every corner post and
     the payload, projected through the page's own camera, lands left of the panel."""
-    page = browser.new_page(viewport={"width": width, "height": 800})
-    page.goto(server["viser"])
+    page = open_viser(browser, server["viser"], width, 800)
     page.get_by_role("button", name="Bridge +x").wait_for(timeout=30000)
     names = ["/rails/post00", "/rails/post01", "/rails/post10", "/rails/post11", "/payload"]
     page.wait_for_function(

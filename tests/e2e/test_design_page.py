@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import page_plots as plots
 import pytest
-from conftest import ARTIFACTS, api
+from conftest import ARTIFACTS, api, open_viser
 
 pytestmark = pytest.mark.e2e
 
@@ -24,8 +24,7 @@ TITLE = "residual vibration (%) vs frequency"
 def design_page(server, module_browser):
     """A fresh viser page on its Design tab, the panel back at a ZV over the plant's
     modes (one chromium for the module; a page per test, so no test sees another's)."""
-    page = module_browser.new_page(viewport={"width": 1280, "height": 900})
-    page.goto(server["viser"])
+    page = open_viser(module_browser, server["viser"], 1280, 900)
     page.get_by_role("tab", name="Design").click()
     pick(page, "Shaper", "ZV")
     yield page

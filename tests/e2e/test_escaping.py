@@ -6,7 +6,7 @@ and pushes it to every open page, in the origin that may drive the crane."""
 from __future__ import annotations
 
 import pytest
-from conftest import ARTIFACTS, api
+from conftest import ARTIFACTS, api, open_viser
 
 pytestmark = pytest.mark.e2e
 
@@ -45,8 +45,7 @@ def field(page, label: str):
 def test_no_user_string_runs_as_script_and_each_shows_as_typed(server, browser):
     from lab_records import GOOD
 
-    page = browser.new_page(viewport={"width": 1280, "height": 1000})
-    page.goto(server["viser"])
+    page = open_viser(browser, server["viser"], 1280, 1000)
     page.get_by_role("tab", name="Identify").click()
     page.get_by_text("Records from a real crane").click()  # open the folder
     # a record name over REST: the tab's text is pushed to every page

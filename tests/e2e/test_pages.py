@@ -9,16 +9,9 @@ tab, and no shaping text to read a condition from.
 from __future__ import annotations
 
 import pytest
-from conftest import api, until
+from conftest import api, open_viser, until
 
 pytestmark = pytest.mark.e2e
-
-
-def _open(browser, url: str):
-    page = browser.new_page(viewport={"width": 1280, "height": 900})
-    page.goto(url)
-    page.get_by_role("button", name="Bridge +x").wait_for(timeout=60000)
-    return page
 
 
 def _shaper_value(page) -> str:
@@ -34,8 +27,8 @@ def test_a_design_edited_on_one_page_stays_there_and_an_applied_one_shows_everyw
     server, module_browser
 ):
     before = api(server, "/api/shapers/bridge")
-    a = _open(module_browser, server["viser"])
-    b = _open(module_browser, server["viser"])
+    a = open_viser(module_browser, server["viser"])
+    b = open_viser(module_browser, server["viser"])
     try:
         for page in (a, b):
             page.get_by_role("tab", name="Design").click()
@@ -68,7 +61,7 @@ def test_a_design_edited_on_one_page_stays_there_and_an_applied_one_shows_everyw
 
 
 def test_a_participant_page_has_the_pendant_and_no_other_tab(server, module_browser):
-    page = _open(module_browser, server["viser"].rstrip("/") + "/participant")
+    page = open_viser(module_browser, server["viser"].rstrip("/") + "/participant")
     try:
         assert page.get_by_role("button", name="E-STOP", exact=True).count() == 1
         for tab in ("Design", "Study", "Identify"):
@@ -78,7 +71,7 @@ def test_a_participant_page_has_the_pendant_and_no_other_tab(server, module_brow
         for word in ("Shape bridge", "Shaping", "Readout", "no shaper", "zv"):
             assert word.lower() not in text.lower(), word
         # and the experimenter's page, beside it, still has every tab
-        other = _open(module_browser, server["viser"])
+        other = open_viser(module_browser, server["viser"])
         try:
             for tab in ("Drive", "Design", "Study", "Identify"):
                 assert other.get_by_role("tab", name=tab).count() == 1, tab

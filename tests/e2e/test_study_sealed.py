@@ -8,7 +8,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from conftest import api, until
+from conftest import api, open_viser, until
 
 STUDY_TAB_TEXT = "() => document.body.textContent"
 # true when the page shows nothing of session A: no results, last trial, blind, figure
@@ -46,8 +46,7 @@ def _lights(pendant) -> list[str]:
 
 
 def test_a_new_session_shows_nothing_of_the_last(server, browser, studying):
-    page = browser.new_page(viewport={"width": 1280, "height": 900})
-    page.goto(server["viser"])
+    page = open_viser(browser, server["viser"], 1280, 900)
     # the scene's panel up first (a loaded machine has taken 20 s to draw it): then a
     # wait below times the surface's answer, not the page's first load
     page.get_by_role("button", name="Bridge +x").wait_for(timeout=60000)
