@@ -1,5 +1,6 @@
 """Shaper design: the panel's model code and /api/design*, saved designs, apply."""
 
+import time
 import warnings
 
 import numpy as np
@@ -204,14 +205,18 @@ def test_a_design_over_its_budget_is_cancelled_and_says_so(client):
 
     eight = [{"frequency_hz": 0.3 + 0.15 * i} for i in range(8)]
     # the same request on the normal budget needs seconds of SI optimizer work
-    client.app.state.designs = DesignRunner(budget_s=0.3)
+    runner = client.app.state.designs = DesignRunner(budget_s=0.3)
+    others = {p.pid for p in multiprocessing.active_children()}  # other runners' children
     t0 = time.monotonic()
     r = client.post("/api/design", json={"type": "si", "modes": eight})
     assert r.status_code == 422 and "budget" in r.json()["detail"][0]["msg"]
     assert time.monotonic() - t0 < 2.0
-    assert multiprocessing.active_children() == []  # the design's process is gone
+    # the design's process is gone, not kept waiting for the next call
+    assert runner.pids() == []
+    assert {p.pid for p in multiprocessing.active_children()} <= others
     # and the runner is free for the next design
     assert client.post("/api/design", json={"type": "zv", "modes": eight[:1]}).status_code == 200
+    runner.close()
 
 
 def test_busy_design_workers_answer_503(client):
@@ -234,6 +239,34 @@ def test_busy_design_workers_answer_503(client):
         th.join(30)
     zv = {"type": "zv", "modes": [{"frequency_hz": 0.4}]}
     assert client.post("/api/design", json=zv).status_code == 200  # free again
+
+
+def test_a_design_child_waits_for_the_next_call_and_a_broken_one_is_replaced():
+    """A child serves call after call (one process: no fork per redraw); one that
+    overran its budget or died is replaced, and the next call is answered as ever."""
+    import os
+
+    from app.design.jobs import DesignBudgetError, DesignRunner
+
+    runner = DesignRunner(budget_s=1.0, workers=1)
+    try:
+        first = runner.call(os.getpid, wait=True)
+        assert first != os.getpid()  # it ran in a child
+        assert runner.call(os.getpid, wait=True) == first and runner.pids() == [first]
+        with pytest.raises(DesignBudgetError):
+            runner.call(time.sleep, 5.0, wait=True)
+        assert runner.pids() == []  # the overrun child was killed, not kept
+        second = runner.call(os.getpid, wait=True)
+        assert second != first
+        with pytest.raises(RuntimeError, match="died"):
+            runner.call(os._exit, 3, wait=True)  # the child dies mid-call
+        assert runner.pids() == []
+        third = runner.call(os.getpid, wait=True)
+        assert third not in (first, second)
+        assert runner.call(divmod, 7, 2, wait=True) == (3, 1)  # and answers as ever
+    finally:
+        runner.close()
+    assert runner.pids() == []
 
 
 def test_a_niced_runner_runs_its_children_below_the_server():

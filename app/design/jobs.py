@@ -2,10 +2,16 @@
 
 A design (SI's LPs, SMA's search, EI's convolutions) is pure Python and numpy that
 would hold the GIL the 1 kHz physics thread and viser need, and one a thread could
-never cancel. So the server runs each design in a child forked from a clean
-forkserver (which has the design code imported already, so a child starts in
-milliseconds), waits at most `budget_s`, and kills it past that. At most `workers`
-designs run at once; one more is refused as busy rather than queued.
+never cancel. So the server runs each design in a child process started from a clean
+forkserver (which has the design code imported already), waits at most `budget_s`,
+and kills the child past that. At most `workers` designs run at once; one more is
+refused as busy rather than queued.
+
+The children stay up between designs, each waiting for its next call: a fresh fork per
+design cost 30 ms of every redraw here (a ZV's 12 ms of work took 43 ms), in process
+start-up and in the first touch of the memory it shares with the forkserver. A child
+that overran its budget, crashed, or served RECYCLE_AFTER calls is replaced by a new
+one, so no call can leave a broken or bloated process for the next.
 """
 
 from __future__ import annotations
@@ -13,6 +19,7 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import threading
+import weakref
 from collections.abc import Callable
 
 from pydantic import BaseModel
@@ -22,6 +29,7 @@ from shapers import ImpulseSequence
 
 DESIGN_BUDGET_S = 10.0
 DESIGN_WORKERS = 2
+RECYCLE_AFTER = 500  # calls a child serves before a fresh one takes over
 
 
 class DesignBudgetError(RuntimeError):
@@ -40,17 +48,49 @@ def _design_parts(payload: dict, plant_modes: list | None = None, curves: bool =
     return (*parts, res.to_dict(plant_modes) if curves else None)
 
 
-def _child(fn: Callable, args: tuple, conn, nice: int = 0) -> None:
-    try:
-        if nice:
-            os.nice(nice)
-        conn.send(("ok", fn(*args)))
-    except ValueError as exc:
-        conn.send(("error", str(exc)))
-    except Exception as exc:  # noqa: BLE001 - reported to the parent, which raises it
-        conn.send(("crash", f"{type(exc).__name__}: {exc}"))
-    finally:
-        conn.close()
+def _serve(jobs, results, nice: int = 0) -> None:
+    """A child's life: each call that arrives, run and answered, until the pipe closes."""
+    if nice:
+        os.nice(nice)
+    while True:
+        try:
+            fn, args = jobs.recv()
+        except (EOFError, OSError):  # the runner closed it, or its process went
+            return
+        try:
+            msg = ("ok", fn(*args))
+        except ValueError as exc:
+            msg = ("error", str(exc))
+        except Exception as exc:  # noqa: BLE001 - reported to the parent, which raises it
+            msg = ("crash", f"{type(exc).__name__}: {exc}")
+        results.send(msg)
+
+
+def _stop_all(children: list) -> None:
+    while children:
+        children.pop().stop()
+
+
+class _Child:
+    """One waiting child process and its two pipes."""
+
+    def __init__(self, nice: int) -> None:
+        ctx = _ctx()
+        self._jobs_r, self.jobs = ctx.Pipe(duplex=False)
+        self.results, self._results_w = ctx.Pipe(duplex=False)
+        self.proc = ctx.Process(target=_serve, args=(self._jobs_r, self._results_w, nice),
+                                daemon=True)  # fmt: skip
+        self.proc.start()
+        self._jobs_r.close()  # the child's ends: a dead child then reads as EOF here
+        self._results_w.close()
+        self.calls = 0
+
+    def stop(self) -> None:
+        self.jobs.close()
+        self.results.close()
+        if self.proc.is_alive():
+            self.proc.kill()
+        self.proc.join()
 
 
 _context_lock = threading.Lock()
@@ -83,6 +123,15 @@ class DesignRunner:
         self.budget_s = budget_s
         self.nice = nice
         self._slots = threading.BoundedSemaphore(workers)
+        self._idle: list[_Child] = []  # children waiting for a call (at most `workers`)
+        self._idle_lock = threading.Lock()
+        # a runner dropped without close() takes its waiting children with it
+        self._finalizer = weakref.finalize(self, _stop_all, self._idle)
+
+    def close(self) -> None:
+        """Stop the waiting children (a call after this starts a new one)."""
+        with self._idle_lock:
+            _stop_all(self._idle)
 
     def run(self, req: BaseModel, wait: bool = False) -> DesignResult:
         """design(req), on the budget; `wait` for a free worker, or refuse."""
@@ -108,27 +157,35 @@ class DesignRunner:
         finally:
             self._slots.release()
 
+    def pids(self) -> list[int]:
+        """The waiting children's process ids (diagnostics and tests)."""
+        with self._idle_lock:
+            return [c.proc.pid for c in self._idle]
+
     def _call(self, fn: Callable, args: tuple) -> object:
-        ctx = _ctx()
-        recv, send = ctx.Pipe(duplex=False)
-        proc = ctx.Process(target=_child, args=(fn, args, send, self.nice), daemon=True)
-        proc.start()
-        send.close()
+        with self._idle_lock:
+            child = self._idle.pop() if self._idle else None
+        child = child or _Child(self.nice)
+        kept = False
         try:
-            if not recv.poll(self.budget_s):
-                raise DesignBudgetError(
-                    f"the design ran past its {self.budget_s:g} s budget and was cancelled: "
-                    "ask for fewer modes, ranges or a narrower band"
-                )
             try:
-                msg = recv.recv()
-            except EOFError:
+                child.jobs.send((fn, args))
+                if not child.results.poll(self.budget_s):
+                    raise DesignBudgetError(
+                        f"the design ran past its {self.budget_s:g} s budget and was "
+                        "cancelled: ask for fewer modes, ranges or a narrower band"
+                    )
+                msg = child.results.recv()
+            except (EOFError, OSError):
                 raise RuntimeError("the design process died") from None
+            child.calls += 1
+            kept = msg[0] != "crash" and child.calls < RECYCLE_AFTER
         finally:
-            recv.close()
-            if proc.is_alive():
-                proc.kill()
-            proc.join()
+            if kept:
+                with self._idle_lock:
+                    self._idle.append(child)
+            else:  # overran, died, crashed or served its share: a fresh one next time
+                child.stop()
         if msg[0] == "error":
             raise ValueError(msg[1])
         if msg[0] == "crash":
