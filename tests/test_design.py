@@ -243,7 +243,9 @@ def test_busy_design_workers_answer_503(client):
 
 def test_a_design_child_waits_for_the_next_call_and_a_broken_one_is_replaced():
     """A child serves call after call (one process: no fork per redraw); one that
-    overran its budget or died is replaced, and the next call is answered as ever."""
+    overran its budget, died or raised an unexpected error is replaced, and the next
+    call is answered as ever."""
+    import operator
     import os
 
     from app.design.jobs import DesignBudgetError, DesignRunner
@@ -263,6 +265,9 @@ def test_a_design_child_waits_for_the_next_call_and_a_broken_one_is_replaced():
         assert runner.pids() == []
         third = runner.call(os.getpid, wait=True)
         assert third not in (first, second)
+        with pytest.raises(RuntimeError, match="ZeroDivisionError"):
+            runner.call(operator.truediv, 1, 0, wait=True)  # an unexpected error in it
+        assert runner.pids() == []  # not trusted with the next call
         assert runner.call(divmod, 7, 2, wait=True) == (3, 1)  # and answers as ever
     finally:
         runner.close()
