@@ -220,7 +220,6 @@ def test_a_design_over_its_budget_is_cancelled_and_says_so(client):
 
 
 def test_busy_design_workers_answer_503(client):
-    import multiprocessing
     import threading
     import time
 
@@ -231,7 +230,7 @@ def test_busy_design_workers_answer_503(client):
     th = threading.Thread(target=runner.call, args=(time.sleep, 2.0))  # holds the one worker
     th.start()
     try:
-        while not multiprocessing.active_children():  # its child runs: the slot is taken
+        while not runner.running():  # its call is in a child: the slot is taken
             time.sleep(0.01)
         r = client.post("/api/design", json={"type": "zv", "modes": [{"frequency_hz": 0.4}]})
         assert r.status_code == 503 and r.headers["retry-after"] == "2"
@@ -239,6 +238,7 @@ def test_busy_design_workers_answer_503(client):
         th.join(30)
     zv = {"type": "zv", "modes": [{"frequency_hz": 0.4}]}
     assert client.post("/api/design", json=zv).status_code == 200  # free again
+    runner.close()
 
 
 def test_a_design_child_waits_for_the_next_call_and_a_broken_one_is_replaced():

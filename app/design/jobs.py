@@ -125,6 +125,7 @@ class DesignRunner:
         self._slots = threading.BoundedSemaphore(workers)
         self._idle: list[_Child] = []  # children waiting for a call (at most `workers`)
         self._idle_lock = threading.Lock()
+        self._running = 0  # calls in a child now
         # a runner dropped without close() takes its waiting children with it
         self._finalizer = weakref.finalize(self, _stop_all, self._idle)
 
@@ -157,6 +158,11 @@ class DesignRunner:
         finally:
             self._slots.release()
 
+    def running(self) -> int:
+        """How many calls are in a child now."""
+        with self._idle_lock:
+            return self._running
+
     def pids(self) -> list[int]:
         """The waiting children's process ids (diagnostics and tests)."""
         with self._idle_lock:
@@ -165,7 +171,14 @@ class DesignRunner:
     def _call(self, fn: Callable, args: tuple) -> object:
         with self._idle_lock:
             child = self._idle.pop() if self._idle else None
-        child = child or _Child(self.nice)
+            self._running += 1
+        try:
+            return self._call_in(child or _Child(self.nice), fn, args)
+        finally:
+            with self._idle_lock:
+                self._running -= 1
+
+    def _call_in(self, child: _Child, fn: Callable, args: tuple) -> object:
         kept = False
         try:
             try:
