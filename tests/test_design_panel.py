@@ -303,3 +303,24 @@ def test_a_finished_identification_overlays_its_spectrum_and_log_f_drops_zero(tm
     finally:
         p.close()
         server.stop()
+
+
+def test_the_plant_modes_and_the_active_curve_follow_the_crane(panel):
+    """The V at the plant's modes is at the crane's modes as they are (its modal analysis
+    is kept per configuration, so a changed crane must give new ones), and the dashed
+    comparison is the active shaper's own V on the design's grid."""
+    from shapers import residual_vibration
+
+    redraw(panel)
+    at = [m["frequency_hz"] for m in panel.result["v_at_plant_modes"]]
+    assert at == pytest.approx([m.frequency_hz for m in axis_modes(panel.rt.config, "bridge")])
+    longer = panel.rt.config.replace(cable_length_1=2.0, cable_length_2=2.0)
+    panel.rt.set_config(longer)
+    redraw(panel)
+    now = [m["frequency_hz"] for m in panel.result["v_at_plant_modes"]]
+    assert now == pytest.approx([m.frequency_hz for m in axis_modes(longer, "bridge")])
+    assert now[0] < at[0] * 0.95  # longer cables, a slower swing: not the old analysis
+    active = panel.rt.shaper("bridge")
+    f, _v, cmp = (np.asarray(d) for d in panel.plot.data[:3])
+    seq = ImpulseSequence(active["times"], active["amplitudes"])
+    np.testing.assert_allclose(cmp, 100 * residual_vibration(seq, f), atol=1e-9)

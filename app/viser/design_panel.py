@@ -12,6 +12,7 @@ import json
 import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
+from functools import lru_cache
 
 import numpy as np
 import viser
@@ -23,7 +24,6 @@ from app.design.service import (
     ModeSpec,
     design,
     design_modes,
-    metrics,
     robustness,
     robustness_map,
     try_move,
@@ -37,9 +37,9 @@ from app.viser.drive_panel import line_plot
 from app.viser.recommend_panel import RecommendSection
 from app.viser.text import user_code, user_text
 from app.viser.trial_gate import TrialGate
-from plant import axis_modes, select_axis_modes
+from plant import CraneConfig, axis_modes, select_axis_modes
 from plant.mode_names import name_modes
-from shapers import SHAPER_TYPES, ImpulseSequence
+from shapers import SHAPER_TYPES, ImpulseSequence, residual_vibration
 from shapers.export import export_spec
 
 MAX_MODES = 4
@@ -50,6 +50,13 @@ TYPE_OF = {v: k for k, v in LABELS.items()}
 PARAMS = {p.name: p for st in SHAPER_TYPES.values() for p in st.params}
 CODE_FORMATS = {"Structured Text (st)": "st", "C99 (c)": "c", "JSON table": "json",
                 "CSV table": "csv"}  # fmt: skip
+
+
+@lru_cache(maxsize=16)
+def plant_modes(c: CraneConfig, axis: str) -> tuple[tuple[float, float], ...]:
+    """(f, zeta) of the modes an axis excites: a modal analysis (4 ms, on the server's
+    GIL) once per configuration, not once per redraw (configurations are immutable)."""
+    return tuple((m.frequency_hz, m.damping_ratio) for m in axis_modes(c, axis))
 
 
 def vtol_pct(req: DesignRequest) -> float:
@@ -380,10 +387,7 @@ class DesignPanel:
                 # loop and viser need, with the BLAS threads REST's designs have, so the
                 # impulses equal what PUTting its spec installs, bit for bit
                 searched = SHAPER_TYPES[req.type].searched
-                plant = [
-                    (m.frequency_hz, m.damping_ratio)
-                    for m in axis_modes(self.rt.current_config(), self.axis.value)
-                ]
+                plant = list(plant_modes(self.rt.current_config(), self.axis.value))
                 if searched:  # its curves too, in the child
                     res, out = self.designs.run_dict(req, plant, wait=True)
                 else:
@@ -417,10 +421,10 @@ class DesignPanel:
         f = np.asarray(r["curve"]["f_hz"])
         v = 100 * np.asarray(r["curve"]["v"])
         cmp = np.zeros_like(f)
-        if self.compare.value == "active shaper":
+        if self.compare.value == "active shaper":  # its curve alone, on the design's grid
             active = self.rt.shaper(self.axis.value)
-            cmp = 100 * np.asarray(
-                metrics(ImpulseSequence(active["times"], active["amplitudes"]), req)["curve"]["v"]
+            cmp = 100 * residual_vibration(
+                ImpulseSequence(active["times"], active["amplitudes"]), f, 0.0
             )
         tot = 100 * np.asarray(r["total_curve"]["v"]) if "total_curve" in r else np.zeros_like(f)
         vtol = vtol_pct(req)
