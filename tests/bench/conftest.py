@@ -1,6 +1,7 @@
 """Benchmarks print tables; they never assert on time. Rows given to readme_row() go
 into the README's speed table when the session ends."""
 
+import contextlib
 import os
 import shutil
 import subprocess
@@ -48,18 +49,27 @@ def table(title: str, header: list[str], rows: list[list]) -> None:
         print("  ".join(f"{str(x):<{w}}" for x, w in zip(r, widths)))
 
 
-@pytest.fixture
-def before_tree(tmp_path):
-    """The tree as it was at BEFORE (a git worktree), to run beside this one."""
-    tree = tmp_path / "before"
+@contextlib.contextmanager
+def git_worktree(commit: str, tree: Path):
+    """The tree as it was at `commit` (a git worktree at `tree`), to run beside this one;
+    removed afterwards. Skips the bench when there is no history to check it out from."""
     made = subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(tree),
-                           BEFORE], capture_output=True, text=True)  # fmt: skip
+                           commit], capture_output=True, text=True)  # fmt: skip
     if made.returncode != 0:
         pytest.skip(f"no git history to compare with: {made.stderr.strip()}")
-    yield tree
-    subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)],
-                   capture_output=True)  # fmt: skip
-    shutil.rmtree(tree, ignore_errors=True)
+    try:
+        yield tree
+    finally:
+        subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)],
+                       capture_output=True)  # fmt: skip
+        shutil.rmtree(tree, ignore_errors=True)
+
+
+@pytest.fixture
+def before_tree(tmp_path):
+    """The tree as it was at BEFORE, to run beside this one."""
+    with git_worktree(BEFORE, tmp_path / "before") as tree:
+        yield tree
 
 
 def tree_wall(tree: Path, argv: list[str], cwd: Path) -> float:

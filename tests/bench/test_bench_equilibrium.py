@@ -10,7 +10,7 @@ import sys
 
 import numpy as np
 import pytest
-from conftest import ROOT, readme_row, table
+from conftest import ROOT, git_worktree, readme_row, table
 
 PRE_34 = "43bffcd^"  # main before the equilibrium's first change for issue 34
 CRANES = 40
@@ -45,14 +45,8 @@ def _solves(tree) -> list[dict]:
 
 @pytest.fixture
 def pre_34_tree(tmp_path):
-    tree = tmp_path / "pre34"
-    made = subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(tree),
-                           PRE_34], capture_output=True, text=True)  # fmt: skip
-    if made.returncode != 0:
-        pytest.skip(f"no git history to compare with: {made.stderr.strip()}")
-    yield tree
-    subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", str(tree)],
-                   capture_output=True)  # fmt: skip
+    with git_worktree(PRE_34, tmp_path / "pre34") as tree:
+        yield tree
 
 
 def test_bench_equilibrium_on_a_new_configuration(pre_34_tree):
