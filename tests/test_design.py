@@ -247,6 +247,7 @@ def test_a_design_child_waits_for_the_next_call_and_a_broken_one_is_replaced():
     call is answered as ever."""
     import operator
     import os
+    import threading
 
     from app.design.jobs import DesignBudgetError, DesignRunner
 
@@ -268,6 +269,8 @@ def test_a_design_child_waits_for_the_next_call_and_a_broken_one_is_replaced():
         with pytest.raises(RuntimeError, match="ZeroDivisionError"):
             runner.call(operator.truediv, 1, 0, wait=True)  # an unexpected error in it
         assert runner.pids() == []  # not trusted with the next call
+        with pytest.raises(RuntimeError, match="pickle"):  # an answer it cannot send back
+            runner.call(threading.Lock, wait=True)
         assert runner.call(divmod, 7, 2, wait=True) == (3, 1)  # and answers as ever
     finally:
         runner.close()

@@ -63,7 +63,10 @@ def _serve(jobs, results, nice: int = 0) -> None:
             msg = ("error", str(exc))
         except Exception as exc:  # noqa: BLE001 - reported to the parent, which raises it
             msg = ("crash", f"{type(exc).__name__}: {exc}")
-        results.send(msg)
+        try:
+            results.send(msg)
+        except Exception as exc:  # noqa: BLE001 - an answer that cannot be sent is a crash
+            results.send(("crash", f"{type(exc).__name__}: {exc}"))
 
 
 def _stop_all(children: list) -> None:
