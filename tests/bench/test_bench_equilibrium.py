@@ -74,8 +74,9 @@ def test_bench_equilibrium_on_a_new_configuration(pre_34_tree):
             f"{modes0 / modes:.1f}x"]])  # fmt: skip
     verdict = "met" if solve0 / solve >= 3 else "MISSED"
     readme_row(
-        f"equilibrium solve on a new configuration, {CRANES} random cranes: now / before "
-        "issue 34 (CPU, median); the answers' largest difference",
+        "equilibrium solve on a new configuration, random cranes: now / before issue 34"
+        " (CPU, median); the answers' largest difference",
         f"{1e3 * solve:.2f} ms / {1e3 * solve0:.2f} ms ({solve0 / solve:.1f}x, goal 3x: "
-        f"{verdict}); COM {d_com:.1e} m, pitch {d_pitch:.1e} rad, tensions {d_t:.1e} relative",
+        f"{verdict}; {CRANES} cranes); COM {d_com:.1e} m, pitch {d_pitch:.1e} rad, tensions "
+        f"{d_t:.1e} relative",
     )
