@@ -55,7 +55,7 @@ def start_serve(data: Path, *extra: str) -> tuple[subprocess.Popen, dict[str, st
         except OSError:
             time.sleep(0.2)
     # drain the rest of its output so a chatty server never blocks on a full pipe, into a
-    # log a failed run can be read from (CI keeps test-artifacts/)
+    # log to read when a test that used it fails
     ARTIFACTS.mkdir(exist_ok=True)
     log = ARTIFACTS / f"serve-{urls['viser'].rstrip('/').rsplit(':', 1)[1]}.log"
     threading.Thread(target=_drain, args=(proc, log, lines), daemon=True).start()

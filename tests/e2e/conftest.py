@@ -58,7 +58,7 @@ def server(tmp_path_factory):
     stop_serve(proc)
 
 
-# a viser page is built in software WebGL: 6-12 s on an idle two-core host, and past
+# a viser page is built in software WebGL: 3-12 s on an idle two-core host, and past
 # 30 s (Playwright's default) while the other xdist worker and three servers share it
 PAGE_TIMEOUT_MS = 90_000
 
