@@ -306,9 +306,9 @@ def test_a_finished_identification_overlays_its_spectrum_and_log_f_drops_zero(tm
 
 
 def test_the_plant_modes_and_the_active_curve_follow_the_crane(panel):
-    """The V at the plant's modes is at the crane's modes as they are (its modal analysis
-    is kept per configuration, so a changed crane must give new ones), and the dashed
-    comparison is the active shaper's own V on the design's grid."""
+    """The V at the plant's modes is at the crane's modes as they are now (the owner's,
+    so a changed crane gives new ones: checked against an independent modal analysis),
+    and the dashed comparison is the active shaper's own V on the design's grid."""
     from shapers import residual_vibration
 
     redraw(panel)

@@ -12,7 +12,6 @@ import json
 import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
-from functools import lru_cache
 
 import numpy as np
 import viser
@@ -37,7 +36,7 @@ from app.viser.drive_panel import line_plot
 from app.viser.recommend_panel import RecommendSection
 from app.viser.text import user_code, user_text
 from app.viser.trial_gate import TrialGate
-from plant import CraneConfig, axis_modes, select_axis_modes
+from plant import select_axis_modes
 from plant.mode_names import name_modes
 from shapers import SHAPER_TYPES, ImpulseSequence, residual_vibration
 from shapers.export import export_spec
@@ -50,13 +49,6 @@ TYPE_OF = {v: k for k, v in LABELS.items()}
 PARAMS = {p.name: p for st in SHAPER_TYPES.values() for p in st.params}
 CODE_FORMATS = {"Structured Text (st)": "st", "C99 (c)": "c", "JSON table": "json",
                 "CSV table": "csv"}  # fmt: skip
-
-
-@lru_cache(maxsize=16)
-def plant_modes(c: CraneConfig, axis: str) -> tuple[tuple[float, float], ...]:
-    """(f, zeta) of the modes an axis excites: a modal analysis (4 ms, on the server's
-    GIL) once per configuration, not once per redraw (configurations are immutable)."""
-    return tuple((m.frequency_hz, m.damping_ratio) for m in axis_modes(c, axis))
 
 
 def vtol_pct(req: DesignRequest) -> float:
@@ -387,7 +379,10 @@ class DesignPanel:
                 # loop and viser need, with the BLAS threads REST's designs have, so the
                 # impulses equal what PUTting its spec installs, bit for bit
                 searched = SHAPER_TYPES[req.type].searched
-                plant = list(plant_modes(self.rt.current_config(), self.axis.value))
+                # the crane's modes as its owner keeps them (what the spikes show and
+                # REST's designs use), not a modal analysis of our own per redraw
+                plant = [(m.frequency_hz, m.damping_ratio)
+                         for m in select_axis_modes(self.rt.modes, self.axis.value)]  # fmt: skip
                 if searched:  # its curves too, in the child
                     res, out = self.designs.run_dict(req, plant, wait=True)
                 else:
