@@ -15,6 +15,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from .blas_probe import preload_cython_blas
+
+preload_cython_blas()  # before the first dispatch loads numba's registries (see there)
+
 P_MASS, P_G, P_IB, P_IBI, P_B1, P_B2, P_BP = 0, 1, 2, 11, 20, 23, 26
 P_C1, P_C2, P_CP, P_DAMP, P_H = 29, 30, 31, 32, 33
 PARAM_SIZE = 34

@@ -40,12 +40,14 @@ def test_the_packages_import_no_solver_until_one_is_used():
 @pytest.mark.parametrize(
     "argv, absent",
     [
+        # numba's BLAS probe finds scipy's cython_blas alone (plant/blas_probe.py)
         (["move", "--bridge", "0.5", "--duration", "2", "--json"],
-         {"scipy.optimize", "scipy.spatial", "scipy.interpolate", "pydantic", "matplotlib"}),
+         {"scipy.linalg", "scipy.optimize", "scipy.spatial", "scipy.interpolate", "pydantic",
+          "matplotlib"}),
         (["shaper", "zv", "--freq", "0.4", "--json"],
          {"scipy", "numba", "plant", "pydantic", "matplotlib"}),
-        # the modal fit's own least squares, chi2 tail and rotations (numba's first
-        # dispatch brings scipy.linalg, no more)
+        # the modal fit's own least squares, chi2 tail and rotations (the simulated
+        # record's modal analysis brings scipy.linalg, no more)
         (["identify", "--record", "20", "--json"],
          {"scipy.optimize", "scipy.spatial", "scipy.interpolate", "pydantic", "matplotlib"}),
     ],
@@ -54,3 +56,35 @@ def test_a_command_imports_only_what_it_runs(argv, absent):
     code = f"import sys\nfrom app.cli import main\nrc = main({argv!r})\nassert rc == 0, rc"
     got = loaded_after(code)
     assert not got & absent, got & absent
+
+
+def test_numba_keeps_a_real_blas_after_the_probe_loads_it_alone():
+    # the extension the probe loads is scipy's own: numba's np.dot compiles and agrees
+    # with numpy's, and scipy.linalg, imported after, solves and shares that module
+    code = """
+import sys
+import numpy as np
+import plant.kernel
+from numba import njit
+assert "scipy.linalg.cython_blas" in sys.modules and "scipy.linalg" not in sys.modules
+rng = np.random.default_rng(3)
+a, b = rng.standard_normal((4, 4)), rng.standard_normal((4, 2))
+dot = njit(lambda x, y: np.dot(x, y))
+assert np.allclose(dot(a, b), a @ b, rtol=1e-14, atol=1e-14)
+import scipy.linalg
+from scipy.linalg import cython_blas
+assert cython_blas is sys.modules["scipy.linalg.cython_blas"] and "dgemm" in cython_blas.__pyx_capi__
+assert np.allclose(a @ scipy.linalg.solve(a, b), b)
+"""
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_the_probe_leaves_a_loaded_scipy_linalg_alone():
+    code = """
+import sys, scipy.linalg
+from plant.blas_probe import preload_cython_blas
+before = "scipy.linalg.cython_blas" in sys.modules
+assert preload_cython_blas() is False
+assert ("scipy.linalg.cython_blas" in sys.modules) == before
+"""
+    subprocess.run([sys.executable, "-c", code], check=True)
