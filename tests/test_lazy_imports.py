@@ -73,7 +73,8 @@ dot = njit(lambda x, y: np.dot(x, y))
 assert np.allclose(dot(a, b), a @ b, rtol=1e-14, atol=1e-14)
 import scipy.linalg
 from scipy.linalg import cython_blas
-assert cython_blas is sys.modules["scipy.linalg.cython_blas"] and "dgemm" in cython_blas.__pyx_capi__
+assert cython_blas is sys.modules["scipy.linalg.cython_blas"]
+assert "dgemm" in cython_blas.__pyx_capi__
 assert np.allclose(a @ scipy.linalg.solve(a, b), b)
 """
     subprocess.run([sys.executable, "-c", code], check=True)
