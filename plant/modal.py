@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .config import CraneConfig
+from .eigen import eigh_general, null_space, signed_columns
 from .equilibrium import Equilibrium, equilibrium
 from .geometry import crane_pose, matrix_to_quat, rotvec_to_matrix, skew
 
@@ -65,8 +66,6 @@ def _angles_at(x: np.ndarray, eq: Equilibrium, c: CraneConfig) -> np.ndarray:
 
 
 def linearize(c: CraneConfig, eq: Equilibrium | None = None) -> Linearization:
-    from scipy.linalg import null_space  # scipy.linalg when modes are asked for, not before
-
     eq = eq or equilibrium(c)
     b = eq.body
     H = c.suspension_height
@@ -116,22 +115,20 @@ def _scaled_shape(vec: np.ndarray) -> dict[str, float]:
 
 def modes(c: CraneConfig, eq: Equilibrium | None = None) -> list[Mode]:
     """The four modes sorted by frequency; shapes as hook and payload angles."""
-    from scipy.linalg import eig, eigh
-
     lin = linearize(c, eq)
     if np.any(np.linalg.eigvalsh(0.5 * (lin.stiffness + lin.stiffness.T)) <= 0):
         raise ValueError("configuration: the equilibrium is not stable")
     T = lin.angle_jacobian @ lin.basis
     out = []
     if not c.damping:
-        w2, V = eigh(lin.stiffness, lin.mass)
+        w2, V = eigh_general(lin.stiffness, lin.mass)
         for k in range(w2.size):
             out.append(Mode(float(np.sqrt(w2[k]) / (2 * np.pi)), 0.0, _scaled_shape(T @ V[:, k])))
         return out
     n = lin.mass.shape[0]
     Mi = np.linalg.inv(lin.mass)
     A = np.block([[np.zeros((n, n)), np.eye(n)], [-Mi @ lin.stiffness, -Mi @ lin.damping]])
-    lamb, V = eig(A)
+    lamb, V = np.linalg.eig(A)
     keep = np.imag(lamb) > 0
     for lm, v in sorted(zip(lamb[keep], V[:n, keep].T), key=lambda p: abs(p[0])):
         wn = abs(lm)
@@ -142,12 +139,11 @@ def modes(c: CraneConfig, eq: Equilibrium | None = None) -> list[Mode]:
 
 
 def modal_basis(c: CraneConfig, eq: Equilibrium | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """(frequencies Hz, 6x4 mode vectors in x = (dr, dth)), undamped, sorted."""
-    from scipy.linalg import eigh
-
+    """(frequencies Hz, 6x4 mode vectors in x = (dr, dth)), undamped, sorted; each
+    vector signed so its largest component is positive."""
     lin = linearize(c, eq)
-    w2, V = eigh(lin.stiffness, lin.mass)
-    return np.sqrt(w2) / (2 * np.pi), lin.basis @ V
+    w2, V = eigh_general(lin.stiffness, lin.mass)
+    return np.sqrt(w2) / (2 * np.pi), signed_columns(lin.basis @ V)
 
 
 def displaced_state(
@@ -217,11 +213,9 @@ def step_amplitudes(c: CraneConfig, axis: str, accel: float | None = None) -> np
     """
     if axis not in ("bridge", "trolley"):
         raise ValueError(f"axis must be trolley or bridge, got {axis!r}")
-    from scipy.linalg import eigh
-
     a = c.limits.max_accel if accel is None else float(accel)
     lin = linearize(c)
-    w2, V = eigh(lin.stiffness, lin.mass)
+    w2, V = eigh_general(lin.stiffness, lin.mass)
     vecs = lin.basis @ V
     F = np.zeros(6)
     F[0 if axis == "bridge" else 1] = -lin.eq.body.mass * a

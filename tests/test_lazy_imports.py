@@ -46,10 +46,10 @@ def test_the_packages_import_no_solver_until_one_is_used():
           "matplotlib"}),
         (["shaper", "zv", "--freq", "0.4", "--json"],
          {"scipy", "numba", "plant", "pydantic", "matplotlib"}),
-        # the modal fit's own least squares, chi2 tail and rotations (the simulated
-        # record's modal analysis brings scipy.linalg, no more)
+        # the modal fit's own least squares, chi2 tail and rotations; the simulated
+        # crane's modal analysis on numpy's LAPACK (plant/eigen.py)
         (["identify", "--record", "20", "--json"],
-         {"scipy.optimize", "scipy.spatial", "scipy.interpolate", "pydantic", "matplotlib"}),
+         {"scipy.linalg", "scipy.optimize", "scipy.spatial", "scipy.interpolate", "pydantic", "matplotlib"}),
     ],
 )  # fmt: skip
 def test_a_command_imports_only_what_it_runs(argv, absent):
