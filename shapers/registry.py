@@ -26,23 +26,19 @@ import math
 import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from importlib import import_module
+from typing import TYPE_CHECKING
 
-from .closed_form import (
-    convolve_all,
-    ei2_shaper,
-    ei3_shaper,
-    ei_shaper,
-    ummv_shaper,
-    umzv_shaper,
-    zv_shaper,
-    zvd_shaper,
-    zvdd_shaper,
-)
-from .sequence import ImpulseSequence
-from .si import FrequencyRange, si_shaper
-from .sma import MAX_IMPULSES, sma_shaper
-from .target import TargetMode
-from .trapezoid import trapezoid_shaper
+from .bounds import SMA_MAX_IMPULSES
+
+if TYPE_CHECKING:  # the table is read without numpy (`dualhoist --help`); designs import it
+    from .sequence import ImpulseSequence
+    from .target import TargetMode
+
+
+def _numeric(module: str, name: str):
+    """shapers.<module>.<name>, imported when a design or a parse first needs it."""
+    return getattr(import_module(f"{__package__}.{module}"), name)
 
 
 @dataclass(frozen=True)
@@ -78,8 +74,9 @@ INSENSITIVITY = Param(
     "insensitivity", 0.1, 0.0, 0.9, "SI: keep V <= V_tol within +/- this of each mode", True
 )
 VA = Param(
-    "va", None, 0.0, float(MAX_IMPULSES), "SMA: V_a bound (default V_a0 of the initial guess)", True
-)
+    "va", None, 0.0, float(SMA_MAX_IMPULSES), "SMA: V_a bound (default V_a0 of the initial guess)",
+    True,
+)  # fmt: skip
 VJ = Param("vj", 0.0, 0.0, 0.99, "SMA: V bound on the suppressed modes", True, low_open=False)
 KA = Param("ka", 1.0, 0.0, 5.0, "SMA: raise V_a by this factor")
 
@@ -130,18 +127,20 @@ class ShaperType:
         return f"{self.name}:{mode}[,...]{keys}"
 
 
-def _each(single: Callable[..., ImpulseSequence]):
-    """A one-mode closed form convolved over every mode (one factor per mode)."""
+def _each(single: str):
+    """A one-mode closed form (by name) convolved over every mode (one factor per mode)."""
 
     def build(modes: Sequence[TargetMode], _: Mapping) -> ImpulseSequence:
-        return convolve_all([single(m.frequency_hz, m.damping_ratio) for m in modes])
+        one, convolve_all = _numeric("closed_form", single), _numeric("closed_form", "convolve_all")
+        return convolve_all([one(m.frequency_hz, m.damping_ratio) for m in modes])
 
     return build
 
 
-def _each_vtol(single: Callable[..., ImpulseSequence]):
+def _each_vtol(single: str):
     def build(modes: Sequence[TargetMode], p: Mapping) -> ImpulseSequence:
-        return convolve_all([single(m.frequency_hz, m.damping_ratio, p["vtol"]) for m in modes])
+        one, convolve_all = _numeric("closed_form", single), _numeric("closed_form", "convolve_all")
+        return convolve_all([one(m.frequency_hz, m.damping_ratio, p["vtol"]) for m in modes])
 
     return build
 
@@ -154,12 +153,12 @@ def si_ranges(modes: Sequence[TargetMode], vtol: float, insensitivity: float):
             m.frequency_hz * (1 - insensitivity),
             m.frequency_hz * (1 + insensitivity),
         )
-        out.append(FrequencyRange(lo, hi, m.damping_ratio, vtol))
+        out.append(_numeric("si", "FrequencyRange")(lo, hi, m.damping_ratio, vtol))
     return out
 
 
 def _si(modes: Sequence[TargetMode], p: Mapping) -> ImpulseSequence:
-    return si_shaper(si_ranges(modes, p["vtol"], p["insensitivity"]))
+    return _numeric("si", "si_shaper")(si_ranges(modes, p["vtol"], p["insensitivity"]))
 
 
 def _sma(modes: Sequence[TargetMode], p: Mapping) -> ImpulseSequence:
@@ -171,11 +170,12 @@ def _sma(modes: Sequence[TargetMode], p: Mapping) -> ImpulseSequence:
         raise ValueError("modes: SMA needs at least one mode to suppress")
     a = amp[0] if amp[0].bound is not None or p["va"] is None else _bounded(amp[0], p["va"])
     sup = [m if m.bound is not None else _bounded(m, p["vj"]) for m in sup]
-    return sma_shaper(sup, a, p["ka"])
+    return _numeric("sma", "sma_shaper")(sup, a, p["ka"])
 
 
 def _bounded(m: TargetMode, bound: float) -> TargetMode:
-    return TargetMode(m.frequency_hz, m.damping_ratio, m.role, bound, m.band_hz)
+    target = _numeric("target", "TargetMode")
+    return target(m.frequency_hz, m.damping_ratio, m.role, bound, m.band_hz)
 
 
 SHAPER_TYPES: dict[str, ShaperType] = {
@@ -186,7 +186,7 @@ SHAPER_TYPES: dict[str, ShaperType] = {
             "ZV",
             "zero vibration, 0.5 period",
             (),
-            _each(zv_shaper),
+            _each("zv_shaper"),
             per_mode=True,
             recommend=True,
         ),
@@ -195,7 +195,7 @@ SHAPER_TYPES: dict[str, ShaperType] = {
             "ZVD",
             "ZV + zero derivative, 1 period",
             (),
-            _each(zvd_shaper),
+            _each("zvd_shaper"),
             per_mode=True,
             recommend=True,
         ),
@@ -204,7 +204,7 @@ SHAPER_TYPES: dict[str, ShaperType] = {
             "ZVDD",
             "second derivative too, 1.5 periods",
             (),
-            _each(zvdd_shaper),
+            _each("zvdd_shaper"),
             per_mode=True,
         ),
         ShaperType(
@@ -212,7 +212,7 @@ SHAPER_TYPES: dict[str, ShaperType] = {
             "EI",
             "extra insensitive, V(f) = V_tol, 1 period",
             (VTOL,),
-            _each_vtol(ei_shaper),
+            _each_vtol("ei_shaper"),
             per_mode=True,
             recommend=True,
         ),
@@ -221,7 +221,7 @@ SHAPER_TYPES: dict[str, ShaperType] = {
             "2-hump EI",
             "two humps of V_tol, 1.5 periods",
             (VTOL,),
-            _each_vtol(ei2_shaper),
+            _each_vtol("ei2_shaper"),
             per_mode=True,
             recommend=True,
         ),
@@ -230,7 +230,7 @@ SHAPER_TYPES: dict[str, ShaperType] = {
             "3-hump EI",
             "three humps of V_tol, 2 periods",
             (VTOL,),
-            _each_vtol(ei3_shaper),
+            _each_vtol("ei3_shaper"),
             per_mode=True,
             recommend=True,
         ),
@@ -239,11 +239,11 @@ SHAPER_TYPES: dict[str, ShaperType] = {
             "UM-ZV",
             "unity magnitude +1-1+1, 1/3 period",
             (),
-            _each(umzv_shaper),
+            _each("umzv_shaper"),
             per_mode=True,
         ),
         ShaperType(
-            "ummv", "UM-MV", "unity magnitude, amplifies f (300 %)", (), _each(ummv_shaper)
+            "ummv", "UM-MV", "unity magnitude, amplifies f (300 %)", (), _each("ummv_shaper")
         ),  # fmt: skip
         ShaperType(
             "si",
@@ -330,8 +330,9 @@ def _parse_mode(item: str, st: ShaperType) -> TargetMode:
         if not st.bands:
             raise ValueError(f"a band LO-HI is for SI only, got {item!r}")
         band = (_num(lo, "band low"), _num(hi, "band high"))
-        return TargetMode(0.5 * (band[0] + band[1]), zeta, role, None, band)
-    return TargetMode(_num(f, "mode frequency"), zeta, role)
+        target = _numeric("target", "TargetMode")
+        return target(0.5 * (band[0] + band[1]), zeta, role, None, band)
+    return _numeric("target", "TargetMode")(_num(f, "mode frequency"), zeta, role)
 
 
 def parse_design(text: str) -> tuple[ShaperType, list[TargetMode], dict[str, float | None]]:
@@ -383,7 +384,7 @@ def to_spec(
 
 def _parse_move(rest: str) -> ImpulseSequence:
     got = _move_params(rest)
-    return trapezoid_shaper(got["distance"], got["accel"], got["v_max"])
+    return _numeric("trapezoid", "trapezoid_shaper")(got["distance"], got["accel"], got["v_max"])
 
 
 def _move_params(rest: str) -> dict[str, float]:
@@ -423,9 +424,10 @@ def parse_spec(spec: str) -> ImpulseSequence:
         raise ValueError("a shaper spec must be a non-empty string, e.g. 'zv:0.41'")
     if len(spec) > MAX_SPEC_CHARS:
         raise ValueError(f"a shaper spec is at most {MAX_SPEC_CHARS} characters")
+    impulse = _numeric("sequence", "ImpulseSequence").impulse
     if spec.strip().lower() in ("none", "off", "impulse"):
-        return ImpulseSequence.impulse()
-    out = ImpulseSequence.impulse()
+        return impulse()
+    out = impulse()
     for factor in spec.split("*"):
         name, _, rest = factor.strip().partition(":")
         if name.strip().lower() == "trapezoid":

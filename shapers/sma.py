@@ -13,6 +13,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from .bounds import SMA_MAX_IMPULSES
 from .closed_form import convolve_all, ummv_shaper, umzv_shaper
 from .sequence import ImpulseSequence
 from .solvers import fsolve, minimize
@@ -23,7 +24,7 @@ from .vibration import TWO_PI, residual_vibration
 # and such a pair only cancels itself (issue 17).
 MIN_GAP_S = 0.01
 FEAS_TOL = 1e-6
-MAX_IMPULSES = 15  # the search bound: every odd count up to this is tried
+MAX_IMPULSES = SMA_MAX_IMPULSES
 IDLE_COUNTS = 2  # ... unless this many counts in a row shorten nothing
 
 

@@ -9,7 +9,7 @@ import sys
 
 import pytest
 
-HEAVY = ("scipy", "scipy.optimize", "scipy.linalg", "scipy.spatial", "scipy.interpolate",
+HEAVY = ("numpy", "scipy", "scipy.optimize", "scipy.linalg", "scipy.spatial", "scipy.interpolate",
          "numba", "pydantic", "plant", "matplotlib", "fastapi", "viser", "dask")  # fmt: skip
 
 
@@ -29,6 +29,10 @@ def test_the_help_imports_no_science():
 
 def test_the_packages_import_no_solver_until_one_is_used():
     assert loaded_after("import shapers") == set()
+    # the shaper table and its grammar read without numpy; a design loads it
+    table = "import shapers\n[t.grammar for t in shapers.SHAPER_TYPES.values()]"
+    assert loaded_after(table) == set()
+    assert loaded_after("import shapers\nshapers.parse_spec('zv:0.4')") == {"numpy"}
     got = loaded_after("import plant")  # numba brings scipy's top package, no more
     assert not got & {"scipy.optimize", "scipy.spatial", "scipy.interpolate", "pydantic",
                       "matplotlib"}, got  # fmt: skip
@@ -49,7 +53,8 @@ def test_the_packages_import_no_solver_until_one_is_used():
         # the modal fit's own least squares, chi2 tail and rotations; the simulated
         # crane's modal analysis on numpy's LAPACK (plant/eigen.py)
         (["identify", "--record", "20", "--json"],
-         {"scipy.linalg", "scipy.optimize", "scipy.spatial", "scipy.interpolate", "pydantic", "matplotlib"}),
+         {"scipy.linalg", "scipy.optimize", "scipy.spatial", "scipy.interpolate", "pydantic",
+          "matplotlib"}),
     ],
 )  # fmt: skip
 def test_a_command_imports_only_what_it_runs(argv, absent):

@@ -5,21 +5,16 @@ from __future__ import annotations
 import argparse
 import json
 from pathlib import Path
+from typing import TYPE_CHECKING
 
+import shapers
 from app.cli import recommend as recommend_cli
 from app.cli.recommend import HELP as RECOMMEND_HELP
 from app.infra.jsonsafe import json_safe
-from shapers import (
-    SHAPER_TYPES,
-    ImpulseSequence,
-    TargetMode,
-    half_bcb_shaper,
-    insensitivity,
-    parse_spec,
-    residual_vibration,
-    to_spec,
-    trapezoid_shaper,
-)
+from shapers import SHAPER_TYPES  # the table reads without numpy: --help stays light
+
+if TYPE_CHECKING:
+    from shapers import ImpulseSequence, TargetMode
 
 EPILOG = (
     """examples:
@@ -112,17 +107,17 @@ def read_spec(spec: str) -> ImpulseSequence:
     if spec.strip().startswith("@"):
         path = Path(spec.strip()[1:])
         try:
-            return ImpulseSequence.from_dict(json.loads(path.read_text()))
+            return shapers.ImpulseSequence.from_dict(json.loads(path.read_text()))
         except OSError as exc:
             raise ValueError(f"cannot read shaper file {path}: {exc.strerror}") from None
         except json.JSONDecodeError as exc:
             raise ValueError(f"shaper file {path} is not JSON: {exc.msg}") from None
-    return parse_spec(spec)
+    return shapers.parse_spec(spec)
 
 
 def targets(args: argparse.Namespace) -> list[TargetMode]:
     """The modes the arguments name: --freq, --range (SI bands), --amplify/--suppress."""
-    out = [TargetMode(f, args.zeta) for f in args.freq]
+    out = [shapers.TargetMode(f, args.zeta) for f in args.freq]
     for r in args.range:
         parts = r.split(":")
         if len(parts) not in (2, 3):
@@ -132,13 +127,13 @@ def targets(args: argparse.Namespace) -> list[TargetMode]:
         except ValueError:
             raise ValueError(f"--range is LO:HI[:ZETA] with numbers, got {r!r}") from None
         z = nums[2] if len(nums) == 3 else args.zeta
-        out.append(TargetMode(0.5 * (nums[0] + nums[1]), z, band_hz=(nums[0], nums[1])))
+        out.append(shapers.TargetMode(0.5 * (nums[0] + nums[1]), z, band_hz=(nums[0], nums[1])))
     if args.amplify:
         fa, va = _pair(args.amplify, "--amplify")
-        out.append(TargetMode(fa, args.zeta, "amplify", va))
+        out.append(shapers.TargetMode(fa, args.zeta, "amplify", va))
     for s in args.suppress:
         fs, vj = _pair(s, "--suppress")
-        out.append(TargetMode(fs, args.zeta, "suppress", vj))
+        out.append(shapers.TargetMode(fs, args.zeta, "suppress", vj))
     return out
 
 
@@ -146,14 +141,14 @@ def design(args: argparse.Namespace) -> tuple[ImpulseSequence, dict, list[Target
     """Build the shaper the arguments describe: (sequence, extra JSON fields, modes)."""
     if args.spec:
         seq = read_spec(args.spec)
-        return seq, {"spec": args.spec}, [TargetMode(f, args.zeta) for f in args.freq]
+        return seq, {"spec": args.spec}, [shapers.TargetMode(f, args.zeta) for f in args.freq]
     if not args.type:
         raise ValueError("give a shaper TYPE or --spec")
     if args.type == "trapezoid":
         if args.distance is None:
             raise ValueError("trapezoid needs --distance M")
-        seq = trapezoid_shaper(args.distance, args.accel, args.vmax)
-        return seq, {"half_bcb": half_bcb_shaper(float(seq.times[1])).to_dict()}, []
+        seq = shapers.trapezoid_shaper(args.distance, args.accel, args.vmax)
+        return seq, {"half_bcb": shapers.half_bcb_shaper(float(seq.times[1])).to_dict()}, []
     st = SHAPER_TYPES[args.type]
     modes = targets(args)
     if not modes:
@@ -162,7 +157,7 @@ def design(args: argparse.Namespace) -> tuple[ImpulseSequence, dict, list[Target
     seq = st.design(modes, params)
     extra: dict = {"params": st.checked_params(params)}
     if all(m.bound is None for m in modes):  # per-mode bounds have no spec form
-        extra["spec"] = to_spec(st.name, modes, params)
+        extra["spec"] = shapers.to_spec(st.name, modes, params)
     return seq, extra, modes
 
 
@@ -173,11 +168,11 @@ def run(args: argparse.Namespace) -> int:
     out = {"type": args.type or "spec", **seq.to_dict(), "n_impulses": seq.n, **extra}
     marks = [m.frequency_hz for m in modes]
     if modes:
-        v = [residual_vibration(seq, m.frequency_hz, m.damping_ratio) for m in modes]
+        v = [shapers.residual_vibration(seq, m.frequency_hz, m.damping_ratio) for m in modes]
         out["design_frequencies_hz"] = marks
         out["residual_at_design"] = [float(x) for x in v]
         if seq.gain != 0:
-            lo, hi, width = insensitivity(seq, marks[0], modes[0].damping_ratio, 0.05)
+            lo, hi, width = shapers.insensitivity(seq, marks[0], modes[0].damping_ratio, 0.05)
             out["insensitivity_5pct"] = {"f_low": lo, "f_high": hi, "relative_width": width}
             out["duration_periods"] = seq.duration * min(marks)
     if args.plot:
