@@ -467,6 +467,8 @@ class DesignPanel:
             f"**{LABELS[r['type']]}**: {r['n_impulses']} impulses, {r['duration_s']:.3f} s "
             f"({r['duration_periods']:.2f} periods of the lowest mode)"
         ]
+        if r.get("spec"):  # the design by name: what a PUT of it installs, and what it was for
+            lines.append(f"spec: `{r['spec']}`")
         ins = r.get("insensitivity_5pct")
         if ins and ins["f_low"] is not None:
             lines.append(

@@ -57,10 +57,14 @@ def _redraw_s(page, value: str) -> tuple[float, float]:
     )
     t0 = time.perf_counter()
     box.fill(value)
+    # the frame with a new curve whose summary names the typed frequency in its spec: a
+    # late draw of an earlier edit's design is not this edit's redraw
     seen = page.wait_for_function(
-        "(b) => { const d = " + CURVE + "; return d !== null && d !== b"
-        " && !/^(0,)*0$/.test(d) && performance.now(); }",
-        arg=before, polling="raf", timeout=60000,
+        "([b, f]) => { const d = " + CURVE + "; return d !== null && d !== b"
+        " && !/^(0,)*0$/.test(d)"
+        " && new RegExp('spec: [^\\n]*[:,+]' + f.replace('.', '[.]') + '(?![0-9])')"
+        ".test(document.body.innerText) && performance.now(); }",
+        arg=[before, value], polling="raf", timeout=60000,
     ).json_value()  # fmt: skip
     wall = time.perf_counter() - t0
     return (seen - page.evaluate("() => window.__input")) / 1e3, wall
