@@ -56,6 +56,11 @@ class ViserApp:
         self.server.scene.add_light_hemisphere(
             "/light/sky", sky_color=(255, 255, 255), ground_color=(110, 110, 120), intensity=2.0
         )
+        # no shadow maps: a software-WebGL page (no GPU: VMs, CI, remote desktops) renders
+        # every frame twice as fast without them (a chromium trace here: the frame's
+        # readback 216 -> 107 ms; an idle Design tab 41 -> 32 % of a core); the laser
+        # dots already mark each hook's place on the floor
+        self.server.scene.configure_default_lights(cast_shadow=False)
         self.server.gui.configure_theme(control_width="large")
         # one bounded pool for the panels' slow jobs (robustness, try it, study redraws)
         self.jobs = ThreadPoolExecutor(2, thread_name_prefix="dualhoist-panel")
