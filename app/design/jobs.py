@@ -12,14 +12,20 @@ design cost 30 ms of every redraw here (a ZV's 12 ms of work took 43 ms), in pro
 start-up and in the first touch of the memory it shares with the forkserver. A child
 that overran its budget, crashed, or served RECYCLE_AFTER calls is replaced by a new
 one, so no call can leave a broken or bloated process for the next.
+
+A design is a pure function of its request (one BLAS thread, no clock, no randomness but
+seeded starts), so `run_dict` keeps the last CACHE_SIZE answers, refusals included: a
+type switched back to, or a value typed again, is answered at once and bit for bit.
 """
 
 from __future__ import annotations
 
 import multiprocessing as mp
 import os
+import pickle
 import threading
 import weakref
+from collections import OrderedDict
 from collections.abc import Callable
 
 from pydantic import BaseModel
@@ -30,6 +36,7 @@ from shapers import ImpulseSequence
 DESIGN_BUDGET_S = 10.0
 DESIGN_WORKERS = 2
 RECYCLE_AFTER = 500  # calls a child serves before a fresh one takes over
+CACHE_SIZE = 64  # designs run_dict keeps (each about 30 kB: its curves)
 
 
 class DesignBudgetError(RuntimeError):
@@ -129,6 +136,8 @@ class DesignRunner:
         self._idle: list[_Child] = []  # children waiting for a call (at most `workers`)
         self._idle_lock = threading.Lock()
         self._running = 0  # calls in a child now
+        self._cache: OrderedDict[tuple, bytes] = OrderedDict()  # request -> pickled answer
+        self._cache_lock = threading.Lock()
         # a runner dropped without close() takes its waiting children with it
         self._finalizer = weakref.finalize(self, _stop_all, self._idle)
 
@@ -146,11 +155,34 @@ class DesignRunner:
                  wait: bool = False) -> tuple[DesignResult, dict]:  # fmt: skip
         """design(req) and its to_dict(plant_modes), both in the child: the curves and
         the insensitivity band cost the caller's process nothing (the Design tab's
-        redraw, REST's design answers)."""
-        times, amps, spec, extra, out = self.call(
-            _design_parts, req.model_dump(), plant_modes, True, wait=wait
-        )
+        redraw, REST's design answers). A request answered before (with these plant
+        modes) is answered from the cache, its refusal too; a budget overrun is not kept."""
+        key = (type(req).__name__, req.model_dump_json(),
+               tuple(tuple(m) for m in plant_modes or ()))  # fmt: skip
+        with self._cache_lock:
+            kept = self._cache.get(key)
+            if kept is not None:
+                self._cache.move_to_end(key)
+        if kept is None:
+            try:
+                parts = self.call(_design_parts, req.model_dump(), plant_modes, True, wait=wait)
+                kept = pickle.dumps(("ok", parts))
+            except ValueError as exc:  # the design's own refusal: as deterministic
+                kept = pickle.dumps(("error", str(exc)))
+            with self._cache_lock:
+                self._cache[key] = kept
+                while len(self._cache) > CACHE_SIZE:
+                    self._cache.popitem(last=False)
+        kind, parts = pickle.loads(kept)  # a fresh copy: no caller shares a cached dict
+        if kind == "error":
+            raise ValueError(parts)
+        times, amps, spec, extra, out = parts
         return DesignResult(req, ImpulseSequence(times, amps), spec, extra), out
+
+    def cached(self) -> int:
+        """How many answers run_dict keeps now."""
+        with self._cache_lock:
+            return len(self._cache)
 
     def call(self, fn: Callable, *args: object, wait: bool = False) -> object:
         """fn(*args) in a child, on the budget; `wait` for a free worker, or refuse."""
