@@ -336,3 +336,89 @@ def test_a_design_asked_again_is_answered_from_the_cache_bit_for_bit(monkeypatch
     finally:
         monkeypatch.undo()
         runner.close()
+
+
+def _children_of(pid: int) -> list[int]:
+    with open(f"/proc/{pid}/task/{pid}/children") as fh:
+        return [int(x) for x in fh.read().split()]
+
+
+def _wait_gone(pids: list[int], timeout: float) -> list[int]:
+    """The pids still alive after waiting up to `timeout` for each to exit (a pidfd
+    becomes readable when its process ends: an event, not a poll)."""
+    import os
+    import select
+
+    alive = []
+    for p in pids:
+        try:
+            fd = os.pidfd_open(p)
+        except ProcessLookupError:
+            continue  # already gone
+        try:
+            if not select.select([fd], [], [], timeout)[0]:
+                alive.append(p)
+        finally:
+            os.close(fd)
+    return alive
+
+
+def test_an_sma_designs_starts_run_on_every_core_and_leave_no_process_behind():
+    """In a design child an SMA's starts run in a pool forked from it (START_WORKERS
+    processes); they end with the child, whether it is stopped or killed past its budget,
+    and the server still reads a killed child as gone."""
+    from app.design import jobs
+    from app.design.service import DesignRequest, ModeSpec
+
+    if jobs.START_WORKERS < 2:
+        pytest.skip("one core: SMA's starts run in the design child itself")
+    sma = DesignRequest(type="sma", modes=[ModeSpec(frequency_hz=0.4538, role="amplify"),
+                                           ModeSpec(frequency_hz=0.3842),
+                                           ModeSpec(frequency_hz=0.7959)])  # fmt: skip
+    runner = jobs.DesignRunner(budget_s=60, workers=1)
+    try:
+        res = runner.run(sma, wait=True)
+        assert res.shaper.n >= 5
+        (child,) = runner.pids()
+        pool = _children_of(child)
+        assert len(pool) >= jobs.START_WORKERS
+        import os
+
+        with pytest.raises(RuntimeError, match="died"):  # at once, not after the budget:
+            runner.call(os._exit, 3, wait=True)  # its pool holds no end of the server's pipe
+        assert _wait_gone([child, *pool], 10.0) == []
+        # killed mid-search past its budget: its pool goes too, and the runner says so
+        import multiprocessing as mp
+        import threading
+
+        tight = jobs.DesignRunner(budget_s=1.0, workers=1)
+        # five times V_a0: every count searched in vain, then the strongest V_a sought
+        # (seconds, on any machine), its starts in the pool from the first count on
+        other = sma.model_copy(update={"ka": 5.0})
+        before = {p.pid for p in mp.active_children()}
+        caught = []
+
+        def run() -> None:
+            try:
+                tight.run(other, wait=True)
+            except Exception as exc:  # noqa: BLE001 - the test reads it below
+                caught.append(exc)
+
+        th = threading.Thread(target=run)
+        th.start()
+        # the new child, then its pool, as /proc shows them (a condition, looked at often)
+        seen: list[int] = []
+        tick = threading.Event()
+        for _ in range(1000):
+            new = [p.pid for p in mp.active_children() if p.pid not in before]
+            if new and len(_children_of(new[0])) >= jobs.START_WORKERS:
+                seen = [new[0], *_children_of(new[0])]
+                break
+            tick.wait(0.002)
+        th.join(30)
+        assert seen, "no pool seen in the child"
+        assert len(caught) == 1 and isinstance(caught[0], jobs.DesignBudgetError)
+        assert tight.pids() == []
+        assert _wait_gone(seen, 10.0) == []
+    finally:
+        runner.close()
