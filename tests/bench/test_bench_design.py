@@ -28,14 +28,14 @@ def test_bench_design_panel(tmp_path):
             ("SI (3 ranges, +/-10 %)", "si", None),
             ("SMA (Table 2.1: amplify 0.454, suppress 0.384, 0.796)", "sma", None),
         ]
-        for label, kind, _ in cases:
+        for i, (label, kind, _) in enumerate(cases):
             panel.type.value = LABELS[kind]
             wait_drawn(panel)  # the type's first design (the design child's first start)
             times = []
             for k in range(3):
-                panel.rows[0]["f"].value = round(
-                    0.3842 + 0.001 * (k + 1), 4
-                )  # a new number each time
+                # a number no design of this type has had: the server keeps its last
+                # designs, and a value typed again would be a cache hit, not a design
+                panel.rows[0]["f"].value = round(0.3700 + 0.01 * i + 0.001 * k, 4)
                 times.append(wait_drawn(panel))
             assert panel.error == "", panel.error
             rows.append(

@@ -64,7 +64,7 @@ def _redraw_s(page, value: str) -> tuple[float, float]:
         " && !/^(0,)*0$/.test(d)"
         " && new RegExp('spec: [^\\n]*[:,+]' + f.replace('.', '[.]') + '(?![0-9])')"
         ".test(document.body.innerText) && performance.now(); }",
-        arg=[before, value], polling="raf", timeout=60000,
+        arg=[before, repr(float(value))], polling="raf", timeout=60000,  # as specs write it
     ).json_value()  # fmt: skip
     wall = time.perf_counter() - t0
     return (seen - page.evaluate("() => window.__input")) / 1e3, wall
@@ -87,11 +87,15 @@ def test_bench_design_tab_redraws_in_chromium(tmp_path):
         page.wait_for_function(_chart("c.data[1].some(v => v > 0)"), timeout=60000)
         spinner.start()
         rows, verdicts, harness_all = [], [], []
-        for label in GOALS_S:
+        for i, label in enumerate(GOALS_S):
             page.get_by_label("Shaper", exact=True).first.click()
             page.get_by_role("option", name=label, exact=True).click()
             _redraw_s(page, "0.3852")  # the type's first design (and a warm child)
-            both = [_redraw_s(page, f"{0.3862 + 0.001 * k:.4f}") for k in range(EDITS)]
+            # values no design of this type has had (the server keeps its last designs:
+            # a value typed again would be a cache hit, not a redraw): each type its own
+            # run, none of them the warm-up's or the previous type's last value
+            base = 0.3700 + 0.01 * i
+            both = [_redraw_s(page, f"{base + 0.001 * k:.4f}") for k in range(EDITS)]
             times = [seen for seen, _ in both]
             med = statistics.median(times)
             goal = GOALS_S[label]
