@@ -365,10 +365,8 @@ def _wait_gone(pids: list[int], timeout: float) -> list[int]:
 
 def test_an_sma_designs_starts_run_on_every_core_and_leave_no_process_behind():
     """In a design child an SMA's starts run in a pool forked from it (START_WORKERS
-    processes); the pool ends with its child, whether the child is killed past its budget
-    or dies mid-call, and the runner says which."""
-    import os
-
+    processes); they end with the child, whether it is stopped or killed past its budget,
+    and the server still reads a killed child as gone."""
     from app.design import jobs
     from app.design.service import DesignRequest, ModeSpec
 
@@ -377,30 +375,50 @@ def test_an_sma_designs_starts_run_on_every_core_and_leave_no_process_behind():
     sma = DesignRequest(type="sma", modes=[ModeSpec(frequency_hz=0.4538, role="amplify"),
                                            ModeSpec(frequency_hz=0.3842),
                                            ModeSpec(frequency_hz=0.7959)])  # fmt: skip
-    # V_a >= 14 needs all 15 impulses in phase at 0.45 Hz: one count of 14 long starts,
-    # 5 s here in one process, so past a 0.3 s budget on any machine
-    long = sma.model_copy(update={"va": 14.0})
     runner = jobs.DesignRunner(budget_s=60, workers=1)
     try:
+        res = runner.run(sma, wait=True)
+        assert res.shaper.n >= 5
+        (child,) = runner.pids()
+        pool = _children_of(child)
+        assert len(pool) >= jobs.START_WORKERS
+        import os
 
-        def pooled_child() -> list[int]:
-            assert runner.run(sma, wait=True).shaper.n >= 5
-            (child,) = runner.pids()
-            pool = _children_of(child)
-            assert len(pool) >= jobs.START_WORKERS
-            return [child, *pool]
+        with pytest.raises(RuntimeError, match="died"):  # at once, not after the budget:
+            runner.call(os._exit, 3, wait=True)  # its pool holds no end of the server's pipe
+        assert _wait_gone([child, *pool], 10.0) == []
+        # killed mid-search past its budget: its pool goes too, and the runner says so
+        import multiprocessing as mp
+        import threading
 
-        procs = pooled_child()
-        runner.budget_s = 0.3  # the same child, its pool running, killed past it
-        with pytest.raises(jobs.DesignBudgetError):
-            runner.run(long, wait=True)
-        assert runner.pids() == []
-        assert _wait_gone(procs, 10.0) == []
-        runner.budget_s = 60
-        procs = pooled_child()
-        with pytest.raises(RuntimeError, match="died"):  # at once, not after the budget
-            runner.call(os._exit, 3, wait=True)
-        assert runner.pids() == []
-        assert _wait_gone(procs, 10.0) == []
+        tight = jobs.DesignRunner(budget_s=1.0, workers=1)
+        # five times V_a0: every count searched in vain, then the strongest V_a sought
+        # (seconds, on any machine), its starts in the pool from the first count on
+        other = sma.model_copy(update={"ka": 5.0})
+        before = {p.pid for p in mp.active_children()}
+        caught = []
+
+        def run() -> None:
+            try:
+                tight.run(other, wait=True)
+            except Exception as exc:  # noqa: BLE001 - the test reads it below
+                caught.append(exc)
+
+        th = threading.Thread(target=run)
+        th.start()
+        # the new child, then its pool, as /proc shows them (a condition, looked at often)
+        seen: list[int] = []
+        tick = threading.Event()
+        for _ in range(1000):
+            new = [p.pid for p in mp.active_children() if p.pid not in before]
+            if new and len(_children_of(new[0])) >= jobs.START_WORKERS:
+                seen = [new[0], *_children_of(new[0])]
+                break
+            tick.wait(0.002)
+        th.join(30)
+        assert seen, "no pool seen in the child"
+        assert len(caught) == 1 and isinstance(caught[0], jobs.DesignBudgetError)
+        assert tight.pids() == []
+        assert _wait_gone(seen, 10.0) == []
     finally:
         runner.close()
