@@ -60,9 +60,9 @@ def _design_parts(payload: dict, plant_modes: list | None = None, curves: bool =
 class _StartPool:
     """SMA's independent starts on every core (shapers.sma.use_start_map): a pool forked
     from this child at its first SMA, so its workers start warm, with the design code
-    imported. A worker closes its copies of the child's pipes to the server (only the
-    child answers it); a worker whose child is gone (killed past its budget, or dead)
-    reads EOF on the pool's task pipe and exits."""
+    imported. A worker closes its copies of the child's pipes to the server, so the
+    server still reads a dead child as EOF; a worker whose child is gone (killed past
+    its budget) reads EOF on the pool's task pipe and exits."""
 
     def __init__(self, jobs, results) -> None:
         self._pipes = (jobs, results)
