@@ -5,15 +5,10 @@ suppress some modes (V_j <= bound, often 0) and amplify one (V_a >= bound), of
 minimum duration. Seeded by the convolution of UM-ZV shapers for the suppressed
 modes with a UM-MV shaper for the amplified mode, then solved with SLSQP over the
 impulse gaps for fewer impulses and a shorter duration.
-
-Each count's starts are independent local searches, so a process may run them through
-an ordered map of its own (`use_start_map`, e.g. a process pool's): the same starts, the
-same answers in the same order, so the same design, in a fraction of the wall time.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -31,16 +26,6 @@ MIN_GAP_S = 0.01
 FEAS_TOL = 1e-6
 MAX_IMPULSES = SMA_MAX_IMPULSES
 IDLE_COUNTS = 2  # ... unless this many counts in a row shorten nothing
-
-StartMap = Callable[[Callable, Iterable], Iterable]
-_start_map: StartMap = map  # this process' way of running a count's starts (in order)
-
-
-def use_start_map(fn: StartMap | None) -> None:
-    """Run each count's starts through fn(func, args) (ordered, as builtin map; None:
-    builtin map again). Set once by a process's owner, e.g. a design child with a pool."""
-    global _start_map
-    _start_map = fn or map
 
 
 @dataclass(frozen=True)
@@ -213,13 +198,6 @@ def _strongest(
     return _times(res.x)
 
 
-def _from_start(job: tuple) -> np.ndarray | None:
-    """One start's local search: its pruned times if they meet every bound, else None."""
-    g0, suppress, amp, va, gap_max = job
-    t = _solve(g0, suppress, amp, va, gap_max)
-    return _pruned(t, suppress, amp, va, gap_max) if _meets(t, suppress, amp, va) else None
-
-
 def _meets(t: np.ndarray, suppress: list[TargetMode], amp: TargetMode, va: float) -> bool:
     if np.any(np.diff(t) < MIN_GAP_S * (1 - 1e-9)):
         return False
@@ -327,8 +305,10 @@ def sma_design(
     found: list[np.ndarray] = []
     best, idle = None, 0
     for n in range(n_min, top + 1, 2):
-        jobs = [(g0, suppress, amplify, va, d0) for g0 in _starts(n, d0, random_starts, half)]
-        found += [t for t in _start_map(_from_start, jobs) if t is not None]
+        for g0 in _starts(n, d0, random_starts, half):
+            t = _solve(g0, suppress, amplify, va, d0)
+            if _meets(t, suppress, amplify, va):
+                found.append(_pruned(t, suppress, amplify, va, d0))
         now = _choose(found)
         # more impulses are kept only for 1 % less duration: after IDLE_COUNTS counts in
         # a row that gave none, larger counts are not searched

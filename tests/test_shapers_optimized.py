@@ -127,28 +127,3 @@ def test_sma_infeasible_raises():
         sma_design(
             [TargetMode(0.38), TargetMode(0.79)], TargetMode(0.45, bound=8.5), max_impulses=7
         )
-
-
-def test_sma_starts_through_a_process_pool_give_the_same_design(thesis_sma):
-    """use_start_map: each count's starts through a pool's ordered map, the same design
-    to the last bit as the serial search, and every start went through the map."""
-    import multiprocessing as mp
-
-    from shapers import sma
-
-    seen = []
-    with mp.get_context("fork").Pool(2) as pool:
-
-        def pooled(fn, items):
-            items = list(items)
-            seen.append(len(items))
-            return pool.map(fn, items, chunksize=1)
-
-        sma.use_start_map(pooled)
-        try:
-            got = sma_design([TargetMode(0.38), TargetMode(0.79)], TargetMode(0.45, bound=0.65))
-        finally:
-            sma.use_start_map(None)
-    assert seen and all(k >= 8 for k in seen)  # whole counts of starts, not one at a time
-    assert np.array_equal(got.shaper.times, thesis_sma.shaper.times)
-    assert np.array_equal(got.shaper.amplitudes, thesis_sma.shaper.amplitudes)

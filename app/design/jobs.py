@@ -37,8 +37,6 @@ DESIGN_BUDGET_S = 10.0
 DESIGN_WORKERS = 2
 RECYCLE_AFTER = 500  # calls a child serves before a fresh one takes over
 CACHE_SIZE = 64  # designs run_dict keeps (each about 30 kB: its curves)
-# processes an SMA design's starts run on: every core (one busy core leaves it the other)
-START_WORKERS = min(os.cpu_count() or 1, 4)
 
 
 class DesignBudgetError(RuntimeError):
@@ -57,53 +55,10 @@ def _design_parts(payload: dict, plant_modes: list | None = None, curves: bool =
     return (*parts, res.to_dict(plant_modes) if curves else None)
 
 
-class _StartPool:
-    """SMA's independent starts on every core (shapers.sma.use_start_map): a pool forked
-    from this child at its first SMA, so its workers start warm, with the design code
-    imported. A worker closes its copies of the child's pipes to the server, so the
-    server still reads a dead child as EOF; a worker whose child is gone (killed past
-    its budget) reads EOF on the pool's task pipe and exits."""
-
-    def __init__(self, jobs, results) -> None:
-        self._pipes = (jobs, results)
-        self._pool = None
-
-    def map(self, fn: Callable, items) -> list:
-        if self._pool is None:
-            # the server started this child daemonic (it ends with the server); that flag,
-            # here, would only forbid the pool: the server's own handle keeps it
-            mp.current_process().daemon = False
-            ctx = mp.get_context("fork")  # this child is single-threaded until now
-            self._pool = ctx.Pool(START_WORKERS, initializer=_close_all, initargs=self._pipes)
-        return self._pool.map(fn, list(items), chunksize=1)
-
-    def close(self) -> None:
-        if self._pool is not None:
-            self._pool.terminate()
-
-
-def _close_all(*conns) -> None:
-    for c in conns:
-        c.close()
-
-
 def _serve(jobs, results, nice: int = 0) -> None:
     """A child's life: each call that arrives, run and answered, until the pipe closes."""
     if nice:
         os.nice(nice)
-    starts = _StartPool(jobs, results) if START_WORKERS > 1 else None
-    if starts is not None:
-        from shapers.sma import use_start_map
-
-        use_start_map(starts.map)
-    try:
-        _answer_calls(jobs, results)
-    finally:
-        if starts is not None:
-            starts.close()
-
-
-def _answer_calls(jobs, results) -> None:
     while True:
         try:
             fn, args = jobs.recv()
