@@ -292,10 +292,11 @@ def test_a_niced_runner_runs_its_children_below_the_server():
     assert DesignRunner(budget_s=30).call(os.nice, 0, wait=True) == here
 
 
-def test_a_design_asked_again_is_answered_from_the_cache_bit_for_bit(monkeypatch):
-    """run_dict keeps its answers: the same request (and plant modes) again needs no
-    child, gives the child's answer bit for bit, in a copy of its own; a refusal is kept
-    too, a new request is not answered from it, and past CACHE_SIZE the oldest goes."""
+def test_a_design_asked_again_is_answered_from_the_cache_bit_for_bit():
+    """run_dict keeps its answers: the same request (and plant modes) again starts no
+    child (a child, once started, waits in pids()), gives the child's answer bit for
+    bit, in a copy of its own; a refusal is kept too, a new request is not answered from
+    it, and past CACHE_SIZE the oldest goes."""
     from app.design import jobs
     from app.design.service import DesignRequest, ModeSpec
 
@@ -310,12 +311,8 @@ def test_a_design_asked_again_is_answered_from_the_cache_bit_for_bit(monkeypatch
         with pytest.raises(ValueError, match="SMA infeasible") as refused:
             runner.run_dict(clash, wait=True)
         out["curve"]["v"][0] = 99.0  # a caller's change stays its own
-        runner.close()  # no child is left waiting, and none may start
-
-        def no_child(*_):
-            raise AssertionError("a child was asked")
-
-        monkeypatch.setattr(jobs, "_Child", no_child)
+        runner.close()
+        assert runner.pids() == []
         again, out2 = runner.run_dict(si, plant, wait=True)
         assert np.array_equal(again.shaper.times, first.shaper.times)
         assert np.array_equal(again.shaper.amplitudes, first.shaper.amplitudes)
@@ -323,16 +320,14 @@ def test_a_design_asked_again_is_answered_from_the_cache_bit_for_bit(monkeypatch
         with pytest.raises(ValueError) as refused_again:
             runner.run_dict(clash, wait=True)
         assert str(refused_again.value) == str(refused.value)
-        with pytest.raises(AssertionError, match="a child was asked"):  # other plant modes
-            runner.run_dict(si, plant[:1], wait=True)
-        monkeypatch.undo()
+        assert runner.pids() == []  # neither answer needed a child
+        runner.run_dict(si, plant[:1], wait=True)  # other plant modes: a design
+        assert len(runner.pids()) == 1
         for k in range(jobs.CACHE_SIZE):  # cheap designs fill the cache past `si`
             runner.run_dict(DesignRequest(type="zv", modes=[ModeSpec(frequency_hz=0.3 + k / 1e3)]))
         assert runner.cached() == jobs.CACHE_SIZE
-        monkeypatch.setattr(jobs, "_Child", no_child)
         runner.close()
-        with pytest.raises(AssertionError, match="a child was asked"):
-            runner.run_dict(si, plant, wait=True)  # the oldest was dropped
+        runner.run_dict(si, plant, wait=True)
+        assert len(runner.pids()) == 1  # the oldest was dropped: designed again
     finally:
-        monkeypatch.undo()
         runner.close()

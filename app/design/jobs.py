@@ -36,7 +36,7 @@ from shapers import ImpulseSequence
 DESIGN_BUDGET_S = 10.0
 DESIGN_WORKERS = 2
 RECYCLE_AFTER = 500  # calls a child serves before a fresh one takes over
-CACHE_SIZE = 64  # designs run_dict keeps (each about 30 kB: its curves)
+CACHE_SIZE = 64  # designs run_dict keeps: 23 kB pickled at 601 points, 181 kB at the 5000 allowed
 
 
 class DesignBudgetError(RuntimeError):
