@@ -57,13 +57,17 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     k = ss.add_parser(
         "calibrate",
         help="fit the operator population to the thesis' human figures",
-        description="Search the virtual participants' median reaction time and sway "
-        "threshold so the bot's CBO times (35 s unshaped, 18 s shaped) and MBO cut "
-        "(47 %) match the thesis' operators; store the fit with its provenance in "
-        "app/study/operators.json (the bot uses it from then on).",
+        description="Search the virtual participants' median reaction time, sway "
+        "threshold, patience with sway, misjudgment of a swinging load and the share of "
+        "the shaper's lag they allow for, so the bot's CBO times (35 s unshaped, 18 s "
+        "shaped), MBO cut (47 %), the spread of both (the ANOVAs' eta^2) and their fewer "
+        "pushes shaped match the thesis' operators, in studies of the thesis' size; store "
+        "the fit with its provenance in app/study/operators.json (the bot uses it from then "
+        "on). About 15 minutes on two cores.",
     )
     k.add_argument("--seed", type=int, default=0, help="the virtual participants (default 0)")
-    k.add_argument("--participants", type=int, default=6, help="per protocol (default 6)")
+    k.add_argument("--cbo-participants", type=int, default=15, help="(default 15, the thesis')")
+    k.add_argument("--mbo-participants", type=int, default=7, help="(default 7, the thesis')")
     k.add_argument("--workers", type=int, default=2, help="processes (default 2)")
     k.add_argument("--dry-run", action="store_true", help="print the fit, store nothing")
     k.add_argument("--json", action="store_true", help="print the fit as JSON")
@@ -189,31 +193,32 @@ def run(args: argparse.Namespace) -> int:
 
 
 def calibrate(args: argparse.Namespace) -> int:
-    from app.study.calibrate import REACTION_GRID, SEARCHED, STEPS, SWAY_GRID, calibrate, save
+    from app.study.calibrate import SEARCHED, STEPS, SWEEPS, calibrate, save
 
-    if not 1 <= args.participants <= 50 or not 1 <= args.workers <= 32:
-        raise ValueError("--participants must be 1-50 and --workers 1-32")
+    counts = {"cbo": args.cbo_participants, "mbo": args.mbo_participants}
+    if not all(1 <= n <= 50 for n in counts.values()) or not 1 <= args.workers <= 32:
+        raise ValueError("--cbo-participants and --mbo-participants must be 1-50, --workers 1-32")
     t0 = time.perf_counter()
-    planned = len(REACTION_GRID) * len(SWAY_GRID) + 2 * len(SEARCHED) * len(STEPS)  # at most
+    planned = 1 + SWEEPS * len(SEARCHED) * len(STEPS)  # at most
 
     def bar(done: int, res: dict) -> None:
         _bar(min(done, planned), planned, t0, {"status": f"J {res['objective']:.3f}"}, "points")
 
-    fit = calibrate(args.seed, args.participants, args.workers, progress=bar)
+    fit = calibrate(args.seed, counts, args.workers, progress=bar)
     if not args.dry_run:
         save(fit)
     if args.json:
         print(json.dumps(fit, indent=2))
         return 0
     p, a = fit["population"], fit["achieved"]
-    print(f"fit: median reaction {p['reaction_s']:g} s (log-sd {p['reaction_logsd']:g}),"
-          f" median sway threshold {p['sway_deg']:g} deg (log-sd {p['sway_logsd']:g}),"
-          f" stop-bias sd {p['stop_bias_sd']:g}, lag known {p['lag_known']:g}"
+    print(f"fit: median reaction {p['reaction_s']:g} s, median sway threshold"
+          f" {p['sway_deg']:g} deg, median patience {p['patience_s']:g} s, judgment sd"
+          f" {p['judge_sd']:g} of the swing, lag known {p['lag_known']:g}"
           f" (J = {fit['objective']:.4f}, {len(fit['tried'])} points)")  # fmt: skip
     print(f"  CBO {a['cbo_unshaped_s']:.1f} s -> {a['cbo_shaped_s']:.1f} s (thesis 35 -> 18 s),"
           f" eta^2 {a['cbo_eta2']:.2f} (thesis 0.59); MBO cut {100 * a['mbo_cut']:.0f} %"
-          f" (thesis 47 %), eta^2 {a['mbo_eta2']:.2f} (thesis 0.34); CBO pushes shaped /"
-          f" unshaped {a['cbo_push_ratio']:.2f}")  # fmt: skip
+          f" (thesis 47 %), eta^2 {a['mbo_eta2']:.2f} (thesis 0.34); pushes shaped /"
+          f" unshaped CBO {a['cbo_push_ratio']:.2f}, MBO {a['mbo_push_ratio']:.2f}")  # fmt: skip
     print("  stored in app/study/operators.json" if not args.dry_run else "  (dry run)")
     return 0
 

@@ -10,6 +10,9 @@ What it does, as a person at a pendant would:
   of the stopping distance (braking, the part of a shaped drive's lag it has learned,
   its own reaction) is off by a personal bias and a push-to-push error;
 - makes corrective pushes until the load is inside the target;
+- waits for sway it can see only so long: past its patience it acts anyway, aiming at
+  where it judges the swinging load's middle to be, a judgment off by a share of the
+  swing it sees (a standing load is judged true);
 - on a fixed-step pendant, counts the steps a leg needs from its estimate of the
   distance (off by the same personal bias), pushes them, and when the load has come to
   rest where it can see the marks will miss the target, plans again: a correction;
@@ -63,6 +66,8 @@ class Traits:
     lag_known: float = 0.7  # the share of a shaped drive's lag allowed for
     together: bool = False  # drives the trolley and bridge legs at once
     rapid: bool = False  # pushes in quick repeated taps (TAP_S apart)
+    patience_s: float = 1e9  # how long it waits out sway it sees before acting anyway
+    judge_sd: float = 0.0  # error of a swinging load's judged middle, per unit of its swing
 
 
 @dataclass(frozen=True)
@@ -80,15 +85,22 @@ class Population:
     lag_known_sd: float = 0.2
     together_p: float = 0.25  # share who drive both legs at once
     rapid_p: float = RAPID_P  # share of rapid pushers
+    patience_s: float = 12.0  # median (lognormal)
+    patience_logsd: float = 0.6
+    judge_sd: float = 0.3  # the same for everyone
 
     def __post_init__(self) -> None:
         for f in fields(self):
             v = getattr(self, f.name)
             if not np.isfinite(v) or (v < 0 and f.name != "stop_bias"):
                 raise ValueError(f"{f.name}: must be a finite number >= 0")
-        if self.reaction_s <= 0 or self.sway_deg <= 0 or self.together_p > 1 or self.rapid_p > 1:
-            raise ValueError("reaction_s and sway_deg must be > 0, together_p and rapid_p"
-                             " within 0-1")  # fmt: skip
+        if (
+            min(self.reaction_s, self.sway_deg, self.patience_s) <= 0
+            or max(self.together_p, self.rapid_p) > 1
+        ):
+            raise ValueError(
+                "reaction_s, sway_deg and patience_s must be > 0, together_p and rapid_p within 0-1"
+            )
 
     def draw(self, rng: np.random.Generator) -> Traits:
         return Traits(
@@ -100,6 +112,8 @@ class Population:
             together=bool(rng.random() < self.together_p),
             # drawn last: the other traits of a seed stay what they were before this one
             rapid=bool(rng.random() < self.rapid_p),
+            patience_s=float(self.patience_s * np.exp(rng.normal(0, self.patience_logsd))),
+            judge_sd=self.judge_sd,
         )
 
     def to_dict(self) -> dict:
@@ -111,6 +125,23 @@ class Population:
         if not FIT_FILE.exists():
             return cls()
         return replace(cls(), **json.loads(FIT_FILE.read_text())["population"])
+
+
+def press_time(d: float, v_max: float, a: float) -> float:
+    """How long a press covers d m: a t^2 while it never reaches full speed (t < v_max / a:
+    a t^2 / 2 speeding up, as much braking), v_max t once it does (the two ramps' halves
+    make up the cruise they cut short)."""
+    return float(np.sqrt(d / a)) if d < v_max * v_max / a else d / v_max
+
+
+def judged_middle(looks, z: dict[str, float], judge_sd: float) -> dict[str, float]:
+    """Where a person judges a swinging load swings about, from its looks over one swing:
+    their mean, off by z judge_sd times half the swing's range (0 for a standing load)."""
+    out = {}
+    for a in z:
+        v = [h[a] for h in looks]
+        out[a] = float(np.mean(v)) + z[a] * judge_sd * 0.5 * (max(v) - min(v))
+    return out
 
 
 def full_stop_m(rt: Runtime) -> float:
@@ -130,11 +161,15 @@ class OperatorBot:
         self.max_trial_s = max_trial_s
         self._looks: deque = deque()  # the marks' middle, looked at over the last swing
         self._pushed: dict[str, int] = {}
+        self.judge_rng = np.random.default_rng([seed, 7])
 
     def reseed(self, *key: int) -> None:
         """Push-to-push noise of its own for one trial (key: which trial), so practice
         before it (however long) does not change the recorded trials' draws."""
         self.rng = np.random.default_rng([self.seed, *key])
+        # judgments draw from a stream of their own: a judge_sd of 0 leaves every other
+        # draw of the trial as it was
+        self.judge_rng = np.random.default_rng([self.seed, *key, 7])
 
     def run_trial(self, rt: Runtime, mon: TrialMonitor) -> dict:
         tr, mode = self.traits, rt.pendant_state().mode
@@ -156,6 +191,11 @@ class OperatorBot:
         next_decision = t0 + self._reaction()
         looks = self._looks = deque(maxlen=int(SWING_S / (LOOK_EVERY * TICK_S)))
         ticks = 0
+        judge_z = {a: 0.0 for a in goal}  # this watch's misjudgment, in units of judge_sd
+        waiting_since: float | None = None  # since when it has waited out seen sway
+        # each push made out of patience doubles the next wait: a person whose hasty
+        # correction only swung the load again waits longer before the next one
+        impatient = 0
         while mon.update() not in ENDED:
             if rt.sim_time - t0 > self.max_trial_s:
                 rt.release(source="bot")
@@ -167,6 +207,8 @@ class OperatorBot:
             if rt.moving():  # the middle of a swing is judged with the crane standing
                 looks.clear()
             elif ticks % LOOK_EVERY == 0:
+                if not looks:  # a new watch: a judgment of its own
+                    judge_z = {a: float(self.judge_rng.normal()) for a in goal}
                 looks.append(self._centre(mon.marks()))
             for axis, until in tap_until.items():  # a planned tap ends on the hand's own time
                 if until is not None and rt.sim_time >= until:
@@ -180,13 +222,21 @@ class OperatorBot:
             # over a whole swing with the crane standing (until then, none); a leg's first
             # push, and any push while the target is still far, by where the load is.
             watched = len(looks) == looks.maxlen
-            middle = {
-                a: float(np.mean([h[a] for h in looks])) if watched else here[a] for a in here
-            }
+            middle = judged_middle(looks, judge_z, 0.0) if watched else dict(here)
+            seen_sway = mon.sway_deg() > tr.sway_deg
+            if watched and seen_sway and tr.judge_sd > 0:
+                middle = judged_middle(looks, judge_z, tr.judge_sd)
             far = {a: abs(err[a]) > near + tol[a] for a in goal}
             aim = {a: goal[a] - middle[a] if pushed[a] == 0 or watched or far[a] else 0.0
                    for a in goal}  # fmt: skip
-            seen_sway = mon.sway_deg() > tr.sway_deg
+            if not seen_sway or rt.moving():
+                waiting_since = None
+            elif waiting_since is None:
+                waiting_since = rt.sim_time
+            elif rt.sim_time - waiting_since >= tr.patience_s * 2**impatient:
+                seen_sway = False  # out of patience: it acts on what it judges, sway or not
+            impatient_now = not seen_sway and waiting_since is not None
+            pushes_before = sum(pushed.values())
             for axis in ("trolley", "bridge"):
                 if mode == "step":
                     self._step_leg(rt, axis, aim, tol, planned, plan_dir, seen_sway)
@@ -219,6 +269,8 @@ class OperatorBot:
                 holding[axis], held_since[axis] = direction, rt.sim_time
                 tap_until[axis] = self._tap(rt, abs(aim[axis]))
                 looks.clear()  # the load will move: the old swing's middle no longer holds
+            if impatient_now and sum(pushed.values()) > pushes_before:
+                impatient += 1
             # a rapid pusher taps on while it has pushes to make or the load still moves
             quick = tr.rapid and (any(planned.values()) or any(holding.values()) or rt.moving())
             next_decision = rt.sim_time + (TAP_S if quick else self._reaction())
@@ -258,17 +310,18 @@ class OperatorBot:
         return {"bridge": 0.5 * (m[0][0] + m[1][0]), "trolley": 0.5 * (m[0][1] + m[1][1])}
 
     def _tap(self, rt: Runtime, distance: float) -> float | None:
-        """When a short correction's press ends: a distance below v_max^2 / a never
-        reaches full speed, and a tap of t s covers a t^2 (a t^2 / 2 speeding up, as
-        much braking), so the hand holds for sqrt(d / a), its estimate of d biased as
-        every other; None for a long move (held until the stop estimate says let go)."""
-        if distance >= full_stop_m(rt):
-            return None
+        """When a short press ends, timed by hand; None for a move watched to its end.
+        A press shorter than the hand's reaction cannot be ended by sight (the next look
+        comes too late), so a person times it: held for press_time of its biased estimate
+        of the distance."""
         lim = rt.config.limits
         seen = distance * max(
             0.1, 1 + self.traits.stop_bias + self.rng.normal(0, self.traits.stop_sd)
         )
-        return rt.sim_time + float(np.sqrt(seen / lim.max_accel))
+        t = press_time(seen, lim.max_velocity, lim.max_accel)
+        if seen >= full_stop_m(rt) and t > self.traits.reaction_s:
+            return None
+        return rt.sim_time + t
 
     def _bridge_ready(self, rt: Runtime, err: dict, tol: dict, seen_sway: bool) -> bool:
         """In turn: the bridge leg waits for the trolley to stand on the line, the sway

@@ -4,13 +4,13 @@ Targets (Miller 2015 ch. 5, SPEC sec. 6): in the CBO study shaping took mean com
 time from 35 s to 18 s; in the MBO study it cut it by 47 %; the ANOVAs' F(1,118) = 173
 (CBO) and F(1,54) = 27.73 (MBO) say how large the effect was beside the operators'
 spread: eta^2 = F / (F + df_within) = 0.594 and 0.339, which (unlike F) does not grow with
-the number of trials. The population's median reaction time and median sway threshold
-are searched on a grid, then those two, their spreads, the spread of the stop estimate's
-bias and the learned share of the shaper's lag by a coordinate search (x0.7, x1.4, two
-sweeps) from the best grid point, to minimize
+the number of trials; and shaping cut button pushes. The studies run with the thesis'
+participant counts (CBO 15, MBO 7), so the fitted figures are the ones a study of that
+size gives. From a start point, a coordinate search over SEARCHED (each factor in STEPS,
+SWEEPS times) minimizes
     J = ((T_cbo_unshaped - 35) / 35)^2 + ((T_cbo_shaped - 18) / 18)^2 + (cut_mbo - 0.47)^2
       + (eta2_cbo - 0.594)^2 + (eta2_mbo - 0.339)^2
-      + max(0, pushes_cbo_shaped / pushes_cbo_unshaped - 1)^2   (fewer pushes shaped)
+      + PUSH_WEIGHT * sum over CBO, MBO of max(0, pushes_shaped / pushes_unshaped - PUSH_RATIO)^2
 with the same virtual participants (the seed) at every point, so J is deterministic.
 The studies run as the protocols do (the study-measured crane, the thesis' shapers)
 but without practice: the bot does not learn and draws each trial's noise on its own,
@@ -33,12 +33,24 @@ from app.study.bot import FIT_FILE, Population
 ETA2 = {"cbo": 173.0 / (173.0 + 118), "mbo": 27.73 / (27.73 + 54)}
 TARGETS = {"cbo_unshaped_s": 35.0, "cbo_shaped_s": 18.0, "mbo_cut": 0.47,
            "cbo_eta2": ETA2["cbo"], "mbo_eta2": ETA2["mbo"]}  # fmt: skip
-REACTION_GRID = (0.5, 0.8, 1.3, 2.0)  # median reaction time, s
-SWAY_GRID = (0.2, 0.4, 0.8, 1.6)  # median sway threshold, deg
+THESIS_COUNTS = {"cbo": 15, "mbo": 7}  # participants per protocol in the thesis
+# "fewer pushes shaped": the thesis gives no ratio, so shaped trials are asked for at most
+# PUSH_RATIO of the unshaped pushes; the weight makes a ratio of 1 cost what a mean 16 %
+# off does
+PUSH_RATIO = 0.95
+PUSH_WEIGHT = 10.0
+# The search starts here (the last fit's reaction, threshold and their spreads; patience
+# and judgment from a hand sweep on seed 1, which the calibration's seed 0 does not see)
+START = {"reaction_s": 0.8, "sway_deg": 0.196, "lag_known": 0.343, "patience_s": 6.0,
+         "judge_sd": 0.7}  # fmt: skip
+# not searched: the spreads of the threshold and of the stop estimate's bias, as the last
+# fit left them (the other fields keep Population's defaults)
+FIXED = {"sway_logsd": 0.28, "stop_bias_sd": 0.0735}
 
 
-def evaluate(pop: Population, seed: int, participants: int) -> dict:
-    """The population on CBO and MBO with `participants` each: the targets' statistics."""
+def evaluate(pop: Population, seed: int, counts: dict[str, int] | None = None) -> dict:
+    """The population on CBO and MBO with `counts` participants (the thesis' by default):
+    the targets' statistics."""
     from app.infra.storage import Store
     from app.study.protocols import load_protocol, with_settings
     from app.study.runner import run_study
@@ -48,7 +60,7 @@ def evaluate(pop: Population, seed: int, participants: int) -> dict:
         store = Store(d)
         for name in ("cbo", "mbo"):
             proto = with_settings(load_protocol(name, seed), practice_s=0.0)
-            st = run_study(proto, participants, seed, store, population=pop)
+            st = run_study(proto, (counts or THESIS_COUNTS)[name], seed, store, population=pop)
             c = st["conditions"]
             mean = lambda k, cond, c=c: c[cond][k]["mean"]  # noqa: E731
             out[name] = {"unshaped_s": mean("completion_time_s", "unshaped"),
@@ -65,9 +77,12 @@ def evaluate(pop: Population, seed: int, participants: int) -> dict:
         "mbo_cut": None if not mbo["unshaped_s"] else 1 - mbo["shaped_s"] / mbo["unshaped_s"],
         "cbo_eta2": cbo["eta2"],
         "mbo_eta2": mbo["eta2"],
-        "cbo_push_ratio": None
-        if not cbo["unshaped_pushes"]
-        else cbo["shaped_pushes"] / cbo["unshaped_pushes"],
+        **{
+            f"{n}_push_ratio": None
+            if not r["unshaped_pushes"]
+            else r["shaped_pushes"] / r["unshaped_pushes"]
+            for n, r in out.items()
+        },
     }
     return {"got": got, "objective": objective(got), "runs": out}
 
@@ -81,41 +96,47 @@ def objective(got: dict) -> float:
         + (got["mbo_cut"] - 0.47) ** 2
         + (got["cbo_eta2"] - ETA2["cbo"]) ** 2
         + (got["mbo_eta2"] - ETA2["mbo"]) ** 2
-        + max(0.0, got["cbo_push_ratio"] - 1.0) ** 2
+        + PUSH_WEIGHT
+        * sum(max(0.0, got[f"{n}_push_ratio"] - PUSH_RATIO) ** 2 for n in ("cbo", "mbo"))
     )
 
 
-SEARCHED = ("reaction_s", "sway_deg", "reaction_logsd", "sway_logsd", "stop_bias_sd", "lag_known")
-STEPS = (0.7, 1.4)  # the coordinate search's factors
+SEARCHED = tuple(START)
+STEPS = (0.8, 1.25)  # the coordinate search's factors
 SWEEPS = 2
 
 
 def _point(args: tuple) -> dict:
-    values, seed, participants = args
-    pop = replace(Population(), **values)
-    return {**values, **evaluate(pop, seed, participants)}
+    values, seed, counts = args
+    return {**values, **evaluate(population_at(values), seed, counts)}
+
+
+def population_at(values: dict) -> Population:
+    """The population a search point stands for: the defaults, but for the searched."""
+    return replace(Population(), **{**FIXED, **values})
 
 
 def _key(values: dict) -> tuple:
     return tuple(round(values[k], 6) for k in SEARCHED)
 
 
-def calibrate(seed: int = 0, participants: int = 6, workers: int = 2, progress=None) -> dict:
-    """A grid over reaction time and sway threshold, then a coordinate search over
-    SEARCHED (each factor in STEPS, SWEEPS times); returns what is stored."""
+def calibrate(
+    seed: int = 0, counts: dict[str, int] | None = None, workers: int = 2, progress=None
+) -> dict:
+    """A coordinate search over SEARCHED from START (each factor in STEPS, SWEEPS
+    times); returns what is stored."""
+    counts = dict(counts or THESIS_COUNTS)
     tried: dict[tuple, dict] = {}
-    base = Population()
 
     def run(points: list[dict]) -> None:
         todo = [p for p in points if _key(p) not in tried]
         with ProcessPoolExecutor(workers, mp_context=get_context("spawn")) as pool:
-            for res in pool.map(_point, [(p, seed, participants) for p in todo]):
+            for res in pool.map(_point, [(p, seed, counts) for p in todo]):
                 tried[_key(res)] = res
                 if progress:
                     progress(len(tried), res)
 
-    start = {k: getattr(base, k) for k in SEARCHED}
-    run([{**start, "reaction_s": r, "sway_deg": s} for r in REACTION_GRID for s in SWAY_GRID])
+    run([dict(START)])
     best = min(tried.values(), key=lambda t: t["objective"])
     for _ in range(SWEEPS):
         for k in SEARCHED:
@@ -124,17 +145,19 @@ def calibrate(seed: int = 0, participants: int = 6, workers: int = 2, progress=N
             cands = [c for c in cands if k != "lag_known" or c[k] <= 1.0]
             run(cands)
             best = min(tried.values(), key=lambda t: t["objective"])
-    pop = replace(base, **{k: best[k] for k in SEARCHED})
+    pop = population_at({k: best[k] for k in SEARCHED})
+    shown = " ".join(f"--{n}-participants {c}" for n, c in counts.items())
     return {
         "population": pop.to_dict(),
         "achieved": best["got"],
         "objective": best["objective"],
         "targets": TARGETS,
         "provenance": {
-            "command": f"dualhoist study calibrate --seed {seed} --participants {participants}",
+            "command": f"dualhoist study calibrate --seed {seed} {shown}",
             "seed": seed,
-            "participants": participants,
+            "participants": counts,
             "searched": list(SEARCHED),
+            "start": START,
             "source": "Miller 2015 ch. 5 (SPEC sec. 6): CBO 35 s -> 18 s, F(1,118) = 173;"
             " MBO -47 %, F(1,54) = 27.73; fewer pushes shaped",
             "crane": "study-measured (plant/presets), the thesis' shapers; no practice",
