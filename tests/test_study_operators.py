@@ -59,15 +59,16 @@ def test_the_stored_calibration_is_what_its_command_gives():
     pop = Population.calibrated()
     assert pop.to_dict() == fit["population"]
     again = evaluate(pop, prov["seed"], prov["participants"])
-    for k in TARGETS:
+    assert set(again["got"]) == set(fit["achieved"]) >= set(TARGETS)
+    for k in again["got"]:
         assert again["got"][k] == pytest.approx(fit["achieved"][k], rel=1e-9)
     assert fit["objective"] == pytest.approx(objective(fit["achieved"]))
     assert fit["objective"] == min(t["objective"] for t in fit["tried"])
 
 
-@pytest.mark.slow  # a 9-minute fidelity re-run: `make check`
+@pytest.mark.slow  # a 15-minute fidelity re-run: `make check`
 def test_the_calibration_command_reproduces_its_stored_fit():
-    """The whole search again, as stored (about 9 minutes on two cores): the same
+    """The whole search again, as stored (about 15 minutes on two cores): the same
     population, the same figures, the same points tried."""
     from app.study.calibrate import calibrate
 

@@ -66,8 +66,20 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
         "on). About 15 minutes on two cores.",
     )
     k.add_argument("--seed", type=int, default=0, help="the virtual participants (default 0)")
-    k.add_argument("--cbo-participants", type=int, default=15, help="(default 15, the thesis')")
-    k.add_argument("--mbo-participants", type=int, default=7, help="(default 7, the thesis')")
+    k.add_argument(
+        "--cbo-participants",
+        type=int,
+        default=15,
+        metavar="N",
+        help="virtual participants in each CBO study (default 15, the thesis')",
+    )
+    k.add_argument(
+        "--mbo-participants",
+        type=int,
+        default=7,
+        metavar="N",
+        help="virtual participants in each MBO study (default 7, the thesis')",
+    )
     k.add_argument("--workers", type=int, default=2, help="processes (default 2)")
     k.add_argument("--dry-run", action="store_true", help="print the fit, store nothing")
     k.add_argument("--json", action="store_true", help="print the fit as JSON")
