@@ -39,10 +39,12 @@ THESIS_COUNTS = {"cbo": 15, "mbo": 7}  # participants per protocol in the thesis
 # off does
 PUSH_RATIO = 0.95
 PUSH_WEIGHT = 10.0
-# The search starts here (the last fit's reaction, threshold and their spreads; patience
-# and judgment from a hand sweep on seed 1, which the calibration's seed 0 does not see)
-START = {"reaction_s": 0.8, "sway_deg": 0.196, "lag_known": 0.343, "patience_s": 6.0,
-         "judge_sd": 0.7}  # fmt: skip
+# The search starts here: where a first search of this kind (reaction, threshold, lag
+# share, patience, judgment from the last fit's point; J 0.059) ended, with the share who
+# drive both legs at once lowered from 0.25, a guess, to 0.1 after a hand try (fewer drove
+# both at once between the thesis' posts)
+START = {"reaction_s": 1.0, "sway_deg": 0.245, "lag_known": 0.2195, "patience_s": 6.0,
+         "judge_sd": 0.56, "together_p": 0.1}  # fmt: skip
 # not searched: the spreads of the threshold and of the stop estimate's bias, as the last
 # fit left them (the other fields keep Population's defaults)
 FIXED = {"sway_logsd": 0.28, "stop_bias_sd": 0.0735}
@@ -142,7 +144,7 @@ def calibrate(
         for k in SEARCHED:
             here = {q: best[q] for q in SEARCHED}
             cands = [{**here, k: round(here[k] * f, 4)} for f in STEPS]
-            cands = [c for c in cands if k != "lag_known" or c[k] <= 1.0]
+            cands = [c for c in cands if k not in ("lag_known", "together_p") or c[k] <= 1.0]
             run(cands)
             best = min(tried.values(), key=lambda t: t["objective"])
     pop = population_at({k: best[k] for k in SEARCHED})
