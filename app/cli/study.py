@@ -57,13 +57,16 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     k = ss.add_parser(
         "calibrate",
         help="fit the operator population to the thesis' human figures",
-        description="Search the virtual participants' median reaction time, sway "
-        "threshold, patience with sway, misjudgment of a swinging load and the share of "
-        "the shaper's lag they allow for, so the bot's CBO times (35 s unshaped, 18 s "
-        "shaped), MBO cut (47 %), the spread of both (the ANOVAs' eta^2) and their fewer "
-        "pushes shaped match the thesis' operators, in studies of the thesis' size; store "
-        "the fit with its provenance in app/study/operators.json (the bot uses it from then "
-        "on). About 15 minutes on two cores.",
+        description=(
+            "Search the virtual participants' median reaction time, sway threshold, patience"
+            " with sway, misjudgment of a swinging load, the share of the shaper's lag they"
+            " allow for and the share who drive both legs at once, so the bot's CBO times"
+            " (35 s unshaped, 18 s shaped), MBO cut (47 %), the spread of both (the ANOVAs'"
+            " eta^2) and their fewer pushes shaped match the thesis' operators, in studies"
+            " of the thesis' size; store the fit with its provenance in"
+            " app/study/operators.json (the bot uses it from then on). About 25 minutes on"
+            " two cores."
+        ),  # fmt: skip
     )
     k.add_argument("--seed", type=int, default=0, help="the virtual participants (default 0)")
     k.add_argument(
@@ -225,7 +228,8 @@ def calibrate(args: argparse.Namespace) -> int:
     p, a = fit["population"], fit["achieved"]
     print(f"fit: median reaction {p['reaction_s']:g} s, median sway threshold"
           f" {p['sway_deg']:g} deg, median patience {p['patience_s']:g} s, judgment sd"
-          f" {p['judge_sd']:g} of the swing, lag known {p['lag_known']:g}"
+          f" {p['judge_sd']:g} of the swing, lag known {p['lag_known']:g}, both legs at once"
+          f" {p['together_p']:g}"
           f" (J = {fit['objective']:.4f}, {len(fit['tried'])} points)")  # fmt: skip
     print(f"  CBO {a['cbo_unshaped_s']:.1f} s -> {a['cbo_shaped_s']:.1f} s (thesis 35 -> 18 s),"
           f" eta^2 {a['cbo_eta2']:.2f} (thesis 0.59); MBO cut {100 * a['mbo_cut']:.0f} %"
