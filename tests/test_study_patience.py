@@ -85,9 +85,10 @@ def presses_with_sway(traits: Traits, seed: int, shaped: bool = False) -> tuple[
 
 
 def test_past_its_patience_an_operator_acts_with_the_sway_still_seen_and_waits_longer_each_time():
-    """Sees all sway (0.05 deg) and overshoots (its stops 20 % long): a patient one presses only once the sway has died below
-    that; one with 4 s of patience presses with it still seen, the k-th such press at
-    least 4 x 2^k s after the press before it let go (each hasty push doubles the wait)."""
+    """Sees all sway (0.05 deg) and overshoots (its stops 20 % long): a patient one
+    presses only once the sway has died below that; one with 4 s of patience presses with
+    it still seen, the k-th such press at least 4 x 2^k s after the press before it let
+    go (each hasty push doubles the wait)."""
     calm = dict(reaction_s=0.6, sway_deg=0.05, stop_sd=0.05, stop_bias=0.2, judge_sd=0.0)
     res, seen = presses_with_sway(Traits(**calm), seed=1)
     assert res["status"] == "done"

@@ -66,7 +66,7 @@ class Traits:
     lag_known: float = 0.7  # the share of a shaped drive's lag allowed for
     together: bool = False  # drives the trolley and bridge legs at once
     rapid: bool = False  # pushes in quick repeated taps (TAP_S apart)
-    patience_s: float = 1e9  # how long it waits out sway it sees before acting anyway
+    patience_s: float = 1e9  # how long it waits out sway it sees before acting (1e9: always)
     judge_sd: float = 0.0  # error of a swinging load's judged middle, per unit of its swing
 
 
@@ -222,10 +222,10 @@ class OperatorBot:
             # over a whole swing with the crane standing (until then, none); a leg's first
             # push, and any push while the target is still far, by where the load is.
             watched = len(looks) == looks.maxlen
-            middle = judged_middle(looks, judge_z, 0.0) if watched else dict(here)
             seen_sway = mon.sway_deg() > tr.sway_deg
-            if watched and seen_sway and tr.judge_sd > 0:
-                middle = judged_middle(looks, judge_z, tr.judge_sd)
+            # the middle of a swing it sees is misjudged; a swing too small to see is not
+            k = tr.judge_sd if seen_sway else 0.0
+            middle = judged_middle(looks, judge_z, k) if watched else dict(here)
             far = {a: abs(err[a]) > near + tol[a] for a in goal}
             aim = {a: goal[a] - middle[a] if pushed[a] == 0 or watched or far[a] else 0.0
                    for a in goal}  # fmt: skip
