@@ -78,3 +78,24 @@ def test_the_calibration_command_reproduces_its_stored_fit():
     assert again["population"] == fit["population"]
     assert again["achieved"] == pytest.approx(fit["achieved"], rel=1e-9)
     assert len(again["tried"]) == len(fit["tried"])
+
+
+def test_calibrate_show_prints_the_stored_fit_and_a_bad_count_is_refused():
+    """`--show` searches nothing: its JSON is the stored file, its text names the command
+    that made it; a participant count out of range is one line on stderr and exit 2."""
+    import subprocess
+    import sys
+
+    def cli(*a: str) -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "-m", "app.cli", "study", "calibrate", *a],
+                              capture_output=True, text=True, timeout=120)  # fmt: skip
+
+    fit = json.loads(FIT_FILE.read_text())
+    p = cli("--show", "--json")
+    assert p.returncode == 0 and json.loads(p.stdout) == fit
+    p = cli("--show")
+    assert p.returncode == 0 and fit["provenance"]["command"] in p.stdout
+    assert f"CBO {fit['achieved']['cbo_unshaped_s']:.1f} s" in p.stdout
+    p = cli("--cbo-participants", "0", "--dry-run")
+    assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1
+    assert "--cbo-participants" in p.stderr

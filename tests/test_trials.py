@@ -516,3 +516,28 @@ def test_mixed_model_fixed_effect_matches_the_closed_form():
     assert mm["effect"] == pytest.approx(d.mean(), rel=1e-6)
     assert mm["se"] == pytest.approx(d.std(ddof=1) / np.sqrt(d.size), rel=1e-3)
     assert mm["participant_var"] > 0 and mm["participants"] == 5
+
+
+def test_mixed_model_of_participants_alike_is_ordinary_least_squares_and_says_so(recwarn):
+    """Every participant has the same times in another order: no variance between them
+    (the boundary), where the random-intercept model is ordinary least squares: the effect
+    is the difference of the condition means and its standard error the pooled two-sample
+    one, sqrt(s^2 (1/n_u + 1/n_s)). The default gradient fit fails there (a singular
+    Hessian); the answer says how it was fitted, and no library warning reaches the user."""
+    from app.study.stats import mixed_model
+
+    u, s = [30.0, 40.0, 35.0, 45.0], [15.0, 18.0, 12.0, 20.0]
+    rows = []
+    for k, p in enumerate(("a", "b", "c")):
+        for setting, ts in (("unshaped", u), ("shaped", s)):
+            for t in np.roll(ts, k):
+                rows.append({"participant_id": p, "setting": setting, "completion_time_s": t})
+    mm = mixed_model(rows)
+    yu, ys = np.tile(u, 3), np.tile(s, 3)
+    ss = ((yu - yu.mean()) ** 2).sum() + ((ys - ys.mean()) ** 2).sum()
+    pooled = ss / (yu.size + ys.size - 2)
+    assert mm["effect"] == pytest.approx(ys.mean() - yu.mean(), rel=1e-6)
+    assert mm["se"] == pytest.approx(np.sqrt(pooled * (1 / yu.size + 1 / ys.size)), rel=1e-4)
+    assert mm["participant_var"] == pytest.approx(0.0, abs=1e-4)
+    assert "Powell" in mm["note"]
+    assert not [w for w in recwarn if "statsmodels" in str(w.filename)]

@@ -85,6 +85,11 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     )
     k.add_argument("--workers", type=int, default=2, help="processes (default 2)")
     k.add_argument("--dry-run", action="store_true", help="print the fit, store nothing")
+    k.add_argument(
+        "--show",
+        action="store_true",
+        help="print the stored fit and the command that made it; search nothing",
+    )
     k.add_argument("--json", action="store_true", help="print the fit as JSON")
     k.set_defaults(func=calibrate)
     e = ss.add_parser("export", help="write stored trials and events as CSV")
@@ -198,8 +203,9 @@ def run(args: argparse.Namespace) -> int:
     mm = stats["mixed_model"]
     if mm["effect"] is not None:
         p = "" if mm["p"] is None else f", p = {mm['p']:.2g}"
+        note = f" ({mm['note']})" if mm.get("note") else ""
         print(f"  mixed model (participant random): shaping {mm['effect']:+.1f}"
-              f" +/- {mm['se']:.1f} s{p}")  # fmt: skip
+              f" +/- {mm['se']:.1f} s{p}{note}")  # fmt: skip
     else:
         print(f"  mixed model: undefined ({mm['undefined']})")
     if "completion_time_reduction" in stats:
@@ -210,6 +216,14 @@ def run(args: argparse.Namespace) -> int:
 def calibrate(args: argparse.Namespace) -> int:
     from app.study.calibrate import SEARCHED, STEPS, SWEEPS, calibrate, save
 
+    if args.show:
+        from app.study.bot import FIT_FILE
+
+        fit = json.loads(FIT_FILE.read_text())
+        print(json.dumps(fit, indent=2) if args.json else _fit_lines(fit))
+        if not args.json:
+            print(f"  from `{fit['provenance']['command']}`, stored in app/study/operators.json")
+        return 0
     counts = {"cbo": args.cbo_participants, "mbo": args.mbo_participants}
     if not all(1 <= n <= 50 for n in counts.values()) or not 1 <= args.workers <= 32:
         raise ValueError("--cbo-participants and --mbo-participants must be 1-50, --workers 1-32")
@@ -225,18 +239,23 @@ def calibrate(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(fit, indent=2))
         return 0
-    p, a = fit["population"], fit["achieved"]
-    print(f"fit: median reaction {p['reaction_s']:g} s, median sway threshold"
-          f" {p['sway_deg']:g} deg, median patience {p['patience_s']:g} s, judgment sd"
-          f" {p['judge_sd']:g} of the swing, lag known {p['lag_known']:g}, both legs at once"
-          f" {p['together_p']:g}"
-          f" (J = {fit['objective']:.4f}, {len(fit['tried'])} points)")  # fmt: skip
-    print(f"  CBO {a['cbo_unshaped_s']:.1f} s -> {a['cbo_shaped_s']:.1f} s (thesis 35 -> 18 s),"
-          f" eta^2 {a['cbo_eta2']:.2f} (thesis 0.59); MBO cut {100 * a['mbo_cut']:.0f} %"
-          f" (thesis 47 %), eta^2 {a['mbo_eta2']:.2f} (thesis 0.34); pushes shaped /"
-          f" unshaped CBO {a['cbo_push_ratio']:.2f}, MBO {a['mbo_push_ratio']:.2f}")  # fmt: skip
+    print(_fit_lines(fit))
     print("  stored in app/study/operators.json" if not args.dry_run else "  (dry run)")
     return 0
+
+
+def _fit_lines(fit: dict) -> str:
+    p, a = fit["population"], fit["achieved"]
+    return (
+        f"fit: median reaction {p['reaction_s']:g} s, median sway threshold"
+        f" {p['sway_deg']:g} deg, median patience {p['patience_s']:g} s, judgment sd"
+        f" {p['judge_sd']:g} of the swing, lag known {p['lag_known']:g}, both legs at once"
+        f" {p['together_p']:g} (J = {fit['objective']:.4f}, {len(fit['tried'])} points)\n"
+        f"  CBO {a['cbo_unshaped_s']:.1f} s -> {a['cbo_shaped_s']:.1f} s (thesis 35 -> 18 s),"
+        f" eta^2 {a['cbo_eta2']:.2f} (thesis 0.59); MBO cut {100 * a['mbo_cut']:.0f} %"
+        f" (thesis 47 %), eta^2 {a['mbo_eta2']:.2f} (thesis 0.34); pushes shaped /"
+        f" unshaped CBO {a['cbo_push_ratio']:.2f}, MBO {a['mbo_push_ratio']:.2f}"
+    )  # fmt: skip
 
 
 def export(args: argparse.Namespace) -> int:

@@ -64,19 +64,32 @@ def mixed_model(trials: list[dict], key: str = "completion_time_s") -> dict:
     import warnings
 
     import statsmodels.api as sm
-    from statsmodels.tools.sm_exceptions import ConvergenceWarning
 
     X = sm.add_constant(np.array([t["setting"] == "shaped" for t in rows], float))
     groups = np.array([people.index(t["participant_id"]) for t in rows])
+    note = None
+    # statsmodels' warnings (convergence, a singular random-effects covariance) are turned
+    # into what this returns, not printed into a user's terminal
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", ConvergenceWarning)
-        warnings.simplefilter("ignore", RuntimeWarning)
+        warnings.simplefilter("ignore")
         try:
             fit = sm.MixedLM(y, X, groups).fit(reml=True)
+            fit_error = None if fit.converged else "did not converge"
         except (np.linalg.LinAlgError, ValueError) as exc:
-            return {"effect": None, "undefined": f"the mixed model did not fit: {exc}"}
+            fit_error = str(exc)
+        if fit_error is not None:
+            # Participants alike (their variance at the boundary, 0) make the gradient
+            # fit's Hessian singular; Powell's search needs none, and there the model is
+            # ordinary least squares, as it should be
+            try:
+                fit = sm.MixedLM(y, X, groups).fit(reml=True, method="powell")
+            except (np.linalg.LinAlgError, ValueError) as exc:
+                return {"effect": None, "undefined": f"the mixed model did not fit: {exc}"}
+            if not fit.converged:
+                return {"effect": None, "undefined": f"the mixed model did not fit: {fit_error}"}
+            note = f"fitted by Powell's method (the default {fit_error})"
     se = float(fit.bse[1])
-    return {
+    out = {
         "effect": float(fit.params[1]),  # shaped minus unshaped
         "se": se,
         "p": float(fit.pvalues[1]) if math.isfinite(se) and se > 0 else None,
@@ -86,6 +99,9 @@ def mixed_model(trials: list[dict], key: str = "completion_time_s") -> dict:
         "participants": len(people),
         "trials": len(rows),
     }
+    if note:
+        out["note"] = note
+    return out
 
 
 def per_participant(done: list[dict], key: str = "completion_time_s") -> dict:
