@@ -66,9 +66,9 @@ def test_the_stored_calibration_is_what_its_command_gives():
     assert fit["objective"] == min(t["objective"] for t in fit["tried"])
 
 
-@pytest.mark.slow  # a 25-minute fidelity re-run: `make check`
+@pytest.mark.slow  # a 15-minute fidelity re-run: `make check`
 def test_the_calibration_command_reproduces_its_stored_fit():
-    """The whole search again, as stored (about 25 minutes on two cores): the same
+    """The whole search again, as stored (about 15 minutes on two cores): the same
     population, the same figures, the same points tried."""
     from app.study.calibrate import calibrate
 

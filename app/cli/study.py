@@ -64,8 +64,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
             " (35 s unshaped, 18 s shaped), MBO cut (47 %), the spread of both (the ANOVAs'"
             " eta^2) and their fewer pushes shaped match the thesis' operators, in studies"
             " of the thesis' size; store the fit with its provenance in"
-            " app/study/operators.json (the bot uses it from then on). About 25 minutes on"
-            " two cores."
+            " app/study/operators.json (the bot uses it from then on). 13-25 points, 15-25"
+            " minutes on two cores."
         ),  # fmt: skip
     )
     k.add_argument("--seed", type=int, default=0, help="the virtual participants (default 0)")
@@ -203,7 +203,7 @@ def run(args: argparse.Namespace) -> int:
     mm = stats["mixed_model"]
     if mm["effect"] is not None:
         p = "" if mm["p"] is None else f", p = {mm['p']:.2g}"
-        note = f" ({mm['note']})" if mm.get("note") else ""
+        note = f"; {mm['note']}" if mm.get("note") else ""
         print(f"  mixed model (participant random): shaping {mm['effect']:+.1f}"
               f" +/- {mm['se']:.1f} s{p}{note}")  # fmt: skip
     else:

@@ -87,7 +87,7 @@ def mixed_model(trials: list[dict], key: str = "completion_time_s") -> dict:
                 return {"effect": None, "undefined": f"the mixed model did not fit: {exc}"}
             if not fit.converged:
                 return {"effect": None, "undefined": f"the mixed model did not fit: {fit_error}"}
-            note = f"fitted by Powell's method (the default {fit_error})"
+            note = f"fitted by Powell's method: the default fit failed ({fit_error})"
     se = float(fit.bse[1])
     out = {
         "effect": float(fit.params[1]),  # shaped minus unshaped
