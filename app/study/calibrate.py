@@ -40,9 +40,9 @@ THESIS_COUNTS = {"cbo": 15, "mbo": 7}  # participants per protocol in the thesis
 PUSH_RATIO = 0.95
 PUSH_WEIGHT = 10.0
 # The search starts here: where a first search of this kind (reaction, threshold, lag
-# share, patience, judgment from the last fit's point; J 0.059) ended, with the share who
-# drive both legs at once lowered from 0.25, a guess, to 0.1 after a hand try (fewer drove
-# both at once between the thesis' posts)
+# share, patience, judgment, from the last fit's point; 21 points, J 0.059) ended, with the
+# share who drive both legs at once, a guess of 0.25 until then, lowered to 0.1 after one
+# hand try on CBO (seed 0: shaped 15.6 -> 17.3 s); the posts punish driving both at once
 START = {"reaction_s": 1.0, "sway_deg": 0.245, "lag_known": 0.2195, "patience_s": 6.0,
          "judge_sd": 0.56, "together_p": 0.1}  # fmt: skip
 # not searched: the spreads of the threshold and of the stop estimate's bias, as the last
