@@ -42,7 +42,7 @@ PUSH_WEIGHT = 10.0
 # The search starts here: where a first search of this kind (reaction, threshold, lag
 # share, patience, judgment, from the last fit's point; 21 points, J 0.059) ended, with the
 # share who drive both legs at once, a guess of 0.25 until then, lowered to 0.1 after one
-# hand try on CBO (seed 0: shaped 15.6 -> 17.3 s); the posts punish driving both at once
+# hand try of 0.08 on CBO (seed 0: shaped 15.6 -> 17.3 s); the posts punish driving both at once
 START = {"reaction_s": 1.0, "sway_deg": 0.245, "lag_known": 0.2195, "patience_s": 6.0,
          "judge_sd": 0.56, "together_p": 0.1}  # fmt: skip
 # not searched: the spreads of the threshold and of the stop estimate's bias, as the last
