@@ -222,20 +222,22 @@ class OperatorBot:
             # over a whole swing with the crane standing (until then, none); a leg's first
             # push, and any push while the target is still far, by where the load is.
             watched = len(looks) == looks.maxlen
-            seen_sway = mon.sway_deg() > tr.sway_deg
+            seen = mon.sway_deg() > tr.sway_deg
             # the middle of a swing it sees is misjudged; a swing too small to see is not
-            k = tr.judge_sd if seen_sway else 0.0
+            k = tr.judge_sd if seen else 0.0
             middle = judged_middle(looks, judge_z, k) if watched else dict(here)
             far = {a: abs(err[a]) > near + tol[a] for a in goal}
             aim = {a: goal[a] - middle[a] if pushed[a] == 0 or watched or far[a] else 0.0
                    for a in goal}  # fmt: skip
-            if not seen_sway or rt.moving():
+            if not seen or rt.moving():
                 waiting_since = None
             elif waiting_since is None:
                 waiting_since = rt.sim_time
-            elif rt.sim_time - waiting_since >= tr.patience_s * 2**impatient:
-                seen_sway = False  # out of patience: it acts on what it judges, sway or not
-            impatient_now = not seen_sway and waiting_since is not None
+            # out of patience, it acts on what it judges, sway or not
+            hasty = waiting_since is not None and (
+                rt.sim_time - waiting_since >= tr.patience_s * 2**impatient
+            )
+            seen_sway = seen and not hasty  # the sway it waits out
             pushes_before = sum(pushed.values())
             for axis in ("trolley", "bridge"):
                 if mode == "step":
@@ -269,7 +271,7 @@ class OperatorBot:
                 holding[axis], held_since[axis] = direction, rt.sim_time
                 tap_until[axis] = self._tap(rt, abs(aim[axis]))
                 looks.clear()  # the load will move: the old swing's middle no longer holds
-            if impatient_now and sum(pushed.values()) > pushes_before:
+            if hasty and sum(pushed.values()) > pushes_before:
                 impatient += 1
             # a rapid pusher taps on while it has pushes to make or the load still moves
             quick = tr.rapid and (any(planned.values()) or any(holding.values()) or rt.moving())
