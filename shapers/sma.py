@@ -34,6 +34,7 @@ class SmaResult:
     initial_guess: ImpulseSequence
     va_initial: float  # V_a0: V of the initial guess at the amplified mode
     va_target: float
+    counts: tuple[int, ...] = ()  # the counts the shortest-design search ran, fewest first
 
 
 def sma_initial_guess(suppress: list[TargetMode], amplify: TargetMode) -> ImpulseSequence:
@@ -81,6 +82,7 @@ class _AllModes:
         z = np.array([m.damping_ratio for m in modes])
         self.zw = (z * w)[:, None]
         self.wd = (w * np.sqrt(1 - z**2))[:, None]
+        self._undamped = not np.any(self.zw)
         self._key: bytes | None = None
         self._grad_key: bytes | None = None
         self._signs = np.zeros(0)  # +1, -1, ... for the impulse count last seen
@@ -89,11 +91,15 @@ class _AllModes:
         """(C, S) per mode."""
         key = g.tobytes()
         if key != self._key:
-            t = _times(g)
+            t = np.empty(g.size + 1)
+            t[0] = 0.0
+            np.cumsum(g, out=t[1:])
             if self._signs.size != t.size:
                 self._signs = (-1.0) ** np.arange(t.size)
-            e = self._signs * np.exp(self.zw * (t - t[-1]))
-            self._co, self._si = e * np.cos(self.wd * t), e * np.sin(self.wd * t)
+            # undamped, exp(0) = 1 exactly: the signs alone, one array op instead of four
+            e = self._signs if self._undamped else self._signs * np.exp(self.zw * (t - t[-1]))
+            phase = self.wd * t
+            self._co, self._si = e * np.cos(phase), e * np.sin(phase)
             self._cs = (self._co.sum(axis=1), self._si.sum(axis=1))
             self._key = key
         return self._cs
@@ -130,14 +136,17 @@ def _constraints(suppress: list[TargetMode], amp: TargetMode, va: float | None):
         return 2 * (c[sel, None] * dc[sel] + s[sel, None] * ds[sel])
 
     cons = []
+
+    def cs0(g: np.ndarray) -> np.ndarray:
+        c, s = ev.values(g)
+        return np.concatenate([c[zero], s[zero]])
+
+    def cs0_jac(g: np.ndarray) -> np.ndarray:
+        _, _, dc, ds = ev.at(g)
+        return np.vstack([dc[zero], ds[zero]])
+
     if zero.any():  # zero vibration: C = S = 0 exactly
-        cons.append(
-            {
-                "type": "eq",
-                "fun": lambda g: np.concatenate([ev.values(g)[0][zero], ev.values(g)[1][zero]]),
-                "jac": lambda g: np.vstack([ev.at(g)[2][zero], ev.at(g)[3][zero]]),
-            }
-        )
+        cons.append({"type": "eq", "fun": cs0, "jac": cs0_jac})
     if bounded.any():  # V_j^2 <= bound^2
         cons.append(
             {
@@ -304,15 +313,20 @@ def sma_design(
     half = 0.5 / (amplify.frequency_hz * np.sqrt(1 - amplify.damping_ratio**2))
     found: list[np.ndarray] = []
     best, idle = None, 0
+    counts: list[int] = []
     for n in range(n_min, top + 1, 2):
+        counts.append(n)
         for g0 in _starts(n, d0, random_starts, half):
             t = _solve(g0, suppress, amplify, va, d0)
             if _meets(t, suppress, amplify, va):
                 found.append(_pruned(t, suppress, amplify, va, d0))
         now = _choose(found)
         # more impulses are kept only for 1 % less duration: after IDLE_COUNTS counts in
-        # a row that gave none, larger counts are not searched
-        idle = idle + 1 if best is not None and now is not None and now[-1] >= best[-1] else 0
+        # a row that gave none, larger counts are not searched. A count whose pruned
+        # designs only tie the best (the same shaper, a few ulp shorter) gave none: on
+        # exact comparison such a tie restarted the count, and one more count was searched
+        shorter = best is None or now is None or now[-1] < 0.99 * best[-1]
+        idle = 0 if shorter else idle + 1
         best = now
         if idle >= IDLE_COUNTS:
             break
@@ -330,7 +344,7 @@ def sma_design(
         if _meets(shorter, suppress, amplify, va) and shorter[-1] < best[-1]:
             best = shorter
     amps = (-1.0) ** np.arange(best.size)
-    return SmaResult(ImpulseSequence(best, amps), guess, va0, va)
+    return SmaResult(ImpulseSequence(best, amps), guess, va0, va, tuple(counts))
 
 
 def _strongest_design(

@@ -127,3 +127,16 @@ def test_sma_infeasible_raises():
         sma_design(
             [TargetMode(0.38), TargetMode(0.79)], TargetMode(0.45, bound=8.5), max_impulses=7
         )
+
+
+def test_sma_stops_two_counts_past_the_last_that_shortened_by_one_percent():
+    """The Design tab's default SMA (f1 typed as 0.3752): 7 impulses, and counts 9 and 11
+    only tie it (pruned back to 7, a few ulp shorter). Two zero-vibration modes need 5
+    impulses at least (two equations each, plus one), so the search runs 5, 7, then the
+    two idle counts 9 and 11, and no more. A tie once restarted the idle count."""
+    sup = [TargetMode(0.3752), TargetMode(0.7958694634560521)]
+    r = sma_design(sup, TargetMode(0.45383277842751285))
+    assert r.shaper.n == 7
+    assert r.counts == (5, 7, 9, 11)
+    v = residual_vibration(r.shaper, [m.frequency_hz for m in sup])
+    assert max(v) < 1e-6
