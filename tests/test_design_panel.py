@@ -255,6 +255,24 @@ def test_the_curve_shows_vtol_bands_and_modes_and_blanks_when_infeasible(panel):
     assert all(np.all(np.asarray(d) == 0) for d in panel.plot.data[1:])
 
 
+def test_the_si_bands_legend_row_shows_only_for_a_design_with_bands(panel):
+    """SI's ranges are shaded and named in the legend; a ZV or an SMA has no ranges, so
+    its legend has no empty 'SI bands' row (hidden and not drawn), and its band row
+    draws nothing."""
+
+    def bands_row() -> tuple[dict, np.ndarray]:
+        i = [s["label"] for s in panel.plot.series].index("SI bands")
+        return panel.plot.series[i], np.asarray(panel.plot.data[i])
+
+    for kind, has_bands in (("zv", False), ("si", True), ("sma", False), ("si", True)):
+        panel.type.value = LABELS[kind]
+        redraw(panel)
+        row, drawn = bands_row()
+        assert ("dh-unused" in row.get("class", "")) is not has_bands, kind
+        assert row.get("show", True) is has_bands, kind
+        assert np.any(drawn > 0) is np.bool_(has_bands), kind
+
+
 def test_a_finished_identification_overlays_its_spectrum_and_log_f_drops_zero(tmp_path):
     """The last identification run's spectrum (both hooks, % of its peak) rides on the
     curve's second axis, its peak where the recorded swing's frequency is; the log axis

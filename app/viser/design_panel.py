@@ -92,7 +92,7 @@ class DesignPanel:
             "Shaper", tuple(LABELS[t] for t in DESIGN_TYPES), initial_value="ZV"
         )
         gui.add_html(sens.STYLE)  # the plots' legend rules (constant text, no user string)
-        self._looks: tuple = ((), False, True)  # (mode names, spectrum?, total?) shown
+        self._looks: tuple = ((), False, True, True)  # (mode names, spectrum?, total?, bands?)
         self._scales_drawn = sens.scales(False)
         self.plot = gui.add_uplot(
             data=sens.blank(np.linspace(0, 3, 3)),
@@ -428,8 +428,9 @@ class DesignPanel:
         log_f, log_v = bool(self.log_f.value), bool(self.log_v.value)
         named = self._axis_modes()
         spectrum = self.identified.get(self.axis.value)
-        looks = (tuple(n for n, _ in named), spectrum is not None, "total_curve" in r)
-        if looks != self._looks:  # names and axes change with the axis or a new crane only
+        looks = (tuple(n for n, _ in named), spectrum is not None, "total_curve" in r,
+                 "ranges" in r)  # fmt: skip
+        if looks != self._looks:  # rows and axes change with the axis, a new crane or a type
             self._looks = looks
             self.plot.series = ({"label": "f (Hz)"}, *sens.series(list(looks[0]), *looks[1:]))
             self.plot.axes = sens.axes(looks[1])

@@ -52,10 +52,13 @@ SPEC_AXIS = {"scale": "spec", "side": 1, "label": "unshaped run (% of peak)",
 PADDING = (12, 8, 0, 0)
 
 
-def series(mode_names: list[str], has_spectrum: bool, has_total: bool = True) -> tuple[dict, ...]:
+def series(
+    mode_names: list[str], has_spectrum: bool, has_total: bool = True, has_bands: bool = True
+) -> tuple[dict, ...]:
     """Every series after f: a spike per named mode ('swing 0.384 Hz'), the rest
-    unused (their legend rows hidden), the spectrum's row only with a spectrum and the
-    total shaper's only when it is asked for."""
+    unused (their legend rows hidden), the spectrum's row only with a spectrum, the
+    total shaper's only when it is asked for, and the SI bands' only for a design that
+    has bands (a ZV or an SMA has none: an empty legend row would only say so)."""
     head = [dict(s) for s in SERIES_HEAD]
     if not has_total:
         head[2].update({"class": UNUSED, "show": False})
@@ -66,6 +69,8 @@ def series(mode_names: list[str], has_spectrum: bool, has_total: bool = True) ->
         spikes.append({"label": name, "stroke": CLEAR, "fill": MODE_COLORS[k], "width": 0,
                        "class": NO_VALUE if used else UNUSED, "show": used})  # fmt: skip
     tail = [dict(s) for s in SERIES_TAIL]
+    if not has_bands:
+        tail[1].update({"class": UNUSED, "show": False})
     if not has_spectrum:
         tail[-1].update({"class": UNUSED, "show": False})
     return (*head, *spikes, *tail)
