@@ -202,20 +202,28 @@ def test_a_design_over_its_budget_is_cancelled_and_says_so(client):
     import time
 
     from app.design.jobs import DesignRunner
+    from app.design.service import DesignRequest, design
 
-    eight = [{"frequency_hz": 0.3 + 0.15 * i} for i in range(8)]
-    # the same request on the normal budget needs seconds of SI optimizer work
-    runner = client.app.state.designs = DesignRunner(budget_s=0.3)
+    eight = {"type": "si", "modes": [{"frequency_hz": 0.3 + 0.15 * i} for i in range(8)]}
+    # the budget: a quarter of what this SI's optimizer takes here, in this process and
+    # warm, so it overruns on a machine of any speed (a fixed 0.3 s did not, on a quick one)
+    design(DesignRequest(**eight))
+    t = time.perf_counter()
+    design(DesignRequest(**eight))
+    budget = (time.perf_counter() - t) / 4
+    runner = client.app.state.designs = DesignRunner(budget_s=budget)
     others = {p.pid for p in multiprocessing.active_children()}  # other runners' children
     t0 = time.monotonic()
-    r = client.post("/api/design", json={"type": "si", "modes": eight})
+    r = client.post("/api/design", json=eight)
     assert r.status_code == 422 and "budget" in r.json()["detail"][0]["msg"]
-    assert time.monotonic() - t0 < 2.0
+    assert time.monotonic() - t0 < 2.0 + budget
     # the design's process is gone, not kept waiting for the next call
     assert runner.pids() == []
     assert {p.pid for p in multiprocessing.active_children()} <= others
-    # and the runner is free for the next design
-    assert client.post("/api/design", json={"type": "zv", "modes": eight[:1]}).status_code == 200
+    # and the runner is free for the next design (on a budget a new child can start in)
+    runner.budget_s = 30.0
+    one = {"type": "zv", "modes": eight["modes"][:1]}
+    assert client.post("/api/design", json=one).status_code == 200
     runner.close()
 
 
