@@ -135,9 +135,7 @@ def _constraints(suppress: list[TargetMode], amp: TargetMode, va: float | None):
         c, s, dc, ds = ev.at(g)
         return 2 * (c[sel, None] * dc[sel] + s[sel, None] * ds[sel])
 
-    cons = []
-
-    def cs0(g: np.ndarray) -> np.ndarray:
+    def cs0(g: np.ndarray) -> np.ndarray:  # (C, S) of the zero-vibration modes: one read
         c, s = ev.values(g)
         return np.concatenate([c[zero], s[zero]])
 
@@ -145,6 +143,7 @@ def _constraints(suppress: list[TargetMode], amp: TargetMode, va: float | None):
         _, _, dc, ds = ev.at(g)
         return np.vstack([dc[zero], ds[zero]])
 
+    cons = []
     if zero.any():  # zero vibration: C = S = 0 exactly
         cons.append({"type": "eq", "fun": cs0, "jac": cs0_jac})
     if bounded.any():  # V_j^2 <= bound^2

@@ -270,7 +270,7 @@ def test_the_si_bands_legend_row_shows_only_for_a_design_with_bands(panel):
         row, drawn = bands_row()
         assert ("dh-unused" in row.get("class", "")) is not has_bands, kind
         assert row.get("show", True) is has_bands, kind
-        assert np.any(drawn > 0) is np.bool_(has_bands), kind
+        assert bool(np.any(drawn > 0)) is has_bands, kind
 
 
 def test_a_finished_identification_overlays_its_spectrum_and_log_f_drops_zero(tmp_path):

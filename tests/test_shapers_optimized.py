@@ -130,10 +130,11 @@ def test_sma_infeasible_raises():
 
 
 def test_sma_stops_two_counts_past_the_last_that_shortened_by_one_percent():
-    """The Design tab's default SMA (f1 typed as 0.3752): 7 impulses, and counts 9 and 11
-    only tie it (pruned back to 7, a few ulp shorter). Two zero-vibration modes need 5
-    impulses at least (two equations each, plus one), so the search runs 5, 7, then the
-    two idle counts 9 and 11, and no more. A tie once restarted the idle count."""
+    """The Design tab's SMA with f1 typed as 0.3752 (the bridge's twist amplified, its roll
+    suppressed): 7 impulses, and counts 9 and 11 only tie it (pruned back to 7, a few ulp
+    shorter). Two zero-vibration modes need 5 impulses at least (two equations each, plus
+    one), so the search runs 5, 7, then the two idle counts 9 and 11, and no more. A tie
+    once restarted the idle count."""
     sup = [TargetMode(0.3752), TargetMode(0.7958694634560521)]
     r = sma_design(sup, TargetMode(0.45383277842751285))
     assert r.shaper.n == 7
