@@ -91,9 +91,7 @@ class _AllModes:
         """(C, S) per mode."""
         key = g.tobytes()
         if key != self._key:
-            t = np.empty(g.size + 1)
-            t[0] = 0.0
-            np.cumsum(g, out=t[1:])
+            t = _times(g)
             if self._signs.size != t.size:
                 self._signs = (-1.0) ** np.arange(t.size)
             # undamped, exp(0) = 1 exactly: the signs alone, one array op instead of four
